@@ -1,0 +1,42 @@
+# dlppf: a benchmark and dataset toolkit reproducing Le et al., "6D Pose Estimation with Combined Deep
+# Learning and 3D Vision Techniques for a Fast and Accurate Object Grasping".
+cmake_minimum_required(VERSION 3.16)
+# C is enabled because Debian's PCL config looks for MPI's C bindings (see build notes).
+project(dlppf VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(DLPPF_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(DLPPF_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+include(cmake/Dependencies.cmake)
+include(cmake/DlppfTargets.cmake)
+
+add_subdirectory(src/core)
+add_subdirectory(datasets)
+add_subdirectory(tools/dlppf)
+
+if(DLPPF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DLPPF_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,33 @@
+// Image files of a BOP scene: depth (16-bit PNG scaled by depth_scale, or 32-bit float OpenEXR), masks
+// (8-bit PNG, 0/255) and colour images (PNG/JPEG). Writes are atomic; reads validate type and size.
+#ifndef DLPPF_DATASETS_BOP_IMAGES_H_
+#define DLPPF_DATASETS_BOP_IMAGES_H_
+
+#include <string>
+
+#include "src/core/image.h"
+
+namespace dlppf {
+
+// depth_mm = png_value * depth_scale (inout.load_depth); 0 = no measurement.
+DepthImage ReadDepthPng(const std::string& path, double depth_scale);
+// png_value = round(depth_mm / depth_scale) as uint16 (inout.save_depth); throws if a depth does not fit
+// in 16 bits at this scale (a larger depth_scale is needed then) or is negative/NaN.
+void WriteDepthPng(const std::string& path, const DepthImage& depth_mm, double depth_scale);
+
+// Float depth in mm in an OpenEXR file (single FLOAT channel "Z"; "Y" or "R" accepted when reading).
+DepthImage ReadDepthExr(const std::string& path);
+void WriteDepthExr(const std::string& path, const DepthImage& depth_mm);
+
+// Masks: any non-zero pixel is foreground on reading; written as 0/255 (calc_gt_masks.py).
+MaskImage ReadMask(const std::string& path);
+void WriteMask(const std::string& path, const MaskImage& mask);
+
+// Colour images as RGB (3 channels); grey files are expanded. The format follows the extension
+// (.png, .jpg/.jpeg; JPEG quality 95).
+RgbImage ReadRgb(const std::string& path);
+void WriteRgb(const std::string& path, const RgbImage& rgb);
+
+}  // namespace dlppf
+
+#endif  // DLPPF_DATASETS_BOP_IMAGES_H_

@@ -1,0 +1,284 @@
+#include "datasets/results.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <sstream>
+
+#include "datasets/json_util.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+
+namespace dlppf {
+namespace ju = json_util;
+using ju::Json;
+
+namespace {
+
+std::vector<std::string> Split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == sep) {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+double ParseDouble(const std::string& tok, const std::string& file, const std::string& field) {
+  const char* b = tok.c_str();
+  while (*b == ' ') ++b;
+  char* end = nullptr;
+  const double v = std::strtod(b, &end);
+  while (end && *end == ' ') ++end;
+  if (end == b || *end != '\0') ThrowError(file, field, "expected a number, got '" + tok.substr(0, 32) + "'");
+  if (!std::isfinite(v)) ThrowError(file, field, "expected a finite number");
+  return v;
+}
+
+int ParseInt(const std::string& tok, const std::string& file, const std::string& field) {
+  const double v = ParseDouble(tok, file, field);
+  if (v != std::floor(v) || std::abs(v) > 2147483647.0) ThrowError(file, field, "expected an integer, got '" + tok + "'");
+  return static_cast<int>(v);
+}
+
+std::vector<double> ParseList(const std::string& tok, size_t n, const std::string& file, const std::string& field) {
+  std::istringstream ss(tok);
+  std::vector<double> v;
+  for (std::string s; ss >> s;) v.push_back(ParseDouble(s, file, field));
+  if (v.size() != n) {
+    ThrowError(file, field, "expected " + std::to_string(n) + " space-separated numbers, got " + std::to_string(v.size()));
+  }
+  return v;
+}
+
+// Same time (within 1 ms) for all entries of one (scene, image): inout.check_consistent_timings.
+void CheckTiming(std::map<std::pair<int, int>, double>* times, int scene_id, int im_id, double t,
+                 const std::string& file, const std::string& field) {
+  auto [it, inserted] = times->emplace(std::make_pair(scene_id, im_id), t);
+  if (!inserted && std::abs(it->second - t) > 0.001) {
+    ThrowError(file, field, "time " + ju::FormatDouble(t) + " differs from " + ju::FormatDouble(it->second) +
+                                " given earlier for scene " + std::to_string(scene_id) + " image " +
+                                std::to_string(im_id) + " (all estimates of an image must share its time)");
+  }
+}
+
+}  // namespace
+
+std::vector<PoseEstimate> ParseBopResults(const std::string& text, const std::string& name) {
+  std::vector<PoseEstimate> out;
+  std::map<std::pair<int, int>, double> times;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line_no == 1 && line.find("scene_id") != std::string::npos) continue;  // header
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    const std::string where = "line " + std::to_string(line_no);
+    const std::vector<std::string> f = Split(line, ',');
+    if (f.size() != 7) {
+      ThrowError(name, where, "expected 7 comma-separated fields (scene_id,im_id,obj_id,score,R,t,time), got " +
+                                  std::to_string(f.size()));
+    }
+    PoseEstimate e;
+    e.scene_id = ParseInt(f[0], name, where + " scene_id");
+    e.im_id = ParseInt(f[1], name, where + " im_id");
+    e.obj_id = ParseInt(f[2], name, where + " obj_id");
+    e.score = ParseDouble(f[3], name, where + " score");
+    const std::vector<double> R = ParseList(f[4], 9, name, where + " R");
+    e.R << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
+    if (!IsRotation(e.R, 1e-3)) ThrowError(name, where + " R", "not a rotation matrix (R^T R != I within 1e-3 or det <= 0)");
+    const std::vector<double> t = ParseList(f[5], 3, name, where + " t");
+    e.t = Eigen::Vector3d(t[0], t[1], t[2]);
+    e.time = ParseDouble(f[6], name, where + " time");
+    CheckTiming(&times, e.scene_id, e.im_id, e.time, name, where + " time");
+    out.push_back(e);
+  }
+  return out;
+}
+
+std::vector<PoseEstimate> ReadBopResults(const std::string& path) {
+  return ParseBopResults(ReadFileToString(path), path);
+}
+
+std::string SerializeBopResults(const std::vector<PoseEstimate>& results) {
+  std::string s = "scene_id,im_id,obj_id,score,R,t,time";
+  for (const PoseEstimate& e : results) {
+    if (!e.R.allFinite() || !e.t.allFinite() || !std::isfinite(e.score) || !std::isfinite(e.time)) {
+      ThrowError("", "estimate scene " + std::to_string(e.scene_id) + " image " + std::to_string(e.im_id),
+                 "non-finite value");
+    }
+    s += "\n" + std::to_string(e.scene_id) + "," + std::to_string(e.im_id) + "," + std::to_string(e.obj_id) + "," +
+         ju::FormatDouble(e.score) + ",";
+    for (int k = 0; k < 9; ++k) s += (k ? " " : "") + ju::FormatDouble(e.R(k / 3, k % 3));
+    s += ",";
+    for (int k = 0; k < 3; ++k) s += (k ? " " : "") + ju::FormatDouble(e.t[k]);
+    s += "," + ju::FormatDouble(e.time);
+  }
+  return s;  // bop_toolkit joins lines with "\n" and writes no trailing newline
+}
+
+void WriteBopResults(const std::string& path, const std::vector<PoseEstimate>& results) {
+  std::string bytes;
+  try {
+    bytes = SerializeBopResults(results);
+  } catch (const Error& e) {
+    ThrowError(path, "", e.what());
+  }
+  WriteFileAtomic(path, bytes);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// RLE
+
+Rle MaskToRle(const MaskImage& mask) {
+  Rle rle;
+  rle.height = mask.height;
+  rle.width = mask.width;
+  bool value = false;
+  uint32_t run = 0;
+  for (int x = 0; x < mask.width; ++x) {
+    for (int y = 0; y < mask.height; ++y) {  // column-major (Fortran) order
+      const bool v = mask.at(x, y) != 0;
+      if (v != value) {
+        rle.counts.push_back(run);
+        run = 0;
+        value = v;
+      }
+      ++run;
+    }
+  }
+  rle.counts.push_back(run);
+  return rle;
+}
+
+MaskImage RleToMask(const Rle& rle) {
+  if (rle.height < 0 || rle.width < 0) ThrowError("", "segmentation.size", "negative size");
+  uint64_t total = 0;
+  for (uint32_t c : rle.counts) total += c;
+  const uint64_t n = static_cast<uint64_t>(rle.height) * rle.width;
+  if (total != n) {
+    ThrowError("", "segmentation.counts", "runs sum to " + std::to_string(total) + ", expected height*width = " + std::to_string(n));
+  }
+  MaskImage mask(rle.width, rle.height);
+  uint64_t pos = 0;
+  bool value = false;
+  for (uint32_t c : rle.counts) {
+    for (uint32_t k = 0; k < c; ++k, ++pos) {
+      if (value) mask.at(static_cast<int>(pos / rle.height), static_cast<int>(pos % rle.height)) = 255;
+    }
+    value = !value;
+  }
+  return mask;
+}
+
+int64_t RleArea(const Rle& rle) {
+  int64_t area = 0;
+  for (size_t i = 1; i < rle.counts.size(); i += 2) area += rle.counts[i];
+  return area;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// detections JSON
+
+std::vector<Detection2D> ParseDetections(const std::string& text, const std::string& name) {
+  const Json j = ju::ParseString(text, name);
+  if (!j.is_array()) ThrowError(name, "", "expected a list of detections");
+  std::vector<Detection2D> out;
+  std::map<std::pair<int, int>, double> times;
+  for (size_t i = 0; i < j.size(); ++i) {
+    const std::string f = "[" + std::to_string(i) + "]";
+    const Json& e = j[i];
+    if (!e.is_object()) ThrowError(name, f, "expected an object");
+    Detection2D d;
+    auto int_field = [&](const char* key) {
+      const Json& v = ju::Member(e, key, name, f);
+      if (!v.is_number_integer()) ThrowError(name, f + "." + key, std::string("expected an integer, got ") + v.type_name());
+      return ju::Int(v, name, f + "." + key);
+    };
+    d.scene_id = int_field("scene_id");
+    d.image_id = int_field("image_id");
+    d.category_id = int_field("category_id");
+    d.score = ju::Number(ju::Member(e, "score", name, f), name, f + ".score");
+    const std::vector<double> bb = ju::Numbers(ju::Member(e, "bbox", name, f), 4, name, f + ".bbox");
+    Require(bb[2] >= 0 && bb[3] >= 0, name, f + ".bbox", "width and height must be non-negative");
+    d.bbox = {bb[0], bb[1], bb[2], bb[3]};
+    if (e.contains("time")) {
+      d.time = ju::Number(e["time"], name, f + ".time");
+      CheckTiming(&times, d.scene_id, d.image_id, d.time, name, f + ".time");
+    }
+    if (e.contains("segmentation") && !e["segmentation"].is_null()) {
+      const Json& s = e["segmentation"];
+      const std::string fs = f + ".segmentation";
+      if (!s.is_object()) ThrowError(name, fs, "expected {counts, size}");
+      const std::vector<double> size = ju::Numbers(ju::Member(s, "size", name, fs), 2, name, fs + ".size");
+      Rle rle;
+      rle.height = static_cast<int>(size[0]);
+      rle.width = static_cast<int>(size[1]);
+      Require(size[0] == rle.height && size[1] == rle.width && rle.height > 0 && rle.width > 0 &&
+                  size[0] * size[1] < 1e9, name, fs + ".size", "expected [height, width] positive integers");
+      const Json& counts = ju::Member(s, "counts", name, fs);
+      if (counts.is_string()) {
+        ThrowError(name, fs + ".counts", "compressed (string) RLE is not supported, expected a list of run lengths");
+      }
+      if (!counts.is_array()) ThrowError(name, fs + ".counts", "expected a list of run lengths");
+      uint64_t total = 0;
+      for (size_t k = 0; k < counts.size(); ++k) {
+        const int c = ju::Int(counts[k], name, fs + ".counts[" + std::to_string(k) + "]");
+        Require(c >= 0, name, fs + ".counts[" + std::to_string(k) + "]", "run lengths must be non-negative");
+        rle.counts.push_back(static_cast<uint32_t>(c));
+        total += static_cast<uint32_t>(c);
+      }
+      if (total != static_cast<uint64_t>(rle.height) * rle.width) {
+        ThrowError(name, fs + ".counts", "runs sum to " + std::to_string(total) + ", expected height*width = " +
+                                            std::to_string(static_cast<uint64_t>(rle.height) * rle.width));
+      }
+      d.segmentation = rle;
+    }
+    out.push_back(d);
+  }
+  return out;
+}
+
+std::vector<Detection2D> ReadDetections(const std::string& path) {
+  return ParseDetections(ReadFileToString(path), path);
+}
+
+std::string SerializeDetections(const std::vector<Detection2D>& dets) {
+  Json j = Json::array();
+  for (const Detection2D& d : dets) {
+    Json e = Json::object();
+    e["scene_id"] = d.scene_id;
+    e["image_id"] = d.image_id;
+    e["category_id"] = d.category_id;
+    e["score"] = ju::Finite(d.score, "", "score");
+    e["bbox"] = Json::array();
+    for (double v : d.bbox) e["bbox"].push_back(ju::Finite(v, "", "bbox"));
+    e["time"] = ju::Finite(d.time, "", "time");
+    if (d.segmentation) {
+      e["segmentation"] = {{"counts", d.segmentation->counts},
+                           {"size", {d.segmentation->height, d.segmentation->width}}};
+    }
+    j.push_back(e);
+  }
+  return ju::DumpBop(j);
+}
+
+void WriteDetections(const std::string& path, const std::vector<Detection2D>& detections) {
+  std::string bytes;
+  try {
+    bytes = SerializeDetections(detections);
+  } catch (const Error& e) {
+    ThrowError(path, "", e.what());
+  }
+  WriteFileAtomic(path, bytes);
+}
+
+}  // namespace dlppf

@@ -1,0 +1,98 @@
+#include "src/core/file_io.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "src/core/error.h"
+
+namespace dlppf {
+namespace fs = std::filesystem;
+
+namespace {
+
+// A temporary name next to `path`, unique within this process and across processes.
+std::string TempPathFor(const std::string& path) {
+  static std::atomic<unsigned> counter{0};
+  const fs::path p(path);
+  const std::string name = "." + p.filename().string() + ".tmp." + std::to_string(getpid()) + "." +
+                           std::to_string(counter++);
+  return (p.parent_path() / name).string();
+}
+
+void FsyncPath(const std::string& path) {
+  FILE* f = std::fopen(path.c_str(), "rb+");
+  if (f == nullptr) return;
+  fsync(fileno(f));
+  std::fclose(f);
+}
+
+}  // namespace
+
+bool FileExists(const std::string& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec);
+}
+
+bool DirectoryExists(const std::string& path) {
+  std::error_code ec;
+  return fs::is_directory(path, ec);
+}
+
+std::string ReadFileToString(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) ThrowError(path, "", "file not found");
+  if (fs::is_directory(path, ec)) ThrowError(path, "", "is a directory, expected a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowError(path, "", std::string("cannot open: ") + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) ThrowError(path, "", "read error");
+  return ss.str();
+}
+
+void MakeDirectories(const std::string& dir) {
+  if (dir.empty()) return;
+  std::error_code ec;
+  if (fs::is_directory(dir, ec)) return;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    ThrowError(dir, "", "cannot create directory: " + (ec ? ec.message() : "not a directory"));
+  }
+}
+
+void WriteFileAtomicWith(const std::string& path,
+                         const std::function<void(const std::string& tmp_path)>& write_to) {
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty()) MakeDirectories(parent.string());
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) ThrowError(path, "", "is a directory, cannot write a file there");
+  const std::string tmp = TempPathFor(path);
+  try {
+    write_to(tmp);
+    FsyncPath(tmp);
+    fs::rename(tmp, path, ec);
+    if (ec) ThrowError(path, "", "cannot rename temporary file into place: " + ec.message());
+  } catch (...) {
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+void WriteFileAtomic(const std::string& path, const std::string& bytes) {
+  WriteFileAtomicWith(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) ThrowError(path, "", std::string("cannot open for writing: ") + std::strerror(errno));
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) ThrowError(path, "", "write failed (disk full?)");
+  });
+}
+
+}  // namespace dlppf

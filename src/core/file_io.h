@@ -1,0 +1,32 @@
+// File helpers: whole-file reads with clear errors and crash-safe writes (temp file + rename).
+#ifndef DLPPF_SRC_CORE_FILE_IO_H_
+#define DLPPF_SRC_CORE_FILE_IO_H_
+
+#include <functional>
+#include <string>
+
+namespace dlppf {
+
+// Reads a whole regular file. Throws dlppf::Error naming the path if it is missing, a directory or
+// unreadable.
+std::string ReadFileToString(const std::string& path);
+
+// Writes `bytes` to `path` atomically: the data go to a temporary file in the same directory, which is
+// flushed and renamed over `path`, so a reader never sees a half-written file. Parent directories are
+// created. Throws dlppf::Error on any failure (the temporary file is removed).
+void WriteFileAtomic(const std::string& path, const std::string& bytes);
+
+// Like WriteFileAtomic, for writers that need a file name (e.g. image codecs): `write_to` is called with
+// a temporary path in the target directory, which is renamed to `path` once `write_to` returns.
+void WriteFileAtomicWith(const std::string& path,
+                         const std::function<void(const std::string& tmp_path)>& write_to);
+
+// Creates `dir` and its parents; throws dlppf::Error if that fails or a non-directory is in the way.
+void MakeDirectories(const std::string& dir);
+
+bool FileExists(const std::string& path);
+bool DirectoryExists(const std::string& path);
+
+}  // namespace dlppf
+
+#endif  // DLPPF_SRC_CORE_FILE_IO_H_

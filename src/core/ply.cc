@@ -1,0 +1,404 @@
+#include "src/core/ply.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+
+namespace dlppf {
+namespace {
+
+enum class Type { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64 };
+
+bool ParseType(const std::string& s, Type* t) {
+  static const std::pair<const char*, Type> kNames[] = {
+      {"char", Type::kInt8},     {"int8", Type::kInt8},       {"uchar", Type::kUint8},
+      {"uint8", Type::kUint8},   {"short", Type::kInt16},     {"int16", Type::kInt16},
+      {"ushort", Type::kUint16}, {"uint16", Type::kUint16},   {"int", Type::kInt32},
+      {"int32", Type::kInt32},   {"uint", Type::kUint32},     {"uint32", Type::kUint32},
+      {"float", Type::kFloat32}, {"float32", Type::kFloat32}, {"double", Type::kFloat64},
+      {"float64", Type::kFloat64}};
+  for (const auto& [name, type] : kNames) {
+    if (s == name) {
+      *t = type;
+      return true;
+    }
+  }
+  return false;
+}
+
+size_t TypeSize(Type t) {
+  switch (t) {
+    case Type::kInt8: case Type::kUint8: return 1;
+    case Type::kInt16: case Type::kUint16: return 2;
+    case Type::kInt32: case Type::kUint32: case Type::kFloat32: return 4;
+    case Type::kFloat64: return 8;
+  }
+  return 0;
+}
+
+bool IsIntegral(Type t) { return t != Type::kFloat32 && t != Type::kFloat64; }
+
+struct Property {
+  std::string name;
+  Type type = Type::kFloat32;
+  bool is_list = false;
+  Type count_type = Type::kUint8;
+};
+
+struct Element {
+  std::string name;
+  size_t count = 0;
+  std::vector<Property> props;
+};
+
+// Reads values of the file body, ASCII tokens or binary scalars, with bounds checks.
+class BodyReader {
+ public:
+  BodyReader(const std::string& bytes, size_t pos, PlyFormat format, const std::string& file)
+      : data_(bytes), pos_(pos), format_(format), file_(file) {}
+
+  double Read(Type t, const std::string& where) {
+    if (format_ == PlyFormat::kAscii) return ReadAscii(t, where);
+    const size_t n = TypeSize(t);
+    if (pos_ + n > data_.size()) ThrowError(file_, where, "unexpected end of file (truncated?)");
+    unsigned char buf[8];
+    std::memcpy(buf, data_.data() + pos_, n);
+    pos_ += n;
+    const bool swap = format_ == PlyFormat::kBinaryBigEndian;  // host is little-endian (x86-64, arm64)
+    if (swap) {
+      for (size_t i = 0; i < n / 2; ++i) std::swap(buf[i], buf[n - 1 - i]);
+    }
+    switch (t) {
+      case Type::kInt8: { int8_t v; std::memcpy(&v, buf, 1); return v; }
+      case Type::kUint8: return buf[0];
+      case Type::kInt16: { int16_t v; std::memcpy(&v, buf, 2); return v; }
+      case Type::kUint16: { uint16_t v; std::memcpy(&v, buf, 2); return v; }
+      case Type::kInt32: { int32_t v; std::memcpy(&v, buf, 4); return v; }
+      case Type::kUint32: { uint32_t v; std::memcpy(&v, buf, 4); return v; }
+      case Type::kFloat32: { float v; std::memcpy(&v, buf, 4); return v; }
+      case Type::kFloat64: { double v; std::memcpy(&v, buf, 8); return v; }
+    }
+    return 0.0;
+  }
+
+  size_t remaining() const { return data_.size() - pos_; }
+  // True if only whitespace is left (ASCII) / nothing is left (binary).
+  bool AtEnd() {
+    if (format_ == PlyFormat::kAscii) SkipSpace();
+    return pos_ >= data_.size();
+  }
+
+ private:
+  void SkipSpace() {
+    while (pos_ < data_.size() && std::isspace(static_cast<unsigned char>(data_[pos_]))) ++pos_;
+  }
+
+  double ReadAscii(Type t, const std::string& where) {
+    SkipSpace();
+    if (pos_ >= data_.size()) ThrowError(file_, where, "unexpected end of file (truncated?)");
+    size_t end = pos_;
+    while (end < data_.size() && !std::isspace(static_cast<unsigned char>(data_[end]))) ++end;
+    const std::string token = data_.substr(pos_, end - pos_);
+    pos_ = end;
+    char* stop = nullptr;
+    errno = 0;
+    const double v = std::strtod(token.c_str(), &stop);
+    if (stop == token.c_str() || *stop != '\0') {
+      ThrowError(file_, where, "expected a number, got '" + token.substr(0, 32) + "'");
+    }
+    if (IsIntegral(t) && v != std::floor(v)) {
+      ThrowError(file_, where, "expected an integer, got '" + token.substr(0, 32) + "'");
+    }
+    return v;
+  }
+
+  const std::string& data_;
+  size_t pos_;
+  PlyFormat format_;
+  const std::string& file_;
+};
+
+// Splits a header line into whitespace-separated words.
+std::vector<std::string> Words(const std::string& line) {
+  std::istringstream ss(line);
+  std::vector<std::string> w;
+  for (std::string s; ss >> s;) w.push_back(s);
+  return w;
+}
+
+// Upper bound on list lengths: a polygon of more corners than this is certainly a corrupt file.
+constexpr double kMaxListLength = 1 << 16;
+
+}  // namespace
+
+TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
+  // ---- Header ----
+  size_t pos = 0;
+  auto next_line = [&](std::string* line) {
+    if (pos >= bytes.size()) return false;
+    size_t end = bytes.find('\n', pos);
+    if (end == std::string::npos) end = bytes.size();
+    *line = bytes.substr(pos, end - pos);
+    if (!line->empty() && line->back() == '\r') line->pop_back();
+    pos = std::min(end + 1, bytes.size());
+    return true;
+  };
+  std::string line;
+  if (!next_line(&line) || line != "ply") ThrowError(name, "header", "expected 'ply' magic on line 1");
+  PlyFormat format = PlyFormat::kAscii;
+  bool have_format = false, have_end = false;
+  std::vector<Element> elements;
+  TriangleMesh mesh;
+  int line_no = 1;
+  while (next_line(&line)) {
+    ++line_no;
+    const std::vector<std::string> w = Words(line);
+    const std::string where = "header line " + std::to_string(line_no);
+    if (w.empty()) continue;
+    if (w[0] == "format") {
+      Require(w.size() == 3, name, where, "expected 'format <type> 1.0'");
+      if (w[1] == "ascii") format = PlyFormat::kAscii;
+      else if (w[1] == "binary_little_endian") format = PlyFormat::kBinaryLittleEndian;
+      else if (w[1] == "binary_big_endian") format = PlyFormat::kBinaryBigEndian;
+      else ThrowError(name, where, "unknown format '" + w[1] + "'");
+      Require(w[2] == "1.0", name, where, "unsupported PLY version '" + w[2] + "'");
+      have_format = true;
+    } else if (w[0] == "comment") {
+      if (w.size() >= 3 && w[1] == "TextureFile") mesh.texture_file = w.back();
+    } else if (w[0] == "obj_info") {
+      continue;
+    } else if (w[0] == "element") {
+      Require(w.size() == 3, name, where, "expected 'element <name> <count>'");
+      char* stop = nullptr;
+      const long long count = std::strtoll(w[2].c_str(), &stop, 10);
+      Require(*stop == '\0' && count >= 0, name, where,
+              "element count must be a non-negative integer, got '" + w[2] + "'");
+      elements.push_back({w[1], static_cast<size_t>(count), {}});
+    } else if (w[0] == "property") {
+      Require(!elements.empty(), name, where, "property before any element");
+      Property p;
+      if (w.size() >= 2 && w[1] == "list") {
+        Require(w.size() == 5, name, where, "expected 'property list <count type> <type> <name>'");
+        Require(ParseType(w[2], &p.count_type), name, where, "unknown type '" + w[2] + "'");
+        Require(IsIntegral(p.count_type), name, where, "list count type must be an integer type");
+        Require(ParseType(w[3], &p.type), name, where, "unknown type '" + w[3] + "'");
+        p.is_list = true;
+        p.name = w[4];
+      } else {
+        Require(w.size() == 3, name, where, "expected 'property <type> <name>'");
+        Require(ParseType(w[1], &p.type), name, where, "unknown type '" + w[1] + "'");
+        p.name = w[2];
+      }
+      elements.back().props.push_back(p);
+    } else if (w[0] == "end_header") {
+      have_end = true;
+      break;
+    } else {
+      ThrowError(name, where, "unknown header keyword '" + w[0].substr(0, 32) + "'");
+    }
+  }
+  Require(have_end, name, "header", "missing 'end_header'");
+  Require(have_format, name, "header", "missing 'format' line");
+
+  // Sanity check of counts against the file size before allocating anything.
+  for (const Element& e : elements) {
+    size_t min_item = 0;
+    for (const Property& p : e.props) min_item += format == PlyFormat::kAscii ? 2 : (p.is_list ? TypeSize(p.count_type) : TypeSize(p.type));
+    if (min_item > 0 && e.count > (bytes.size() - pos) / min_item + 1) {
+      ThrowError(name, "element " + e.name,
+                 "declares " + std::to_string(e.count) + " items but the file is too short for them "
+                 "(truncated or wrong count)");
+    }
+  }
+
+  // ---- Body ----
+  BodyReader body(bytes, pos, format, name);
+  bool have_vertices = false;
+  for (const Element& e : elements) {
+    const bool is_vertex = e.name == "vertex";
+    const bool is_face = e.name == "face";
+    int ix = -1, iy = -1, iz = -1, inx = -1, iny = -1, inz = -1, ir = -1, ig = -1, ib = -1, iu = -1, iv = -1, iface = -1;
+    for (size_t k = 0; k < e.props.size(); ++k) {
+      const std::string& n = e.props[k].name;
+      const int ik = static_cast<int>(k);
+      if (e.props[k].is_list) {
+        if (is_face && (n == "vertex_indices" || n == "vertex_index")) iface = ik;
+        continue;
+      }
+      if (n == "x") ix = ik; else if (n == "y") iy = ik; else if (n == "z") iz = ik;
+      else if (n == "nx") inx = ik; else if (n == "ny") iny = ik; else if (n == "nz") inz = ik;
+      else if (n == "red" || n == "r") ir = ik; else if (n == "green" || n == "g") ig = ik;
+      else if (n == "blue" || n == "b") ib = ik;
+      else if (n == "texture_u" || n == "s" || n == "u") iu = ik;
+      else if (n == "texture_v" || n == "t" || n == "v") iv = ik;
+    }
+    if (is_vertex) {
+      Require(ix >= 0 && iy >= 0 && iz >= 0, name, "element vertex", "missing property x, y or z");
+      have_vertices = true;
+      mesh.vertices.resize(e.count);
+      const bool normals = inx >= 0 && iny >= 0 && inz >= 0;
+      const bool colors = ir >= 0 && ig >= 0 && ib >= 0;
+      const bool tex = iu >= 0 && iv >= 0;
+      if (normals) mesh.normals.resize(e.count);
+      if (colors) mesh.colors.resize(e.count);
+      if (tex) mesh.texcoords.resize(e.count);
+    }
+    if (is_face) Require(iface >= 0, name, "element face", "missing list property vertex_indices");
+    std::vector<double> vals(e.props.size());
+    std::vector<int> poly;
+    for (size_t i = 0; i < e.count; ++i) {
+      const std::string where = e.name + " " + std::to_string(i);
+      for (size_t k = 0; k < e.props.size(); ++k) {
+        const Property& p = e.props[k];
+        if (!p.is_list) {
+          vals[k] = body.Read(p.type, where + " property " + p.name);
+          continue;
+        }
+        const double n = body.Read(p.count_type, where + " list count");
+        if (n < 0 || n > kMaxListLength) {
+          ThrowError(name, where, "list length " + std::to_string(static_cast<long long>(n)) + " is invalid");
+        }
+        const bool keep = static_cast<int>(k) == iface;
+        if (keep) poly.assign(static_cast<size_t>(n), 0);
+        for (size_t j = 0; j < static_cast<size_t>(n); ++j) {
+          const double idx = body.Read(p.type, where + " property " + p.name);
+          if (!keep) continue;
+          if (!(idx >= 0 && idx < static_cast<double>(mesh.vertices.size()))) {
+            ThrowError(name, where, "vertex index " + std::to_string(static_cast<long long>(idx)) +
+                                        " out of range 0.." + std::to_string(mesh.vertices.size()) + "-1");
+          }
+          poly[j] = static_cast<int>(idx);
+        }
+        if (keep) {
+          Require(poly.size() >= 3, name, where, "a face needs at least 3 vertices");
+          for (size_t j = 1; j + 1 < poly.size(); ++j) mesh.faces.emplace_back(poly[0], poly[j], poly[j + 1]);
+        }
+      }
+      if (is_vertex) {
+        Eigen::Vector3f& v = mesh.vertices[i];
+        v = Eigen::Vector3f(vals[ix], vals[iy], vals[iz]);
+        if (!std::isfinite(vals[ix]) || !std::isfinite(vals[iy]) || !std::isfinite(vals[iz]) || !v.allFinite()) {
+          ThrowError(name, where, "non-finite vertex coordinate");
+        }
+        if (!mesh.normals.empty()) mesh.normals[i] = Eigen::Vector3f(vals[inx], vals[iny], vals[inz]);
+        if (!mesh.colors.empty()) {
+          auto c8 = [](double c) { return static_cast<uint8_t>(std::clamp(c, 0.0, 255.0)); };
+          mesh.colors[i] = {c8(vals[ir]), c8(vals[ig]), c8(vals[ib])};
+        }
+        if (!mesh.texcoords.empty()) mesh.texcoords[i] = Eigen::Vector2f(vals[iu], vals[iv]);
+      }
+    }
+    if (is_face && !have_vertices && e.count > 0) {
+      ThrowError(name, "element face", "faces before the vertex element are not supported");
+    }
+  }
+  Require(have_vertices, name, "header", "no 'element vertex'");
+  if (format != PlyFormat::kAscii && body.remaining() > 0) {
+    ThrowError(name, "body", std::to_string(body.remaining()) +
+                                 " bytes after the last element (wrong element count?)");
+  }
+  if (format == PlyFormat::kAscii && !body.AtEnd()) {
+    ThrowError(name, "body", "extra data after the last element (wrong element count?)");
+  }
+  return mesh;
+}
+
+TriangleMesh ReadPly(const std::string& path) { return ParsePly(ReadFileToString(path), path); }
+
+namespace {
+
+template <typename T>
+void PutBinary(std::string* out, T v, bool big_endian) {
+  char buf[sizeof(T)];
+  std::memcpy(buf, &v, sizeof(T));
+  if (big_endian) {
+    for (size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(buf[i], buf[sizeof(T) - 1 - i]);
+  }
+  out->append(buf, sizeof(T));
+}
+
+void PutFloat(std::string* out, float v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.9g", v);
+  out->append(buf);
+}
+
+}  // namespace
+
+std::string SerializePly(const TriangleMesh& mesh, PlyFormat format, const std::string& comment) {
+  const std::string problem = mesh.Check();
+  if (!problem.empty()) ThrowError("", "mesh", problem);
+  std::string out;
+  out += "ply\n";
+  out += format == PlyFormat::kAscii ? "format ascii 1.0\n"
+         : format == PlyFormat::kBinaryLittleEndian ? "format binary_little_endian 1.0\n"
+                                                     : "format binary_big_endian 1.0\n";
+  if (!comment.empty()) out += "comment " + comment + "\n";
+  if (!mesh.texture_file.empty()) out += "comment TextureFile " + mesh.texture_file + "\n";
+  out += "element vertex " + std::to_string(mesh.vertices.size()) + "\n";
+  out += "property float x\nproperty float y\nproperty float z\n";
+  if (mesh.HasNormals()) out += "property float nx\nproperty float ny\nproperty float nz\n";
+  if (mesh.HasColors()) out += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (mesh.HasTexcoords()) out += "property float texture_u\nproperty float texture_v\n";
+  if (!mesh.faces.empty()) {
+    out += "element face " + std::to_string(mesh.faces.size()) + "\n";
+    out += "property list uchar int vertex_indices\n";
+  }
+  out += "end_header\n";
+  const bool big = format == PlyFormat::kBinaryBigEndian;
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    std::vector<float> f = {mesh.vertices[i].x(), mesh.vertices[i].y(), mesh.vertices[i].z()};
+    if (mesh.HasNormals()) f.insert(f.end(), {mesh.normals[i].x(), mesh.normals[i].y(), mesh.normals[i].z()});
+    if (format == PlyFormat::kAscii) {
+      for (size_t k = 0; k < f.size(); ++k) {
+        if (k) out += ' ';
+        PutFloat(&out, f[k]);
+      }
+      if (mesh.HasColors()) {
+        for (int c = 0; c < 3; ++c) out += ' ' + std::to_string(mesh.colors[i][c]);
+      }
+      if (mesh.HasTexcoords()) {
+        out += ' ';
+        PutFloat(&out, mesh.texcoords[i].x());
+        out += ' ';
+        PutFloat(&out, mesh.texcoords[i].y());
+      }
+      out += '\n';
+    } else {
+      for (float v : f) PutBinary(&out, v, big);
+      if (mesh.HasColors()) out.append(reinterpret_cast<const char*>(mesh.colors[i].data()), 3);
+      if (mesh.HasTexcoords()) {
+        PutBinary(&out, mesh.texcoords[i].x(), big);
+        PutBinary(&out, mesh.texcoords[i].y(), big);
+      }
+    }
+  }
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    if (format == PlyFormat::kAscii) {
+      out += "3 " + std::to_string(f[0]) + ' ' + std::to_string(f[1]) + ' ' + std::to_string(f[2]) + '\n';
+    } else {
+      out += static_cast<char>(3);
+      for (int k = 0; k < 3; ++k) PutBinary<int32_t>(&out, f[k], big);
+    }
+  }
+  return out;
+}
+
+void WritePly(const std::string& path, const TriangleMesh& mesh, PlyFormat format,
+              const std::string& comment) {
+  std::string bytes;
+  try {
+    bytes = SerializePly(mesh, format, comment);
+  } catch (const Error& e) {
+    ThrowError(path, "", e.what());
+  }
+  WriteFileAtomic(path, bytes);
+}
+
+}  // namespace dlppf

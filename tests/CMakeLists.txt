@@ -1,0 +1,4 @@
+include(GoogleTest)
+find_package(GTest REQUIRED)
+add_subdirectory(core)
+add_subdirectory(datasets)
