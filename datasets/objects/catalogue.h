@@ -1,0 +1,60 @@
+// The paper's nine objects (Le et al., Table 1), as procedural, watertight triangle meshes.
+//
+// Each object is a signed distance field composed of primitives that give it the parts of the real
+// object (a teapot's body, spout, handle and lid; a drill's grip, motor body and chuck, ...), meshed by
+// marching tetrahedra, then scaled per axis so that its axis-aligned bounding box equals Table 1's
+// dimensions and centred on the box centre (BOP's model-origin convention, z up). Symmetry annotations
+// are the exact geometric symmetries of the generated shapes (BOP's symmetries_discrete/continuous).
+#ifndef DLPPF_DATASETS_OBJECTS_CATALOGUE_H_
+#define DLPPF_DATASETS_OBJECTS_CATALOGUE_H_
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "datasets/bop.h"
+#include "src/core/mesh.h"
+
+namespace dlppf {
+
+struct CatalogueEntry {
+  int obj_id = 0;                  // 1..9 in Table 1's order
+  std::string name;                // lower case: teapot, drill, duck, box, glue, holep, iron, lamp, phone
+  std::string display_name;        // as in Table 1
+  Eigen::Vector3d size_mm;         // Table 1: x y z extents of the bounding box
+  std::array<uint8_t, 3> color;    // dominant surface colour (RGB), for reports and detectors
+  std::string symmetry_note;       // what the symmetry annotation says, in words
+  std::vector<Eigen::Matrix4d> symmetries_discrete;  // in the centred model frame
+  std::vector<ContinuousSymmetry> symmetries_continuous;
+};
+
+// The nine entries, obj_id 1..9.
+const std::vector<CatalogueEntry>& Catalogue();
+// The entry with this id or (case-insensitive) name; throws dlppf::Error listing the valid ones.
+const CatalogueEntry& CatalogueLookup(int obj_id);
+const CatalogueEntry& CatalogueLookup(const std::string& name);
+
+struct CatalogueOptions {
+  double cell_size_mm = 2.0;       // marching-tetrahedra grid for models/
+  double eval_cell_size_mm = 3.0;  // coarser, uniform resampling for models_eval/
+  std::string Check() const;
+};
+
+struct ObjectModel {
+  CatalogueEntry entry;
+  TriangleMesh mesh;       // mm, centred on the bounding-box centre, normals and colours per vertex
+  ModelInfo info;          // models_info.json entry
+  Eigen::Vector3d design_scale = Eigen::Vector3d::Ones();  // per-axis scale applied to the design
+};
+
+// Generates one object at the given grid size (deterministic: no randomness is involved).
+ObjectModel BuildCatalogueObject(int obj_id, double cell_size_mm = 2.0);
+
+// Writes DIR/models/ and DIR/models_eval/ (obj_XXXXXX.ply as binary little-endian PLY in
+// bop_toolkit's layout, and models_info.json) for the given ids (all nine if empty).
+void ExportCatalogue(const std::string& dir, const CatalogueOptions& options, const std::vector<int>& obj_ids = {});
+
+}  // namespace dlppf
+
+#endif  // DLPPF_DATASETS_OBJECTS_CATALOGUE_H_

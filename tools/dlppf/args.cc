@@ -1,0 +1,77 @@
+#include "tools/dlppf/args.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "src/core/error.h"
+
+namespace dlppf {
+
+Args::Args(const std::vector<std::string>& argv, const std::set<std::string>& value_options,
+           const std::set<std::string>& flag_options) {
+  for (size_t i = 0; i < argv.size(); ++i) {
+    const std::string& a = argv[i];
+    if (a.rfind("--", 0) != 0) ThrowError("", a, "unexpected argument (options start with --)");
+    std::string name = a.substr(2), value;
+    const size_t eq = name.find('=');
+    bool has_inline = false;
+    if (eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      has_inline = true;
+    }
+    if (flag_options.count(name)) {
+      if (has_inline) ThrowError("", "--" + name, "takes no value");
+      values_[name] = "";
+    } else if (value_options.count(name)) {
+      if (!has_inline) {
+        if (i + 1 >= argv.size()) ThrowError("", "--" + name, "expects a value");
+        value = argv[++i];
+      }
+      values_[name] = value;
+    } else {
+      ThrowError("", "--" + name, "unknown option (see --help)");
+    }
+  }
+}
+
+bool Args::Has(const std::string& name) const { return values_.count(name) > 0; }
+
+std::string Args::String(const std::string& name, const std::string& fallback) const {
+  auto it = values_.find(name);
+  return it == values_.end() ? fallback : it->second;
+}
+
+std::string Args::RequiredString(const std::string& name) const {
+  auto it = values_.find(name);
+  if (it == values_.end() || it->second.empty()) ThrowError("", "--" + name, "is required");
+  return it->second;
+}
+
+double Args::Double(const std::string& name, double fallback) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) return fallback;
+  char* end = nullptr;
+  const double v = std::strtod(it->second.c_str(), &end);
+  if (it->second.empty() || *end != '\0' || !std::isfinite(v)) {
+    ThrowError("", "--" + name, "expected a finite number, got '" + it->second + "'");
+  }
+  return v;
+}
+
+std::vector<int> Args::IntList(const std::string& name) const {
+  std::vector<int> out;
+  auto it = values_.find(name);
+  if (it == values_.end()) return out;
+  std::stringstream ss(it->second);
+  for (std::string tok; std::getline(ss, tok, ',');) {
+    char* end = nullptr;
+    const long v = std::strtol(tok.c_str(), &end, 10);
+    if (tok.empty() || *end != '\0') ThrowError("", "--" + name, "expected comma-separated integers, got '" + it->second + "'");
+    out.push_back(static_cast<int>(v));
+  }
+  return out;
+}
+
+}  // namespace dlppf

@@ -1,0 +1,33 @@
+// A small command-line parser for dlppf's subcommands: --name VALUE and --flag options, with typed,
+// validated getters that throw dlppf::Error("--name: expected ...") so every bad option value ends as
+// one line on stderr and exit code 2.
+#ifndef DLPPF_TOOLS_DLPPF_ARGS_H_
+#define DLPPF_TOOLS_DLPPF_ARGS_H_
+
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace dlppf {
+
+class Args {
+ public:
+  // `value_options` take a value, `flag_options` do not; anything else is an error.
+  Args(const std::vector<std::string>& argv, const std::set<std::string>& value_options,
+       const std::set<std::string>& flag_options);
+
+  bool Has(const std::string& name) const;
+  bool Flag(const std::string& name) const { return Has(name); }
+  std::string String(const std::string& name, const std::string& fallback) const;
+  std::string RequiredString(const std::string& name) const;
+  double Double(const std::string& name, double fallback) const;  // finite values only
+  std::vector<int> IntList(const std::string& name) const;        // "1,2,3"
+
+ private:
+  std::map<std::string, std::string> values_;
+};
+
+}  // namespace dlppf
+
+#endif  // DLPPF_TOOLS_DLPPF_ARGS_H_

@@ -1,0 +1,50 @@
+// dlppf: one binary, many subcommands (COLMAP style). `dlppf --help` lists them; each has --help.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "src/core/error.h"
+#include "tools/dlppf/commands.h"
+
+namespace {
+
+const dlppf::Command kCommands[] = {
+    {"objects", "the paper's nine objects (Table 1): export as a BOP models folder, show the table",
+     dlppf::RunObjects},
+    {"dataset", "check a BOP dataset: read and validate every JSON file of a split",
+     dlppf::RunDataset},
+};
+
+void Usage(FILE* out) {
+  std::fprintf(out,
+               "dlppf: benchmark and dataset toolkit for 6D pose estimation (Le et al., combined deep\n"
+               "learning and 3D vision for fast and accurate object grasping)\n\n"
+               "usage: dlppf <command> [options]   (dlppf <command> --help for its options)\n\ncommands:\n");
+  for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
+    Usage(stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  for (const auto& c : kCommands) {
+    if (std::strcmp(argv[1], c.name) != 0) continue;
+    try {
+      return c.run(args);
+    } catch (const dlppf::Error& e) {
+      std::fprintf(stderr, "dlppf %s: error: %s\n", c.name, e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "dlppf %s: internal error: %s\n", c.name, e.what());
+      return 1;
+    }
+  }
+  std::fprintf(stderr, "dlppf: unknown command '%s' (see dlppf --help)\n", argv[1]);
+  return 2;
+}
