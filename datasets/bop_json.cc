@@ -76,7 +76,8 @@ void WriteCameraInfo(const std::string& path, const CameraInfo& c) {
 // scene_camera.json
 
 SceneCameras ReadSceneCameras(const std::string& path) {
-  const Json& j = TopObject(ju::ParseFile(path), path);
+  const Json j = ju::ParseFile(path);
+  TopObject(j, path);
   SceneCameras out;
   for (auto it = j.begin(); it != j.end(); ++it) {
     const int im_id = ju::IdKey(it.key(), path);
@@ -128,7 +129,8 @@ void WriteSceneCameras(const std::string& path, const SceneCameras& cameras) {
 // scene_gt.json
 
 SceneGt ReadSceneGt(const std::string& path) {
-  const Json& j = TopObject(ju::ParseFile(path), path);
+  const Json j = ju::ParseFile(path);
+  TopObject(j, path);
   SceneGt out;
   for (auto it = j.begin(); it != j.end(); ++it) {
     const int im_id = ju::IdKey(it.key(), path);
@@ -189,7 +191,8 @@ std::array<int, 4> ReadBox(const Json& j, const std::string& path, const std::st
 }  // namespace
 
 SceneGtInfo ReadSceneGtInfo(const std::string& path) {
-  const Json& j = TopObject(ju::ParseFile(path), path);
+  const Json j = ju::ParseFile(path);
+  TopObject(j, path);
   SceneGtInfo out;
   for (auto it = j.begin(); it != j.end(); ++it) {
     const int im_id = ju::IdKey(it.key(), path);
@@ -249,7 +252,8 @@ void WriteSceneGtInfo(const std::string& path, const SceneGtInfo& info) {
 // models_info.json
 
 ModelsInfo ReadModelsInfo(const std::string& path) {
-  const Json& j = TopObject(ju::ParseFile(path), path);
+  const Json j = ju::ParseFile(path);
+  TopObject(j, path);
   ModelsInfo out;
   for (auto it = j.begin(); it != j.end(); ++it) {
     const int obj_id = ju::IdKey(it.key(), path);

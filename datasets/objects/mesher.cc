@@ -78,27 +78,31 @@ TriangleMesh MeshSdf(const sdf::Node& field, const Eigen::Vector3d& lo, const Ei
             else out[no++] = tet[k];
           }
           if (ni == 0 || no == 0) continue;
-          // Outward direction of this tetrahedron's piece of surface: from inside to outside corners.
-          Eigen::Vector3d cin = Eigen::Vector3d::Zero(), cout = Eigen::Vector3d::Zero();
-          for (int k = 0; k < ni; ++k) cin += ps[in[k]] / ni;
-          for (int k = 0; k < no; ++k) cout += ps[out[k]] / no;
-          const Eigen::Vector3d outward = cout - cin;
-          auto emit = [&](int a, int b, int c) {
-            const Eigen::Vector3d pa = mesh.vertices[a].cast<double>(), pb = mesh.vertices[b].cast<double>(),
-                                  pc = mesh.vertices[c].cast<double>();
-            if ((pb - pa).cross(pc - pa).dot(outward) < 0) std::swap(b, c);
+          // Orientation from the tetrahedron's exact grid geometry (never from the interpolated
+          // vertices, which can be nearly degenerate): the surface normal points from the inside
+          // corners to the outside ones.
+          auto det = [&](int a, int b, int c, int o) {
+            return (ps[a] - ps[o]).dot((ps[b] - ps[o]).cross(ps[c] - ps[o]));
+          };
+          auto emit = [&](int a, int b, int c, bool flip) {
+            if (flip) std::swap(b, c);
             mesh.faces.emplace_back(a, b, c);
           };
           auto ev = [&](int a, int b) { return vertex_on_edge(ids[a], ids[b], ps[a], ps[b]); };
           if (ni == 1 || no == 1) {
+            // Triangle on the edges lone -> others[k]; outward is away from an inside lone corner and
+            // towards an outside one: n . (p0 - lone) has the sign of det(o0 - l, o1 - l, o2 - l).
             const int lone = ni == 1 ? in[0] : out[0];
             const int* others = ni == 1 ? out : in;
-            emit(ev(lone, others[0]), ev(lone, others[1]), ev(lone, others[2]));
+            const double d = det(others[0], others[1], others[2], lone);
+            emit(ev(lone, others[0]), ev(lone, others[1]), ev(lone, others[2]), ni == 1 ? d < 0 : d > 0);
           } else {
-            // Quad on the edges in0-out0, in0-out1, in1-out1, in1-out0 (a cycle), split in two.
+            // Quad on the edges in0-out0, in0-out1, in1-out1, in1-out0 (a cycle), split in two; this
+            // order faces outwards when det(in1 - in0, out0 - in0, out1 - in0) > 0.
             const int q0 = ev(in[0], out[0]), q1 = ev(in[0], out[1]), q2 = ev(in[1], out[1]), q3 = ev(in[1], out[0]);
-            emit(q0, q1, q2);
-            emit(q0, q2, q3);
+            const bool flip = det(in[1], out[0], out[1], in[0]) < 0;
+            emit(q0, q1, q2, flip);
+            emit(q0, q2, q3, flip);
           }
         }
       }

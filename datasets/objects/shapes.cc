@@ -108,16 +108,16 @@ ShapeDesign Holep() {
   NodePtr head = RoundBox({22, 0, 34}, {30, 30, 16}, 6, silver);
   NodePtr pins = Union({Cylinder({30, 17, 12}, {30, 17, 22}, 6, 1, silver),
                         Cylinder({30, -17, 12}, {30, -17, 22}, 6, 1, silver)});
-  NodePtr hinge = Cylinder({-46, -33, 62}, {-46, 33, 62}, 12, 2, black);
-  NodePtr post = RoundBox({-46, 0, 36}, {10, 30, 26}, 4, black);
-  NodePtr plunger = Cylinder({22, 0, 46}, {22, 0, 66}, 8, 1, silver);  // links lever and punch head
-  NodePtr lever = Transformed(RotY(8, {-2, 0, 70}), RoundBox({0, 0, 0}, {60, 36, 9}, 7, black));
-  NodePtr grip = Transformed(RotY(8, {48, 0, 63}), Cylinder({0, -36, 0}, {0, 36, 0}, 11, 4, black));
+  NodePtr hinge = Cylinder({-46, -33, 78}, {-46, 33, 78}, 12, 2, black);
+  NodePtr post = RoundBox({-46, 0, 44}, {10, 30, 34}, 4, black);
+  NodePtr plunger = Cylinder({22, 0, 46}, {22, 0, 84}, 8, 1, silver);  // links lever and punch head
+  NodePtr lever = Transformed(RotY(8, {-2, 0, 88}), RoundBox({0, 0, 0}, {60, 36, 9}, 7, black));
+  NodePtr grip = Transformed(RotY(8, {48, 0, 80}), Cylinder({0, -36, 0}, {0, 36, 0}, 11, 4, black));
   NodePtr shape = Union({base, pins, head}, 2.0);
   shape = Union({shape, post, hinge}, 3.0);
   shape = Union({shape, plunger, lever, grip}, 4.0);
   shape = Subtract(shape, RoundBox({-5, 0, 7}, {8, 42, 3}, 1, grey), 0.5);  // paper slot in the base
-  return {shape, {-75, -55, -12}, {80, 55, 120}};
+  return {shape, {-75, -55, -12}, {80, 55, 130}};
 }
 
 // 7 Iron (241 x 116 x 160): pointed soleplate, housing, closed handle with two struts, dial.
@@ -142,26 +142,26 @@ ShapeDesign Iron() {
 // with a bulb inside.
 ShapeDesign Lamp() {
   const Color black = Rgb(35, 35, 40), red = Rgb(200, 30, 40), bulb = Rgb(250, 245, 200);
-  const Vector3d base_c(-30, -45, 0), elbow(-30, 25, 150), joint(30, 60, 176);
-  NodePtr base = Cylinder(base_c, base_c + Vector3d(0, 0, 18), 52, 5, black);
+  const Vector3d base_c(-30, -40, 0), elbow(-30, 10, 180), joint(20, 40, 212);
+  NodePtr base = Cylinder(base_c, base_c + Vector3d(0, 0, 18), 46, 5, black);
   NodePtr foot_joint = Sphere(base_c + Vector3d(0, 0, 24), 11, black);
   NodePtr arm1 = Capsule(base_c + Vector3d(0, 0, 24), elbow, 7, red);
   NodePtr elbow_joint = Sphere(elbow, 10, black);
   NodePtr arm2 = Capsule(elbow, joint, 6, red);
   NodePtr head_joint = Sphere(joint, 10, black);
   // The shade: a thick round cone along `axis`, hollowed by a shifted inner cone (5 mm wall).
-  const Vector3d apex = joint + Vector3d(12, 8, -4), axis = Vector3d(0.45, 0.35, -0.82).normalized();
-  NodePtr shade_outer = RoundCone(apex, apex + 70 * axis, 16, 46, red);
-  NodePtr shade_inner = RoundCone(apex + 6 * axis, apex + 72 * axis, 10, 40, red);
-  NodePtr mouth = HalfSpace(axis, axis.dot(apex) + 72);  // cut open at 72 mm along the axis
+  const Vector3d apex = joint + Vector3d(12, 8, -4), axis = Vector3d(0.35, 0.25, -0.9).normalized();
+  NodePtr shade_outer = RoundCone(apex, apex + 66 * axis, 15, 40, red);
+  NodePtr shade_inner = RoundCone(apex + 6 * axis, apex + 68 * axis, 9, 34, red);
+  NodePtr mouth = HalfSpace(axis, axis.dot(apex) + 68);  // cut open at 68 mm along the axis
   NodePtr shade = Intersect(Subtract(shade_outer, shade_inner, 1.0), mouth, 1.0);
   NodePtr socket = Capsule(apex + 2 * axis, apex + 26 * axis, 6, black);
-  NodePtr bulb_ball = Sphere(apex + 34 * axis, 14, bulb);
+  NodePtr bulb_ball = Sphere(apex + 34 * axis, 12, bulb);
   NodePtr shape = Union({base, foot_joint, arm1}, 4.0);
   shape = Union({shape, elbow_joint, arm2, head_joint}, 3.0);
   shape = Union({shape, shade}, 3.0);
   shape = Union({shape, socket, bulb_ball}, 2.0);
-  return {shape, {-100, -115, -12}, {140, 150, 220}};
+  return {shape, {-100, -110, -12}, {130, 130, 250}};
 }
 
 // 9 Phone (95 x 191 x 231): desk phone: wedge base with a 3 x 4 keypad, tilted display tower and an
