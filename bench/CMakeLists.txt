@@ -1,1 +1,6 @@
-
+find_package(benchmark REQUIRED)
+add_executable(core_bench core_bench.cc)
+target_link_libraries(core_bench PRIVATE dlppf_core benchmark::benchmark ${PCL_LIBRARIES})
+target_include_directories(core_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(core_bench PRIVATE ${PCL_DEFINITIONS} DLPPF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+target_compile_options(core_bench PRIVATE -Wall -Wextra)
