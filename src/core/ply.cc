@@ -250,6 +250,9 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
       if (tex) mesh.texcoords.resize(e.count);
     }
     if (is_face) Require(iface >= 0, name, "element face", "missing list property vertex_indices");
+    // An element without properties holds no data: skip it instead of looping over a count that the
+    // size check above cannot bound.
+    if (e.props.empty()) continue;
     std::vector<double> vals(e.props.size());
     std::vector<int> poly;
     for (size_t i = 0; i < e.count; ++i) {

@@ -1,0 +1,105 @@
+#include "datasets/results.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+#include "tests/core/test_util.h"
+
+namespace dlppf {
+namespace {
+
+PoseEstimate Estimate(int scene, int im, int obj, double score, double angle, double time) {
+  PoseEstimate e;
+  e.scene_id = scene;
+  e.im_id = im;
+  e.obj_id = obj;
+  e.score = score;
+  e.R = Eigen::AngleAxisd(angle, Eigen::Vector3d(1, 2, 2).normalized()).toRotationMatrix();
+  e.t = Eigen::Vector3d(10.0 * obj + 0.25, -3.5 * im, 1000.0 + angle);
+  e.time = time;
+  return e;
+}
+
+TEST(BopResultsTest, ExactBytes) {
+  PoseEstimate e;
+  e.scene_id = 2;
+  e.im_id = 96;
+  e.obj_id = 6;
+  e.score = 0.99984;
+  e.t = Eigen::Vector3d(340.72, 89.88, 1295.48);
+  e.time = 37.42;
+  EXPECT_EQ(SerializeBopResults({e}),
+            "scene_id,im_id,obj_id,score,R,t,time\n"
+            "2,96,6,0.99984,1.0 0.0 0.0 0.0 1.0 0.0 0.0 0.0 1.0,340.72 89.88 1295.48,37.42");
+  EXPECT_EQ(SerializeBopResults({}), "scene_id,im_id,obj_id,score,R,t,time");
+}
+
+TEST(BopResultsTest, FileRoundTripIsExact) {
+  std::vector<PoseEstimate> results = {
+      Estimate(1, 0, 5, 0.9, 0.3, 0.125), Estimate(1, 0, 8, 0.2, 2.9, 0.125),
+      Estimate(1, 3, 5, 1.0 / 3.0, -1.0, -1.0), Estimate(48, 1000, 12, 1e-5, 0.0, 12.5)};
+  const std::string path = testing_util::MakeTempDir() + "/dlppf_lmo-test.csv";
+  WriteBopResults(path, results);
+  const std::vector<PoseEstimate> back = ReadBopResults(path);
+  ASSERT_EQ(back.size(), results.size());
+  for (size_t i = 0; i < results.size(); ++i) {
+    EXPECT_EQ(back[i].scene_id, results[i].scene_id);
+    EXPECT_EQ(back[i].im_id, results[i].im_id);
+    EXPECT_EQ(back[i].obj_id, results[i].obj_id);
+    EXPECT_EQ(back[i].score, results[i].score);
+    EXPECT_EQ(back[i].R, results[i].R);  // shortest round-trip digits: bit-exact
+    EXPECT_EQ(back[i].t, results[i].t);
+    EXPECT_EQ(back[i].time, results[i].time);
+    EXPECT_TRUE(back[i].T_cam_obj().isApprox(results[i].T_cam_obj(), 0.0));
+  }
+  EXPECT_EQ(SerializeBopResults(back), ReadFileToString(path));
+}
+
+TEST(BopResultsTest, ParsesBopToolkitStyleLines) {
+  // A line as found in bop_toolkit's test data (R rounded to 4 decimals), with CRLF, a blank line
+  // and a time differing by less than 1 ms for the same image.
+  const std::string text =
+      "scene_id,im_id,obj_id,score,R,t,time\r\n"
+      "2,96,6,0.99984,0.6994 -0.6789 -0.2236 -0.3220 -0.0199 -0.9465 0.6381 0.7340 -0.2325,"
+      "340.72 89.88 1295.48,37.42\r\n"
+      "\r\n"
+      "2,96,9,1,1 0 0 0 1 0 0 0 1, 1 2 3 ,37.4205\r\n";
+  const std::vector<PoseEstimate> r = ParseBopResults(text, "cnos_lmo-test.csv");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[0].obj_id, 6);
+  EXPECT_EQ(r[0].R(1, 2), -0.9465);
+  EXPECT_EQ(r[0].t.z(), 1295.48);
+  EXPECT_EQ(r[0].time, 37.42);
+  EXPECT_EQ(r[1].score, 1.0);
+  EXPECT_EQ(r[1].t, Eigen::Vector3d(1, 2, 3));
+  // Without a header line.
+  const std::vector<PoseEstimate> h =
+      ParseBopResults("1,2,3,0.5,1 0 0 0 1 0 0 0 1,0 0 0,-1", "x.csv");
+  ASSERT_EQ(h.size(), 1u);
+  EXPECT_EQ(h[0].time, -1.0);
+  // Different images may have different times.
+  EXPECT_EQ(ParseBopResults(
+                "1,2,3,0.5,1 0 0 0 1 0 0 0 1,0 0 0,1\n1,3,3,0.5,1 0 0 0 1 0 0 0 1,0 0 0,2", "y.csv")
+                .size(),
+            2u);
+}
+
+TEST(BopResultsTest, EmptyFileHasNoEstimates) {
+  // As inout.load_bop_results: no lines, no estimates (not an error).
+  EXPECT_TRUE(ParseBopResults("", "empty.csv").empty());
+  EXPECT_TRUE(ParseBopResults("scene_id,im_id,obj_id,score,R,t,time\n", "header_only.csv").empty());
+}
+
+TEST(BopResultsTest, WriterRejectsNonFiniteValues) {
+  PoseEstimate e = Estimate(1, 1, 1, 0.5, 0.1, 1.0);
+  e.t.y() = std::nan("");
+  const std::string path = testing_util::MakeTempDir() + "/bad.csv";
+  EXPECT_THROW(WriteBopResults(path, {e}), Error);
+  EXPECT_FALSE(FileExists(path));
+}
+
+}  // namespace
+}  // namespace dlppf
