@@ -1,0 +1,260 @@
+#include "src/sim/render_scene.h"
+
+#include <embree3/rtcore.h>
+
+#include <cmath>
+#include <limits>
+
+#include "src/core/error.h"
+
+namespace dlppf {
+
+struct RenderScene::Impl {
+  struct Geometry {
+    RTCScene blas = nullptr;
+    bool is_sphere = false;
+    double radius = 0.0;
+    std::vector<Eigen::Vector3f> normals;             // per vertex (object frame)
+    std::vector<std::array<uint8_t, 3>> colors;       // per vertex
+    std::vector<Eigen::Vector3i> faces;
+    Material material;
+  };
+  struct Instance {
+    int geometry = -1;
+    Pose T_world_obj = Pose::Identity();
+    Pose T_obj_world = Pose::Identity();
+    int label = -1;
+    bool enabled = true;
+    RTCScene solo = nullptr;  // top-level scene holding only this instance
+  };
+
+  RTCDevice device = nullptr;
+  RTCScene top = nullptr;
+  std::vector<Geometry> geometries;
+  std::vector<Instance> instances;
+  bool dirty = true;
+
+  RTCGeometry MakeInstance(const Instance& inst) {
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(g, geometries[inst.geometry].blas);
+    float xfm[12];
+    const Eigen::Matrix3d R = inst.T_world_obj.linear();
+    const Eigen::Vector3d t = inst.T_world_obj.translation();
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) xfm[c * 3 + r] = static_cast<float>(R(r, c));
+    for (int r = 0; r < 3; ++r) xfm[9 + r] = static_cast<float>(t[r]);
+    rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+    rtcCommitGeometry(g);
+    return g;
+  }
+
+  void Rebuild() {
+    if (top) rtcReleaseScene(top);
+    top = rtcNewScene(device);
+    rtcSetSceneBuildQuality(top, RTC_BUILD_QUALITY_LOW);
+    for (size_t i = 0; i < instances.size(); ++i) {
+      Instance& inst = instances[i];
+      if (inst.solo) rtcReleaseScene(inst.solo);
+      inst.solo = nullptr;
+      if (!inst.enabled) continue;
+      RTCGeometry g = MakeInstance(inst);
+      rtcAttachGeometryByID(top, g, static_cast<unsigned>(i));
+      rtcReleaseGeometry(g);
+      // A separate instance geometry for the instance's own scene (a geometry belongs to one scene).
+      RTCGeometry solo = MakeInstance(inst);
+      inst.solo = rtcNewScene(device);
+      rtcAttachGeometryByID(inst.solo, solo, static_cast<unsigned>(i));
+      rtcReleaseGeometry(solo);
+      rtcCommitScene(inst.solo);
+    }
+    rtcCommitScene(top);
+    dirty = false;
+  }
+};
+
+RenderScene::RenderScene() : impl_(std::make_unique<Impl>()) {
+  impl_->device = rtcNewDevice("threads=1");
+  if (!impl_->device) ThrowError("", "Embree", "cannot create a device");
+}
+
+RenderScene::~RenderScene() {
+  for (auto& inst : impl_->instances)
+    if (inst.solo) rtcReleaseScene(inst.solo);
+  if (impl_->top) rtcReleaseScene(impl_->top);
+  for (auto& g : impl_->geometries) rtcReleaseScene(g.blas);
+  rtcReleaseDevice(impl_->device);
+}
+
+int RenderScene::AddMesh(const TriangleMesh& mesh, const Material& material) {
+  const std::string problem = mesh.Check();
+  if (!problem.empty()) ThrowError("", "RenderScene::AddMesh", problem);
+  if (mesh.faces.empty()) ThrowError("", "RenderScene::AddMesh", "mesh has no faces");
+  Impl::Geometry geo;
+  geo.material = material;
+  geo.faces = mesh.faces;
+  if (mesh.HasNormals()) {
+    geo.normals = mesh.normals;
+  } else {
+    TriangleMesh copy = mesh;
+    ComputeVertexNormals(&copy);
+    geo.normals = copy.normals;
+  }
+  geo.colors = mesh.colors;
+  geo.blas = rtcNewScene(impl_->device);
+  RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                          3 * sizeof(float), mesh.vertices.size()));
+  unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                3 * sizeof(unsigned), mesh.faces.size()));
+  for (size_t i = 0; i < mesh.vertices.size(); ++i)
+    for (int k = 0; k < 3; ++k) vb[3 * i + k] = mesh.vertices[i][k];
+  for (size_t i = 0; i < mesh.faces.size(); ++i)
+    for (int k = 0; k < 3; ++k) ib[3 * i + k] = static_cast<unsigned>(mesh.faces[i][k]);
+  rtcCommitGeometry(g);
+  rtcAttachGeometry(geo.blas, g);
+  rtcReleaseGeometry(g);
+  rtcCommitScene(geo.blas);
+  impl_->geometries.push_back(std::move(geo));
+  return static_cast<int>(impl_->geometries.size()) - 1;
+}
+
+int RenderScene::AddSphere(double radius, const Material& material) {
+  if (!(radius > 0)) ThrowError("", "RenderScene::AddSphere", "radius must be positive");
+  Impl::Geometry geo;
+  geo.material = material;
+  geo.is_sphere = true;
+  geo.radius = radius;
+  geo.blas = rtcNewScene(impl_->device);
+  RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+  float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                                                          4 * sizeof(float), 1));
+  vb[0] = vb[1] = vb[2] = 0.0f;
+  vb[3] = static_cast<float>(radius);
+  rtcCommitGeometry(g);
+  rtcAttachGeometry(geo.blas, g);
+  rtcReleaseGeometry(g);
+  rtcCommitScene(geo.blas);
+  impl_->geometries.push_back(std::move(geo));
+  return static_cast<int>(impl_->geometries.size()) - 1;
+}
+
+int RenderScene::AddInstance(int handle, const Pose& T_world_obj, int label) {
+  if (handle < 0 || handle >= static_cast<int>(impl_->geometries.size())) {
+    ThrowError("", "RenderScene::AddInstance", "unknown geometry handle");
+  }
+  Impl::Instance inst;
+  inst.geometry = handle;
+  inst.T_world_obj = T_world_obj;
+  inst.T_obj_world = T_world_obj.inverse();
+  inst.label = label;
+  impl_->instances.push_back(inst);
+  impl_->dirty = true;
+  return static_cast<int>(impl_->instances.size()) - 1;
+}
+
+void RenderScene::SetInstancePose(int i, const Pose& T_world_obj) {
+  impl_->instances.at(i).T_world_obj = T_world_obj;
+  impl_->instances.at(i).T_obj_world = T_world_obj.inverse();
+  impl_->dirty = true;
+}
+
+void RenderScene::SetInstanceEnabled(int i, bool enabled) {
+  impl_->instances.at(i).enabled = enabled;
+  impl_->dirty = true;
+}
+
+const Pose& RenderScene::InstancePose(int i) const { return impl_->instances.at(i).T_world_obj; }
+int RenderScene::InstanceLabel(int i) const { return impl_->instances.at(i).label; }
+int RenderScene::num_instances() const { return static_cast<int>(impl_->instances.size()); }
+
+void RenderScene::Commit() {
+  if (impl_->dirty) impl_->Rebuild();
+}
+
+namespace {
+void InitRay(RTCRay* ray, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_near, double t_far) {
+  ray->org_x = static_cast<float>(o.x());
+  ray->org_y = static_cast<float>(o.y());
+  ray->org_z = static_cast<float>(o.z());
+  ray->dir_x = static_cast<float>(d.x());
+  ray->dir_y = static_cast<float>(d.y());
+  ray->dir_z = static_cast<float>(d.z());
+  ray->tnear = static_cast<float>(t_near);
+  ray->tfar = std::isfinite(t_far) ? static_cast<float>(t_far) : std::numeric_limits<float>::infinity();
+  ray->mask = 0xFFFFFFFFu;
+  ray->flags = 0;
+  ray->time = 0.0f;
+  ray->id = 0;
+}
+}  // namespace
+
+RayHit RenderScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_near,
+                              double t_far, int only_instance) const {
+  if (impl_->dirty) const_cast<RenderScene*>(this)->Commit();
+  RayHit out;
+  RTCScene scene = impl_->top;
+  if (only_instance >= 0) {
+    if (only_instance >= num_instances()) return out;
+    scene = impl_->instances[only_instance].solo;
+    if (!scene) return out;
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  InitRay(&rh.ray, origin, dir, t_near, t_far);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return out;
+  const int i = static_cast<int>(rh.hit.instID[0]);
+  const Impl::Instance& inst = impl_->instances[i];
+  const Impl::Geometry& geo = impl_->geometries[inst.geometry];
+  out.hit = true;
+  out.t = rh.ray.tfar;
+  out.instance = i;
+  out.label = inst.label;
+  const Eigen::Vector3d p_world = origin + out.t * dir;
+  const Eigen::Vector3d p_obj = inst.T_obj_world * p_world;
+  Eigen::Vector3d n_obj;
+  Eigen::Vector3d color = geo.material.color;
+  if (geo.is_sphere) {
+    n_obj = p_obj.normalized();
+  } else {
+    const Eigen::Vector3i& f = geo.faces[rh.hit.primID];
+    const double u = rh.hit.u, v = rh.hit.v, w = 1.0 - u - v;
+    n_obj = (w * geo.normals[f[0]].cast<double>() + u * geo.normals[f[1]].cast<double>() +
+             v * geo.normals[f[2]].cast<double>());
+    if (n_obj.norm() < 1e-12) n_obj = Eigen::Vector3d(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+    n_obj.normalize();
+    if (geo.material.kind == Material::Kind::kVertexColor && !geo.colors.empty()) {
+      color = Eigen::Vector3d::Zero();
+      const double wts[3] = {w, u, v};
+      for (int k = 0; k < 3; ++k) {
+        const auto& c = geo.colors[f[k]];
+        color += wts[k] * Eigen::Vector3d(c[0], c[1], c[2]) / 255.0;
+      }
+    }
+  }
+  if (geo.material.kind == Material::Kind::kChecker) {
+    const double s = geo.material.checker_mm;
+    const long cx = static_cast<long>(std::floor(p_obj.x() / s)), cy = static_cast<long>(std::floor(p_obj.y() / s));
+    color = ((cx + cy) & 1) ? geo.material.color2 : geo.material.color;
+  }
+  out.color = (color * geo.material.albedo_scale).cwiseMin(1.0);
+  out.normal_world = inst.T_world_obj.linear() * n_obj;
+  if (out.normal_world.dot(dir) > 0) out.normal_world = -out.normal_world;
+  return out;
+}
+
+bool RenderScene::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_near,
+                           double t_far) const {
+  if (impl_->dirty) const_cast<RenderScene*>(this)->Commit();
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay ray;
+  InitRay(&ray, origin, dir, t_near, t_far);
+  rtcOccluded1(impl_->top, &ctx, &ray);
+  return ray.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
+}
+
+}  // namespace dlppf

@@ -1,0 +1,75 @@
+// Depth and colour sensor models of the paper's rig, each from its published numbers
+// (../shared/reference/bop-format-metrics-calibration-sensors.md, section 4).
+//
+// Both depth sensors are stereo cameras: depth is computed in the left imager's frame and the second
+// imager sits at +baseline along the camera's x axis. The analytic model (section 5.1 of the reference)
+// works in the disparity domain: d = f B / Z, d' = d + N(0, sigma_d), quantised, Z' = f B / d', which gives
+// the datasheets' RMS law sigma_Z = Z^2 sigma_d / (f B) exactly; plus the invalid pixels of real stereo:
+// below min-Z (largest disparity searched) and beyond max range, the band on the left image edge and the
+// shadows left of depth edges that the second imager cannot see, grazing surfaces, dropouts and flying
+// pixels at depth discontinuities.
+#ifndef DLPPF_SRC_SIM_SENSORS_H_
+#define DLPPF_SRC_SIM_SENSORS_H_
+
+#include <cstdint>
+#include <string>
+
+#include "src/core/camera.h"
+#include "src/core/image.h"
+#include "src/core/pose.h"
+#include "src/sim/render_scene.h"
+#include "src/sim/renderer.h"
+
+namespace dlppf {
+
+struct StereoDepthModel {
+  std::string name;
+  PinholeIntrinsics intrinsics;     // of the depth image (the left imager at this resolution)
+  double baseline_mm = 50.0;
+  double subpixel_sigma_px = 0.08;  // disparity noise std (Intel BKM: 0.08 for the D435)
+  double disparity_step_px = 1.0 / 32.0;  // output quantisation of the disparity (0: none)
+  double max_disparity_px = 126.0;  // disparity search range -> min-Z = f B / max_disparity
+  double max_z_mm = 10000.0;
+  double min_cos_incidence = 0.17;  // surfaces seen at more than ~80 deg from their normal are lost
+  double edge_jump_ratio = 0.03;    // a neighbour farther than 3 % of Z in depth marks a discontinuity
+  double edge_dropout_prob = 0.5;   // at a discontinuity: pixel lost ...
+  double flying_pixel_prob = 0.25;  // ... or mixed between foreground and background depth
+  bool occlusion_shadows = true;    // invalidate what the second imager cannot see
+
+  std::string Check() const;
+  double focal_px() const { return intrinsics.fx; }
+  double MinZ() const { return intrinsics.fx * baseline_mm / max_disparity_px; }
+  // The datasheet RMS law, mm.
+  double DepthRms(double z_mm) const { return z_mm * z_mm * subpixel_sigma_px / (intrinsics.fx * baseline_mm); }
+};
+
+// Intel RealSense D435 depth modes. The stereo imagers' 16:9 modes have the depth HFOV of 87 deg
+// (848x480: f = 424 / tan(43.5 deg) = 447 px); the 4:3 modes crop the same pixels horizontally (same
+// focal length per image height), so 640x480 and the paper's 320x240 have HFOV 71 deg.
+enum class D435Mode { k848x480, k640x480, k424x240, k320x240 };
+StereoDepthModel D435Depth(D435Mode mode = D435Mode::k320x240);
+// D435 colour stream at 640x480 (fx = fy = 615 px, HFOV 55 deg over the 4:3 crop of the 69 deg sensor),
+// co-registered with depth: rendered from the depth camera's centre (librealsense's aligned output).
+PinholeIntrinsics D435Color();
+
+// Roboception rc_visard 65: 1280x960 colour (4 mm lens, H 61 deg: f = 1087 px), baseline 65 mm, disparity
+// at 640x480 ("High") or 320x240 ("Medium") with d_eps = 0.25 px; range 0.2 m to infinity.
+enum class RcVisardMode { k640x480, k320x240 };
+StereoDepthModel RcVisardDepth(RcVisardMode mode = RcVisardMode::k640x480);
+PinholeIntrinsics RcVisardColor();
+
+// What the sensor measured.
+struct SensorDepth {
+  DepthImage depth;           // mm, 0 = invalid
+  Image<float> disparity;     // px, 0 = invalid (the rc_visard's disparity image of eq. 2)
+};
+
+// Applies the stereo model to an ideal render made with model.intrinsics from the left imager's pose.
+// `scene` answers the occlusion queries towards the second imager. Deterministic for a given seed
+// (independent of the number of threads).
+SensorDepth ApplyStereoModel(const RenderedFrame& ideal, const RenderScene& scene, const StereoDepthModel& model,
+                             uint64_t seed, int threads = 0);
+
+}  // namespace dlppf
+
+#endif  // DLPPF_SRC_SIM_SENSORS_H_

@@ -1,0 +1,135 @@
+// Sensor models: the depth noise follows the datasheets' RMS law, min-Z and range limits, shadows and the
+// left band of stereo, determinism.
+#include "src/sim/sensors.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace dlppf {
+namespace {
+
+TriangleMesh Quad(float half) {
+  TriangleMesh m;
+  m.vertices = {{-half, -half, 0}, {half, -half, 0}, {half, half, 0}, {-half, half, 0}};
+  m.faces = {{0, 1, 2}, {0, 2, 3}};
+  m.normals.assign(4, Eigen::Vector3f::UnitZ());
+  return m;
+}
+
+// Std of the measured depth of a fronto-parallel plane at z, over the valid pixels of a few frames.
+double PlaneStd(const StereoDepthModel& model, double z, int frames, int* count) {
+  RenderScene scene;
+  scene.AddInstance(scene.AddMesh(Quad(20000)), MakePose(Eigen::Matrix3d::Identity(), {0, 0, z}), 0);
+  const RenderedFrame ideal = Render(scene, model.intrinsics, Pose::Identity(), RenderOptions{{}, false, 0});
+  double sum = 0, sum2 = 0;
+  *count = 0;
+  for (int i = 0; i < frames; ++i) {
+    const SensorDepth s = ApplyStereoModel(ideal, scene, model, 1000 + i);
+    for (float d : s.depth.data) {
+      if (d <= 0) continue;
+      sum += d - z;
+      sum2 += (d - z) * (d - z);
+      ++*count;
+    }
+  }
+  const double mean = sum / *count;
+  return std::sqrt(sum2 / *count - mean * mean);
+}
+
+class D435NoiseTest : public ::testing::TestWithParam<double> {};
+
+TEST_P(D435NoiseTest, DepthStdFollowsRmsFormula) {
+  const StereoDepthModel m = D435Depth(D435Mode::k320x240);
+  const double z = GetParam();
+  int n = 0;
+  const double std = PlaneStd(m, z, 1, &n);
+  ASSERT_GE(n, 10000);
+  const double expected = m.DepthRms(z);  // z^2 * 0.08 / (f * B)
+  EXPECT_NEAR(std, expected, 0.1 * expected) << "z = " << z << " mm, " << n << " pixels";
+}
+
+INSTANTIATE_TEST_SUITE_P(Distances, D435NoiseTest, ::testing::Values(200.0, 500.0, 1000.0));
+
+TEST(SensorsTest, PublishedNumbers) {
+  const StereoDepthModel d848 = D435Depth(D435Mode::k848x480);
+  EXPECT_NEAR(d848.intrinsics.fx, 447.0, 1.0);                         // HFOV 87 deg at 848 px
+  EXPECT_NEAR(d848.intrinsics.HorizontalFov() * 180 / M_PI, 87.0, 0.2);
+  EXPECT_NEAR(d848.MinZ(), 177.0, 1.0);                                 // f B / 126 (reference table)
+  EXPECT_NEAR(d848.DepthRms(1000.0), 3.58, 0.02);                       // reference table, HFOV 87
+  const StereoDepthModel d320 = D435Depth(D435Mode::k320x240);
+  EXPECT_EQ(d320.intrinsics.width, 320);
+  EXPECT_NEAR(d320.intrinsics.fx, d848.intrinsics.fx / 2, 1e-9);
+  const StereoDepthModel rc = RcVisardDepth(RcVisardMode::k640x480);
+  EXPECT_NEAR(RcVisardColor().fx, 1087.0, 1.0);
+  EXPECT_NEAR(rc.intrinsics.fx, 543.5, 0.5);
+  // Manual: 3.6 mm average depth accuracy at 1 m at full resolution; half resolution doubles it.
+  EXPECT_NEAR(rc.DepthRms(1000.0), 2 * 3.54, 0.1);
+  EXPECT_NEAR(rc.MinZ(), 200.0, 1e-9);
+  EXPECT_EQ(D435Depth().Check(), "");
+  StereoDepthModel bad = d320;
+  bad.baseline_mm = -1;
+  EXPECT_NE(bad.Check(), "");
+}
+
+TEST(SensorsTest, MinZAndMaxRangeInvalidate) {
+  const StereoDepthModel m = D435Depth(D435Mode::k320x240);
+  int n = 0;
+  PlaneStd(m, 0.8 * m.MinZ(), 1, &n);
+  EXPECT_EQ(n, 0);
+  PlaneStd(m, m.max_z_mm + 100, 1, &n);
+  EXPECT_EQ(n, 0);
+  PlaneStd(m, 1.2 * m.MinZ(), 1, &n);
+  EXPECT_GT(n, 10000);
+}
+
+TEST(SensorsTest, LeftBandAndOcclusionShadow) {
+  StereoDepthModel m = D435Depth(D435Mode::k320x240);
+  m.edge_dropout_prob = 0;
+  m.flying_pixel_prob = 0;
+  RenderScene scene;
+  const int quad = scene.AddMesh(Quad(20000));
+  scene.AddInstance(quad, MakePose(Eigen::Matrix3d::Identity(), {0, 0, 1000}), 0);  // background
+  // A 100 mm wide foreground board at 500 mm, centred.
+  TriangleMesh board = Quad(50);
+  scene.AddInstance(scene.AddMesh(board), MakePose(Eigen::Matrix3d::Identity(), {0, 0, 500}), 1);
+  const RenderedFrame ideal = Render(scene, m.intrinsics, Pose::Identity(), RenderOptions{{}, false, 0});
+  const SensorDepth s = ApplyStereoModel(ideal, scene, m, 5);
+  const int v = 120;
+  const double f = m.intrinsics.fx, cx = m.intrinsics.cx;
+  // The left band: the second imager (at +B) does not see the first f B / Z columns.
+  const int band = static_cast<int>(std::floor(f * 50.0 / 1000.0));
+  for (int u = 0; u < band - 1; ++u) EXPECT_EQ(s.depth.at(u, v), 0.0f) << u;
+  EXPECT_GT(s.depth.at(band + 2, v), 0.0f);
+  // The shadow left of the board's left edge: background points whose ray to the second imager crosses
+  // the board. Board edge at x = -50 (u = cx - 50 f / 500); shadow width on the background f B (1/500 -
+  // 1/1000) px.
+  const double edge_u = cx - 50.0 * f / 500.0;
+  const double shadow = f * 50.0 * (1.0 / 500.0 - 1.0 / 1000.0);
+  for (int u = static_cast<int>(std::ceil(edge_u - shadow + 1)); u < edge_u - 1; ++u) {
+    EXPECT_EQ(s.depth.at(u, v), 0.0f) << "u = " << u;
+  }
+  EXPECT_GT(s.depth.at(static_cast<int>(edge_u - shadow - 2), v), 0.0f);
+  EXPECT_NEAR(s.depth.at(static_cast<int>(cx), v), 500.0, 5.0);  // the board itself is measured
+}
+
+TEST(SensorsTest, SameSeedSameDepthAnyThreads) {
+  const StereoDepthModel m = D435Depth(D435Mode::k320x240);
+  RenderScene scene;
+  scene.AddInstance(scene.AddSphere(80, Material{}), MakePose(Eigen::Matrix3d::Identity(), {0, 0, 600}), 0);
+  const RenderedFrame ideal = Render(scene, m.intrinsics, Pose::Identity(), RenderOptions{{}, false, 0});
+  const SensorDepth a = ApplyStereoModel(ideal, scene, m, 42, 1);
+  const SensorDepth b = ApplyStereoModel(ideal, scene, m, 42, 2);
+  const SensorDepth c = ApplyStereoModel(ideal, scene, m, 43, 2);
+  EXPECT_EQ(a.depth.data, b.depth.data);
+  EXPECT_NE(a.depth.data, c.depth.data);
+  // Disparity and depth agree: Z = f B / d.
+  for (size_t i = 0; i < a.depth.data.size(); ++i) {
+    if (a.depth.data[i] > 0) {
+      EXPECT_NEAR(a.depth.data[i], m.intrinsics.fx * 50.0 / a.disparity.data[i], 1e-2);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace dlppf
