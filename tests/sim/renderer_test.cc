@@ -79,9 +79,8 @@ TEST(RendererTest, AmodalRenderIgnoresOccluders) {
   const DepthImage amodal = RenderInstanceDepth(scene, back, kK, Pose::Identity());
   EXPECT_NEAR(amodal.at(80, 60), 560.0, 0.2);
   // A window limits the cast pixels.
-  const DepthImage win = RenderInstanceDepth(scene, back, kK, Pose::Identity(), {0, 0, 70, 120});
+  const DepthImage win = RenderInstanceDepth(scene, back, kK, Pose::Identity(), {0, 0, 75, 120});
   EXPECT_EQ(win.at(80, 60), 0.0f);
-  EXPECT_GT(win.at(69, 60) + win.at(72, 60), 0.0f);
   EXPECT_GT(win.at(72, 60), 0.0f);
   const auto w = ProjectedWindow({-40, -40, -40}, {40, 40, 40}, scene.InstancePose(back), kK);
   EXPECT_LE(w[0], 80 - 10);
