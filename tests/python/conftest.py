@@ -1,0 +1,30 @@
+"""Shared fixtures: the dlppf binary built by tools/setup.sh."""
+import os
+import pathlib
+import subprocess
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+DLPPF = ROOT / "build" / "bin" / "dlppf"
+
+
+@pytest.fixture(scope="session")
+def dlppf():
+    if not DLPPF.exists():
+        pytest.fail(f"{DLPPF} not built (run bash tools/setup.sh)")
+
+    def run(*args, check=True):
+        proc = subprocess.run([str(DLPPF), *map(str, args)], capture_output=True, text=True, timeout=600)
+        if check and proc.returncode != 0:
+            raise AssertionError(f"dlppf {' '.join(map(str, args))} failed ({proc.returncode}): {proc.stderr}")
+        return proc
+
+    return run
+
+
+@pytest.fixture(scope="session")
+def exported_objects(dlppf, tmp_path_factory):
+    out = tmp_path_factory.mktemp("objects")
+    dlppf("objects", "export", "--out", out)
+    return out

@@ -1,0 +1,51 @@
+"""The dlppf command line: help texts, the catalogue table, and bad input handled as one clear error."""
+import os
+
+import pytest
+
+
+def test_help_lists_subcommands(dlppf):
+    out = dlppf("--help").stdout
+    for cmd in ("objects", "dataset"):
+        assert cmd in out
+    for cmd in ("objects", "dataset"):
+        assert "usage: dlppf " + cmd in dlppf(cmd, "--help").stdout
+
+
+def test_objects_show_prints_table(dlppf):
+    out = dlppf("objects", "show", "--cell-size", "4").stdout
+    rows = [l for l in out.splitlines() if l.startswith("| ") and l[2].isdigit()]
+    assert len(rows) == 9
+    assert "Teapot" in rows[0] and "153.0 x 92.0 x 114.0" in rows[0]
+    assert "Phone" in rows[8] and "95.0 x 191.0 x 231.0" in rows[8]
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["objects", "export"], "--out"),
+    (["objects", "export", "--out", "{tmp}/x", "--cell-size", "nan"], "--cell-size"),
+    (["objects", "export", "--out", "{tmp}/x", "--cell-size", "-2"], "--cell-size"),
+    (["objects", "export", "--out", "{tmp}/x", "--ids", "3,x"], "--ids"),
+    (["objects", "export", "--out", "{tmp}/x", "--ids", "12"], "obj_id"),
+    (["objects", "export", "--out", "{tmp}/x", "--bogus", "1"], "--bogus"),
+    (["objects", "frobnicate"], "frobnicate"),
+    (["dataset", "check", "--dataset", "{tmp}/missing"], "missing"),
+    (["nosuchcommand"], "nosuchcommand"),
+])
+def test_bad_input_is_one_line_exit_2_nothing_written(dlppf, tmp_path, args, needle):
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    proc = dlppf(*args, check=False)
+    assert proc.returncode == 2, proc.stderr
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1 and needle in err[0], proc.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def test_dataset_check_reports_broken_json(dlppf, exported_objects, tmp_path):
+    ok = dlppf("dataset", "check", "--dataset", exported_objects).stdout
+    assert "9 models" in ok
+    broken = tmp_path / "ds" / "models"
+    broken.mkdir(parents=True)
+    (broken / "models_info.json").write_text('{"1": {"diameter": "big"}}')
+    proc = dlppf("dataset", "check", "--dataset", tmp_path / "ds", check=False)
+    assert proc.returncode == 2
+    assert "models_info.json" in proc.stderr and "diameter" in proc.stderr
