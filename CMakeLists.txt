@@ -32,6 +32,7 @@ include(cmake/DlppfTargets.cmake)
 add_subdirectory(src/core)
 add_subdirectory(datasets)
 add_subdirectory(src/sim)
+add_subdirectory(src/rig)
 add_subdirectory(tools/dlppf)
 
 if(DLPPF_BUILD_TESTS)

@@ -1,6 +1,6 @@
 dlppf_library(dlppf_datasets
   SOURCES bop_dataset.cc bop_images.cc bop_json.cc json_util.cc model_info.cc results.cc
-          visibility.cc
+          preview.cc visibility.cc
   PUBLIC_DEPS dlppf_core
   PRIVATE_DEPS nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs
                OpenEXR::OpenEXR)

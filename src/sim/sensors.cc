@@ -45,8 +45,6 @@ StereoDepthModel D435Depth(D435Mode mode) {
   return m;
 }
 
-PinholeIntrinsics D435Color() { return {640, 480, 615.0, 615.0, 319.5, 239.5}; }
-
 PinholeIntrinsics RcVisardColor() {
   const double f = 640.0 / std::tan(30.5 * M_PI / 180.0);  // 1087 px
   return {1280, 960, f, f, 639.5, 479.5};

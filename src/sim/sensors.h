@@ -48,9 +48,6 @@ struct StereoDepthModel {
 // focal length per image height), so 640x480 and the paper's 320x240 have HFOV 71 deg.
 enum class D435Mode { k848x480, k640x480, k424x240, k320x240 };
 StereoDepthModel D435Depth(D435Mode mode = D435Mode::k320x240);
-// D435 colour stream at 640x480 (fx = fy = 615 px, HFOV 55 deg over the 4:3 crop of the 69 deg sensor),
-// co-registered with depth: rendered from the depth camera's centre (librealsense's aligned output).
-PinholeIntrinsics D435Color();
 
 // Roboception rc_visard 65: 1280x960 colour (4 mm lens, H 61 deg: f = 1087 px), baseline 65 mm, disparity
 // at 640x480 ("High") or 320x240 ("Medium") with d_eps = 0.25 px; range 0.2 m to infinity.

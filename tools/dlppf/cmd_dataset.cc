@@ -1,10 +1,12 @@
 // dlppf dataset check
 #include <cstdio>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "datasets/bop.h"
 #include "datasets/bop_dataset.h"
+#include "datasets/preview.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
@@ -15,10 +17,13 @@ namespace dlppf {
 namespace {
 
 constexpr const char* kHelp =
-    "usage: dlppf dataset check --dataset DIR [--split test] [--models-type TYPE]\n\n"
+    "usage: dlppf dataset check --dataset DIR [--split test] [--models-type TYPE]\n"
+    "       dlppf dataset preview DIR --out PNG [--splits a,b] [--thumb-width PX] [--im-id N]\n\n"
     "Reads and validates a BOP dataset: camera.json (if present), models[_TYPE]/models_info.json and every\n"
     "model PLY it lists, and scene_camera/scene_gt/scene_gt_info of every scene of the split. Prints a\n"
-    "summary; the first problem found is reported as an error (exit code 2).\n";
+    "summary; the first problem found is reported as an error (exit code 2).\n"
+    "preview draws a contact sheet: one row per split, one column per scene, the first image of each\n"
+    "scene with its visible masks outlined (the target green, others yellow).\n";
 
 }  // namespace
 
@@ -34,7 +39,25 @@ int RunDataset(const std::vector<std::string>& argv) {
       return 0;
     }
   }
-  if (argv[0] != "check") ThrowError("", argv[0], "unknown dataset action, expected check");
+  if (argv[0] == "preview") {
+    if (rest.empty() || rest[0].rfind("--", 0) == 0) ThrowError("", "preview", "expected the dataset folder: dlppf dataset preview DIR --out PNG");
+    const std::vector<std::string> opts(rest.begin() + 1, rest.end());
+    const Args a(opts, {"out", "splits", "thumb-width", "im-id"}, {});
+    PreviewOptions o;
+    if (a.Has("splits")) {
+      std::stringstream ss(a.String("splits", ""));
+      for (std::string s; std::getline(ss, s, ',');) o.splits.push_back(s);
+    }
+    o.thumb_width = static_cast<int>(a.Double("thumb-width", o.thumb_width));
+    o.im_id = static_cast<int>(a.Double("im-id", -1));
+    const std::string problem = o.Check();
+    if (!problem.empty()) ThrowError("", "--thumb-width", problem);
+    const std::string out = a.RequiredString("out");
+    WriteDatasetPreview(rest[0], out, o);
+    std::printf("wrote %s\n", out.c_str());
+    return 0;
+  }
+  if (argv[0] != "check") ThrowError("", argv[0], "unknown dataset action, expected check or preview");
   const Args a(rest, {"dataset", "split", "models-type"}, {});
   const BopPaths paths(a.RequiredString("dataset"));
   if (!DirectoryExists(paths.root())) ThrowError(paths.root(), "--dataset", "not a directory");

@@ -16,6 +16,8 @@ struct Command {
 
 int RunObjects(const std::vector<std::string>& args);
 int RunDataset(const std::vector<std::string>& args);
+int RunSimulate(const std::vector<std::string>& args);
+int RunRender(const std::vector<std::string>& args);
 
 }  // namespace dlppf
 

@@ -13,8 +13,10 @@ namespace {
 const dlppf::Command kCommands[] = {
     {"objects", "the paper's nine objects (Table 1): export as a BOP models folder, show the table",
      dlppf::RunObjects},
-    {"dataset", "check a BOP dataset: read and validate every JSON file of a split",
-     dlppf::RunDataset},
+    {"dataset", "check a BOP dataset (read and validate it) or draw a contact sheet of it", dlppf::RunDataset},
+    {"simulate", "the simulated rig: collect a turntable dataset (the paper's protocol) as BOP",
+     dlppf::RunSimulate},
+    {"render", "render a mesh to a PNG for a quick look", dlppf::RunRender},
 };
 
 void Usage(FILE* out) {

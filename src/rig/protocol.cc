@@ -1,0 +1,305 @@
+#include "src/rig/protocol.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <set>
+
+#include "datasets/bop.h"
+#include "datasets/bop_dataset.h"
+#include "datasets/bop_images.h"
+#include "datasets/json_util.h"
+#include "datasets/visibility.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+
+namespace dlppf {
+namespace {
+
+namespace ju = json_util;
+using ju::Json;
+
+uint64_t Mix(uint64_t a, uint64_t b) {
+  uint64_t z = a + 0x9E3779B97F4A7C15ULL * (b + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+// A seed per (what, object, step, repeat, camera), independent of the order of the loops.
+uint64_t SampleSeed(uint64_t seed, int what, int obj, int step, int repeat, int camera) {
+  uint64_t s = Mix(seed, static_cast<uint64_t>(what));
+  for (int v : {obj, step, repeat, camera}) s = Mix(s, static_cast<uint64_t>(v + 1000));
+  return s;
+}
+
+Json PoseJson(const Pose& T) {
+  Json a = Json::array();
+  const Eigen::Matrix4d M = T.matrix();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) a.push_back(M(r, c));
+  return a;
+}
+
+struct SplitState {
+  std::string name;
+  PinholeIntrinsics K;
+  std::map<int, SceneAnnotations> scenes;
+  std::vector<TestTarget> targets;
+  Json images = Json::array();
+  std::map<int, std::pair<double, int>> target_points;  // obj -> (sum, count)
+};
+
+}  // namespace
+
+std::string TurntableProtocolOptions::Check() const {
+  if (objects.empty()) return "objects: at least one object is needed";
+  std::set<int> seen;
+  for (int id : objects) {
+    if (id < 1 || id > 9) return "objects: ids must be in 1..9, got " + std::to_string(id);
+    if (!seen.insert(id).second) return "objects: duplicate id " + std::to_string(id);
+  }
+  if (steps < 1 || steps > 360) return "steps must be in [1, 360]";
+  if (!(std::isfinite(step_deg) && step_deg > 0 && step_deg <= 360)) return "step_deg must be in (0, 360]";
+  if (repeats < 1 || repeats > 1000) return "repeats must be in [1, 1000]";
+  for (double d : distances_mm) {
+    if (!(std::isfinite(d) && d >= 100 && d <= 3000)) return "distances must be in [0.1, 3] m";
+  }
+  if (occluders < 0 || occluders > 4) return "occluders must be in [0, 4]";
+  if (!(depth_scale > 0 && depth_scale <= 10)) return "depth_scale must be in (0, 10]";
+  if (!(gt_delta_mm > 0)) return "gt_delta_mm must be positive";
+  if (!(far_view_tilt_deg >= 0 && far_view_tilt_deg < 80)) return "far_view_tilt_deg must be in [0, 80)";
+  if (!(mesh_cell_mm >= 0.5 && mesh_cell_mm <= 10)) return "mesh_cell_mm must be in [0.5, 10]";
+  std::string e = layout.Check();
+  if (!e.empty()) return e;
+  return noise.Check();
+}
+
+std::string HandSplitName(double distance_mm) {
+  return "test_hand_" + std::to_string(static_cast<int>(std::lround(distance_mm)));
+}
+
+TurntableDatasetSummary CollectTurntableDataset(const std::string& out_dir, const TurntableProtocolOptions& opt,
+                                                const std::function<void(const ProtocolProgress&)>& progress) {
+  const std::string problem = opt.Check();
+  if (!problem.empty()) ThrowError("", "turntable protocol", problem);
+  const auto t0 = std::chrono::steady_clock::now();
+  const BopPaths paths(out_dir);
+  MakeDirectories(out_dir);
+
+  SimWorld world(opt.layout, opt.mesh_cell_mm);
+  SimRobot robot(opt.noise, opt.seed);
+  SimTurntable turntable(&world, opt.noise, opt.seed);
+  SimStereoCamera top("top", &world, RcVisardDepth(opt.top_mode), 2, [&]() { return opt.layout.T_base_cam_top; });
+  const Pose T_flange_cam = opt.layout.T_flange_cam_hand;
+  SimStereoCamera hand("hand", &world, D435Depth(opt.hand_mode), 2, [&]() { return robot.TruePose() * T_flange_cam; });
+
+  // Splits: the top view, then one per working distance.
+  std::vector<SplitState> splits(1 + opt.distances_mm.size());
+  splits[0].name = "test_top";
+  splits[0].K = top.RgbIntrinsics();
+  for (size_t i = 0; i < opt.distances_mm.size(); ++i) {
+    splits[i + 1].name = HandSplitName(opt.distances_mm[i]);
+    splits[i + 1].K = hand.RgbIntrinsics();
+  }
+  for (size_t i = 0; i < splits.size(); ++i) {
+    for (size_t j = 0; j < i; ++j) {
+      if (splits[i].name == splits[j].name) ThrowError("", "distances", "two distances give split " + splits[i].name);
+    }
+  }
+
+  // Objects used: the targets and, per target, its occluders (other catalogue ids, chosen per seed).
+  std::map<int, std::vector<int>> occluders_of;
+  std::set<int> used(opt.objects.begin(), opt.objects.end());
+  for (int obj : opt.objects) {
+    std::vector<int> others;
+    for (int id = 1; id <= 9; ++id)
+      if (id != obj) others.push_back(id);
+    std::mt19937_64 rng(SampleSeed(opt.seed, 1, obj, 0, 0, 0));
+    std::shuffle(others.begin(), others.end(), rng);
+    others.resize(opt.occluders);
+    occluders_of[obj] = others;
+    used.insert(others.begin(), others.end());
+  }
+  CatalogueOptions cat;
+  cat.cell_size_mm = opt.mesh_cell_mm;
+  ExportCatalogue(out_dir, cat, std::vector<int>(used.begin(), used.end()));
+
+  const size_t total = opt.objects.size() * opt.steps * opt.repeats * splits.size();
+  size_t done = 0;
+  const double disc_r = opt.layout.turntable_radius_mm;
+
+  for (int obj : opt.objects) {
+    world.RemoveObjects();
+    const CatalogueEntry& entry = CatalogueLookup(obj);
+    // The target stands upright at the turntable's centre: its box bottom on the disc.
+    world.AddObject(obj, MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()}), true, 0);
+    const double r_target = 0.5 * std::hypot(entry.size_mm.x(), entry.size_mm.y());
+    std::mt19937_64 place_rng(SampleSeed(opt.seed, 2, obj, 0, 0, 0));
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    for (size_t k = 0; k < occluders_of[obj].size(); ++k) {
+      const int occ = occluders_of[obj][k];
+      const CatalogueEntry& oe = CatalogueLookup(occ);
+      const double r_occ = 0.5 * std::hypot(oe.size_mm.x(), oe.size_mm.y());
+      // Towards the far camera (the robot side, -x) and spread around it, just clear of the target.
+      const double a = M_PI + (k - 0.5 * (occluders_of[obj].size() - 1)) * 1.1 + 0.3 * (uni(place_rng) - 0.5);
+      const double r = r_target + r_occ + 10.0;
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(2 * M_PI * uni(place_rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const bool on_disc = r + r_occ <= disc_r + 0.25 * r_occ;
+      if (on_disc) {
+        world.AddObject(occ, MakePose(R, {r * std::cos(a), r * std::sin(a), 0.5 * oe.size_mm.z()}), true, static_cast<int>(k) + 1);
+      } else {  // on the table, beside the turntable
+        const Eigen::Vector3d c = opt.layout.T_base_table.translation();
+        const double rr = disc_r + r_occ + 10.0;
+        world.AddObject(occ, MakePose(R, {c.x() + rr * std::cos(a), c.y() + rr * std::sin(a), 0.5 * oe.size_mm.z()}),
+                        false, static_cast<int>(k) + 1);
+      }
+    }
+    std::vector<SimWorld::PlacedObject> placed = world.objects();
+    std::sort(placed.begin(), placed.end(), [](const auto& a, const auto& b) { return a.gt_index < b.gt_index; });
+
+    for (int step = 0; step < opt.steps; ++step) {
+      turntable.Reseed(SampleSeed(opt.seed, 3, obj, step, 0, 0));
+      turntable.RotateTo(step * opt.step_deg * M_PI / 180.0);
+      const Pose T_base_target = world.T_base_obj(placed[0]);
+      const double z_top = T_base_target.translation().z() + 0.5 * entry.size_mm.z();
+      const Eigen::Vector3d top_point(T_base_target.translation().x(), T_base_target.translation().y(), z_top);
+      for (int rep = 0; rep < opt.repeats; ++rep) {
+        const int im_id = step * opt.repeats + rep;
+        for (size_t si = 0; si < splits.size(); ++si) {
+          SplitState& split = splits[si];
+          const uint64_t cam_seed = SampleSeed(opt.seed, 4, obj, step, rep, static_cast<int>(si));
+          SimStereoCamera& cam = si == 0 ? top : hand;
+          Json record = {{"scene_id", obj}, {"im_id", im_id}};
+          if (si > 0) {
+            // The eye-in-hand camera at the working distance, measured to the target's highest point.
+            const double d = opt.distances_mm[si - 1];
+            Pose T_base_cam_desired;
+            if (d > opt.close_distance_mm) {
+              const double t = opt.far_view_tilt_deg * M_PI / 180.0;
+              const Eigen::Vector3d c = opt.layout.T_base_table.translation();
+              const Eigen::Vector3d view(-std::sin(t), 0.0, std::cos(t));  // from the target towards the robot, up
+              T_base_cam_desired = LookAt(Eigen::Vector3d(c.x(), c.y(), z_top) + d * view,
+                                          Eigen::Vector3d(c.x(), c.y(), z_top), {1, 0, 0});
+            } else {
+              T_base_cam_desired = LookAt(top_point + Eigen::Vector3d(0, 0, d), top_point, {1, 0, 0});
+            }
+            robot.Reseed(SampleSeed(opt.seed, 5, obj, step, rep, static_cast<int>(si)));
+            robot.MoveTo(T_base_cam_desired * T_flange_cam.inverse());
+            record["T_base_flange_commanded"] = PoseJson(robot.CurrentPose());
+            record["T_base_flange_true"] = PoseJson(robot.TruePose());
+            record["working_distance_mm"] = d;
+          }
+          cam.SetSeed(cam_seed);
+          LightOptions light;
+          if (opt.randomize_light) {
+            std::mt19937_64 lrng(SampleSeed(opt.seed, 6, obj, step, rep, static_cast<int>(si)));
+            std::uniform_real_distribution<double> u(-1.0, 1.0);
+            light.position_world += Eigen::Vector3d(400 * u(lrng), 400 * u(lrng), 300 * u(lrng));
+            light.ambient = 0.3 + 0.1 * u(lrng);
+            light.diffuse = 0.75 + 0.15 * u(lrng);
+          }
+          cam.SetLight(light);
+          const Pose T_base_cam = cam.CurrentPose();
+          const RgbdFrame frame = cam.Capture();
+          const Pose T_cam_base = T_base_cam.inverse();
+
+          WriteRgb(paths.RgbPath(split.name, obj, im_id), frame.rgb);
+          WriteDepthPng(paths.DepthPath(split.name, obj, im_id), frame.depth, opt.depth_scale);
+          SceneAnnotations& scene = split.scenes[obj];
+          SceneCamera sc;
+          sc.cam_K = frame.K.K();
+          sc.depth_scale = opt.depth_scale;
+          sc.cam_R_w2c = T_cam_base.linear();
+          sc.cam_t_w2c = T_cam_base.translation();
+          scene.cameras[im_id] = sc;
+          const PinholeIntrinsics big = BigCanvasIntrinsics(frame.K);
+          std::vector<GtInstance>& gts = scene.gt[im_id];
+          std::vector<GtInfo>& infos = scene.gt_info[im_id];
+          for (const SimWorld::PlacedObject& o : placed) {
+            const Pose T_cam_obj = T_cam_base * world.T_base_obj(o);
+            gts.push_back(GtInstance::FromPose(o.obj_id, T_cam_obj));
+            const ObjectModel& model = world.Model(o.obj_id);
+            const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
+            const DepthImage depth_big = RenderInstanceDepth(world.scene(), o.instance, big, T_base_cam, window);
+            MaskImage mask, mask_visib;
+            infos.push_back(ComputeGtInfo(frame.depth, depth_big, frame.K, opt.gt_delta_mm, &mask, &mask_visib));
+            if (opt.write_masks) {
+              WriteMask(paths.MaskPath(split.name, obj, im_id, o.gt_index), mask);
+              WriteMask(paths.MaskVisibPath(split.name, obj, im_id, o.gt_index), mask_visib);
+            }
+            if (o.gt_index == 0) {
+              size_t n = 0;
+              for (size_t i = 0; i < mask_visib.data.size(); ++i) n += mask_visib.data[i] && frame.depth.data[i] > 0;
+              auto& tp = split.target_points[obj];
+              tp.first += static_cast<double>(n) / (frame.K.width / frame.K_disparity.width) /
+                          (frame.K.height / frame.K_disparity.height);
+              tp.second += 1;
+            }
+          }
+          record["T_base_cam_true"] = PoseJson(T_base_cam);
+          record["turntable_reading_deg"] = turntable.Angle() * 180.0 / M_PI;
+          record["turntable_true_deg"] = world.turntable_angle() * 180.0 / M_PI;
+          Json objs = Json::array();
+          for (const SimWorld::PlacedObject& o : placed) {
+            objs.push_back({{"gt_index", o.gt_index}, {"obj_id", o.obj_id}, {"on_turntable", o.on_turntable},
+                            {"T_base_obj_true", PoseJson(world.T_base_obj(o))}});
+          }
+          record["objects"] = objs;
+          split.images.push_back(record);
+          if (progress) progress({++done, total});
+        }
+      }
+    }
+    // The object's scene is complete in every split: write its annotations.
+    for (SplitState& split : splits) {
+      WriteScene(paths, split.name, obj, split.scenes[obj]);
+      const std::vector<TestTarget> t = EnumerateTestTargets(obj, split.scenes[obj].gt, split.scenes[obj].gt_info);
+      split.targets.insert(split.targets.end(), t.begin(), t.end());
+      split.scenes.erase(obj);
+    }
+  }
+
+  TurntableDatasetSummary summary;
+  Json rig = Json::object();
+  rig["format"] = "dlppf-rig-1";
+  rig["frames"] = "base = robot base (world), z up; T_a_b maps points from b to a; mm; 4x4 row-major";
+  rig["T_base_table"] = PoseJson(opt.layout.T_base_table);
+  rig["T_base_cam_top"] = PoseJson(opt.layout.T_base_cam_top);
+  rig["T_flange_cam_hand"] = PoseJson(opt.layout.T_flange_cam_hand);
+  rig["turntable_radius_mm"] = opt.layout.turntable_radius_mm;
+  rig["noise"] = {{"robot_translation_sigma_mm", opt.noise.robot_translation_sigma_mm},
+                  {"robot_rotation_sigma_deg", opt.noise.robot_rotation_sigma_deg},
+                  {"turntable_offset_deg", opt.noise.turntable_offset_deg},
+                  {"turntable_sigma_deg", opt.noise.turntable_sigma_deg}};
+  rig["protocol"] = {{"objects", opt.objects}, {"steps", opt.steps}, {"step_deg", opt.step_deg},
+                     {"repeats", opt.repeats}, {"distances_mm", opt.distances_mm}, {"occluders", opt.occluders},
+                     {"seed", opt.seed}};
+  rig["sensors"] = {{"top", RcVisardDepth(opt.top_mode).name}, {"hand", D435Depth(opt.hand_mode).name}};
+  Json split_json = Json::object();
+  for (SplitState& split : splits) {
+    std::sort(split.targets.begin(), split.targets.end(), [](const TestTarget& a, const TestTarget& b) {
+      return std::tie(a.scene_id, a.im_id, a.obj_id) < std::tie(b.scene_id, b.im_id, b.obj_id);
+    });
+    WriteTestTargets((std::filesystem::path(out_dir) / ("test_targets_bop19_" + split.name + ".json")).string(),
+                     split.targets);
+    CameraInfo ci;
+    ci.intrinsics = split.K;
+    ci.depth_scale = opt.depth_scale;
+    const std::string cam_type = split.name.substr(5);  // "top", "hand_1000", ...
+    WriteCameraInfo((std::filesystem::path(out_dir) / ("camera_" + cam_type + ".json")).string(), ci);
+    split_json[split.name] = {{"images", split.images}};
+    summary.splits.push_back(split.name);
+    for (const auto& [obj, tp] : split.target_points) summary.target_points[split.name][obj] = tp.first / tp.second;
+  }
+  rig["splits"] = split_json;
+  WriteFileAtomic((std::filesystem::path(out_dir) / "rig.json").string(), rig.dump(1) + "\n");
+  summary.samples_per_split = opt.objects.size() * opt.steps * opt.repeats;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return summary;
+}
+
+}  // namespace dlppf

@@ -1,0 +1,100 @@
+// The recorded backend: a lab's own captures played back through the Robot / Turntable / Camera
+// interfaces, so real data flows through the same code as the simulator.
+//
+// A recording is a folder with `captures.json`:
+//   {"format": "dlppf-recording-1",
+//    "frames": [{"camera": "hand", "rgb": "hand/rgb/000000.png", "depth": "hand/depth/000000.png",
+//                "depth_scale": 0.1, "width": 640, "height": 480, "cam_K": [9 numbers, row-major],
+//                "T_base_flange": [16 numbers, row-major, mm] (optional),
+//                "turntable_angle_deg": 30.0 (optional), "timestamp_s": 12.5}, ...]}
+// RGB and depth are registered (same K); depth is a 16-bit PNG (value * depth_scale = mm). Frames of
+// each camera are played in file order.
+#ifndef DLPPF_SRC_RIG_RECORDED_H_
+#define DLPPF_SRC_RIG_RECORDED_H_
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "src/rig/interfaces.h"
+
+namespace dlppf {
+
+struct RecordedFrameInfo {
+  std::string camera;
+  std::string rgb;    // relative to the recording folder
+  std::string depth;
+  double depth_scale = 1.0;
+  PinholeIntrinsics K;
+  std::optional<Pose> T_base_flange;
+  std::optional<double> turntable_angle_rad;
+  double timestamp_s = 0.0;
+};
+
+class RecordedSession {
+ public:
+  // Reads and validates captures.json (every field; files are opened when frames are loaded).
+  static std::shared_ptr<RecordedSession> Open(const std::string& dir);
+  const std::string& dir() const { return dir_; }
+  const std::vector<RecordedFrameInfo>& frames() const { return frames_; }
+  RgbdFrame LoadFrame(size_t index) const;
+
+ private:
+  std::string dir_;
+  std::vector<RecordedFrameInfo> frames_;
+};
+
+// Writes frames as a recording (images + captures.json), e.g. to hand a simulated session to the same
+// tools, or as a template of the format. `infos[i]` describes `frames[i]`; its rgb/depth paths are set.
+void WriteRecording(const std::string& dir, std::vector<RecordedFrameInfo> infos, const std::vector<RgbdFrame>& frames);
+
+// Plays back one camera's frames in order; Capture() throws dlppf::Error when they run out.
+class RecordedCamera : public Camera {
+ public:
+  RecordedCamera(std::shared_ptr<const RecordedSession> session, std::string name);
+  RgbdFrame Capture() override;
+  std::string Name() const override { return name_; }
+  size_t remaining() const { return indices_.size() - next_; }
+
+ private:
+  std::shared_ptr<const RecordedSession> session_;
+  std::string name_;
+  std::vector<size_t> indices_;
+  size_t next_ = 0;
+};
+
+// The robot of a recording: each MoveTo advances to the next frame that has a recorded flange pose; its
+// CurrentPose is the recorded pose (what the real controller reported), not the commanded one.
+class RecordedRobot : public Robot {
+ public:
+  explicit RecordedRobot(std::shared_ptr<const RecordedSession> session);
+  void MoveTo(const Pose& T_base_flange) override;
+  Pose CurrentPose() const override { return current_; }
+  const Pose& LastCommanded() const { return commanded_; }
+
+ private:
+  std::shared_ptr<const RecordedSession> session_;
+  std::vector<size_t> indices_;
+  size_t next_ = 0;
+  Pose current_ = Pose::Identity();
+  Pose commanded_ = Pose::Identity();
+};
+
+// The turntable of a recording: RotateTo advances to the next recorded angle.
+class RecordedTurntable : public Turntable {
+ public:
+  explicit RecordedTurntable(std::shared_ptr<const RecordedSession> session);
+  void RotateTo(double angle_rad) override;
+  double Angle() const override { return angle_; }
+
+ private:
+  std::vector<double> angles_;
+  size_t next_ = 0;
+  double angle_ = 0.0;
+};
+
+}  // namespace dlppf
+
+#endif  // DLPPF_SRC_RIG_RECORDED_H_

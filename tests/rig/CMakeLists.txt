@@ -1,0 +1,1 @@
+dlppf_test(rig_test SOURCES protocol_test.cc recorded_test.cc DEPS dlppf_rig)

@@ -1,0 +1,123 @@
+// dlppf simulate turntable
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "src/core/error.h"
+#include "src/rig/protocol.h"
+#include "tools/dlppf/args.h"
+#include "tools/dlppf/commands.h"
+#include "tools/dlppf/progress.h"
+
+namespace dlppf {
+namespace {
+
+constexpr const char* kHelp =
+    "usage: dlppf simulate turntable --out DIR [--objects 1-9] [--steps 12] [--repeats 25]\n"
+    "                                [--distances 1.0,0.85,0.2] [--occluders N] [--seed S] [--quiet]\n\n"
+    "The paper's turntable protocol (Section 4.2) on the simulated rig: for each object, each rotation step\n"
+    "and each repeat, one top-view rc_visard capture and one eye-in-hand D435 capture per working distance\n"
+    "(metres, to the target's highest point). Writes a BOP dataset: splits test_top and test_hand_<mm>,\n"
+    "models/, camera_<split>.json, test_targets_bop19_<split>.json and rig.json (every true transform).\n\n"
+    "  --objects LIST     ids or ranges, e.g. 1-9 or 2,5,8 (default 1-9)\n"
+    "  --steps N          turntable steps of --step-deg (default 12 x 30 deg)\n"
+    "  --step-deg DEG     rotation per step (default 30)\n"
+    "  --repeats P        captures per pose, differing by sensor and robot noise (default 25)\n"
+    "  --distances LIST   eye-in-hand working distances in metres (default 1.0,0.85,0.2)\n"
+    "  --occluders N      other catalogue objects placed next to the target (default 0)\n"
+    "  --seed S           seed of every random process (default 1)\n"
+    "  --no-masks         skip mask/ and mask_visib/ images (scene_gt_info is still computed)\n"
+    "  --quiet            no progress bar\n";
+
+std::vector<int> ParseObjects(const std::string& s) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  for (std::string tok; std::getline(ss, tok, ',');) {
+    const size_t dash = tok.find('-');
+    char* end = nullptr;
+    if (dash == std::string::npos) {
+      const long v = std::strtol(tok.c_str(), &end, 10);
+      if (tok.empty() || *end) ThrowError("", "--objects", "expected ids or ranges like 1-9, got '" + s + "'");
+      out.push_back(static_cast<int>(v));
+    } else {
+      const std::string a = tok.substr(0, dash), b = tok.substr(dash + 1);
+      const long lo = std::strtol(a.c_str(), &end, 10);
+      if (a.empty() || *end) ThrowError("", "--objects", "expected ids or ranges like 1-9, got '" + s + "'");
+      const long hi = std::strtol(b.c_str(), &end, 10);
+      if (b.empty() || *end || hi < lo || hi - lo > 100) ThrowError("", "--objects", "bad range '" + tok + "'");
+      for (long v = lo; v <= hi; ++v) out.push_back(static_cast<int>(v));
+    }
+  }
+  return out;
+}
+
+std::vector<double> ParseDistances(const std::string& s) {
+  std::vector<double> out;
+  std::stringstream ss(s);
+  for (std::string tok; std::getline(ss, tok, ',');) {
+    char* end = nullptr;
+    const double v = std::strtod(tok.c_str(), &end);
+    if (tok.empty() || *end || !std::isfinite(v)) ThrowError("", "--distances", "expected metres like 1.0,0.85,0.2, got '" + s + "'");
+    out.push_back(v * 1000.0);
+  }
+  return out;
+}
+
+int IntOption(const Args& a, const std::string& name, int fallback) {
+  const double v = a.Double(name, fallback);
+  if (v != std::floor(v) || std::abs(v) > 1e9) ThrowError("", "--" + name, "expected an integer");
+  return static_cast<int>(v);
+}
+
+}  // namespace
+
+int RunSimulate(const std::vector<std::string>& argv) {
+  if (argv.empty() || argv[0] == "--help" || argv[0] == "-h") {
+    std::fputs(kHelp, argv.empty() ? stderr : stdout);
+    return argv.empty() ? 2 : 0;
+  }
+  const std::vector<std::string> rest(argv.begin() + 1, argv.end());
+  for (const std::string& s : rest) {
+    if (s == "--help" || s == "-h") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    }
+  }
+  if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable");
+  const Args a(rest, {"out", "objects", "steps", "step-deg", "repeats", "distances", "occluders", "seed"},
+               {"quiet", "no-masks"});
+  TurntableProtocolOptions o;
+  const std::string out = a.RequiredString("out");
+  if (a.Has("objects")) o.objects = ParseObjects(a.String("objects", ""));
+  o.steps = IntOption(a, "steps", o.steps);
+  o.step_deg = a.Double("step-deg", o.step_deg);
+  o.repeats = IntOption(a, "repeats", o.repeats);
+  if (a.Has("distances")) o.distances_mm = ParseDistances(a.String("distances", ""));
+  o.occluders = IntOption(a, "occluders", o.occluders);
+  const double seed = a.Double("seed", 1);
+  if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
+  o.seed = static_cast<uint64_t>(seed);
+  o.write_masks = !a.Flag("no-masks");
+  const std::string problem = o.Check();
+  if (!problem.empty()) ThrowError("", "options", problem);
+  ProgressBar bar("simulate", a.Flag("quiet"));
+  const TurntableDatasetSummary s =
+      CollectTurntableDataset(out, o, [&](const ProtocolProgress& p) { bar.Update(p.done, p.total); });
+  bar.Finish();
+  const size_t captures = s.samples_per_split * s.splits.size();
+  std::printf("wrote %s: %zu splits x %zu samples in %.1f s (%.1f captures/s)\n", out.c_str(), s.splits.size(),
+              s.samples_per_split, s.seconds, captures / std::max(1e-9, s.seconds));
+  std::printf("mean measured points on the visible target:\n| split |");
+  for (int obj : o.objects) std::printf(" %d |", obj);
+  std::printf("\n");
+  for (const std::string& split : s.splits) {
+    std::printf("| %s |", split.c_str());
+    for (int obj : o.objects) std::printf(" %.0f |", s.target_points.at(split).at(obj));
+    std::printf("\n");
+  }
+  return 0;
+}
+
+}  // namespace dlppf
