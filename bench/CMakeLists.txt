@@ -4,3 +4,7 @@ target_link_libraries(core_bench PRIVATE dlppf_core benchmark::benchmark ${PCL_L
 target_include_directories(core_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(core_bench PRIVATE ${PCL_DEFINITIONS} DLPPF_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 target_compile_options(core_bench PRIVATE -Wall -Wextra)
+
+add_executable(sim_bench sim_bench.cc)
+target_link_libraries(sim_bench PRIVATE dlppf_rig benchmark::benchmark)
+target_compile_options(sim_bench PRIVATE -Wall -Wextra)

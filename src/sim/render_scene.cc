@@ -113,6 +113,7 @@ int RenderScene::AddMesh(const TriangleMesh& mesh, const Material& material) {
   rtcCommitGeometry(g);
   rtcAttachGeometry(geo.blas, g);
   rtcReleaseGeometry(g);
+  rtcSetSceneBuildQuality(geo.blas, RTC_BUILD_QUALITY_HIGH);  // static meshes: built once, traced often
   rtcCommitScene(geo.blas);
   impl_->geometries.push_back(std::move(geo));
   return static_cast<int>(impl_->geometries.size()) - 1;
@@ -188,6 +189,12 @@ void InitRay(RTCRay* ray, const Eigen::Vector3d& o, const Eigen::Vector3d& d, do
 }
 }  // namespace
 
+namespace {
+// Surface attributes of a hit (normal, colour) from Embree's hit record.
+RayHit Shade(const RenderScene::Impl& impl, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, float tfar,
+             unsigned inst_id, unsigned prim_id, float u_bary, float v_bary, const Eigen::Vector3d& Ng);
+}  // namespace
+
 RayHit RenderScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_near,
                               double t_far, int only_instance) const {
   if (impl_->dirty) const_cast<RenderScene*>(this)->Commit();
@@ -206,25 +213,104 @@ RayHit RenderScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(scene, &ctx, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return out;
-  const int i = static_cast<int>(rh.hit.instID[0]);
-  const Impl::Instance& inst = impl_->instances[i];
-  const Impl::Geometry& geo = impl_->geometries[inst.geometry];
+  return Shade(*impl_, origin, dir, rh.ray.tfar, rh.hit.instID[0], rh.hit.primID, rh.hit.u, rh.hit.v,
+               Eigen::Vector3d(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+}
+
+void RenderScene::IntersectPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* dirs, int count, RayHit* hits,
+                             int only_instance) const {
+  if (impl_->dirty) const_cast<RenderScene*>(this)->Commit();
+  for (int i = 0; i < count; ++i) hits[i] = RayHit{};
+  RTCScene scene = impl_->top;
+  if (only_instance >= 0) {
+    if (only_instance >= num_instances()) return;
+    scene = impl_->instances[only_instance].solo;
+    if (!scene) return;
+  }
+  alignas(64) int valid[kPacket];
+  alignas(64) RTCRayHit16 rh;
+  for (int i = 0; i < kPacket; ++i) {
+    valid[i] = i < count ? -1 : 0;
+    const Eigen::Vector3d& o = origins[i < count ? i : 0];
+    const Eigen::Vector3d& d = dirs[i < count ? i : 0];
+    rh.ray.org_x[i] = static_cast<float>(o.x());
+    rh.ray.org_y[i] = static_cast<float>(o.y());
+    rh.ray.org_z[i] = static_cast<float>(o.z());
+    rh.ray.dir_x[i] = static_cast<float>(d.x());
+    rh.ray.dir_y[i] = static_cast<float>(d.y());
+    rh.ray.dir_z[i] = static_cast<float>(d.z());
+    rh.ray.tnear[i] = 0.0f;
+    rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
+    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.flags[i] = 0;
+    rh.ray.time[i] = 0.0f;
+    rh.ray.id[i] = i;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect16(valid, scene, &ctx, &rh);
+  for (int i = 0; i < count; ++i) {
+    if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+    hits[i] = Shade(*impl_, origins[i], dirs[i], rh.ray.tfar[i], rh.hit.instID[0][i], rh.hit.primID[i], rh.hit.u[i],
+                    rh.hit.v[i], Eigen::Vector3d(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]));
+  }
+}
+
+void RenderScene::OccludedPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* dirs, const double* t_near,
+                            const double* t_far, int count, bool* occluded) const {
+  if (impl_->dirty) const_cast<RenderScene*>(this)->Commit();
+  alignas(64) int valid[kPacket];
+  alignas(64) RTCRay16 ray;
+  for (int i = 0; i < kPacket; ++i) {
+    valid[i] = i < count ? -1 : 0;
+    const int k = i < count ? i : 0;
+    ray.org_x[i] = static_cast<float>(origins[k].x());
+    ray.org_y[i] = static_cast<float>(origins[k].y());
+    ray.org_z[i] = static_cast<float>(origins[k].z());
+    ray.dir_x[i] = static_cast<float>(dirs[k].x());
+    ray.dir_y[i] = static_cast<float>(dirs[k].y());
+    ray.dir_z[i] = static_cast<float>(dirs[k].z());
+    ray.tnear[i] = static_cast<float>(t_near[k]);
+    ray.tfar[i] = static_cast<float>(t_far[k]);
+    ray.mask[i] = 0xFFFFFFFFu;
+    ray.flags[i] = 0;
+    ray.time[i] = 0.0f;
+    ray.id[i] = i;
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcOccluded16(valid, impl_->top, &ctx, &ray);
+  for (int i = 0; i < count; ++i) occluded[i] = ray.tfar[i] < 0.0f;
+}
+
+namespace {
+RayHit Shade(const RenderScene::Impl& impl, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, float tfar,
+             unsigned inst_id, unsigned prim_id, float u_bary, float v_bary, const Eigen::Vector3d& Ng) {
+  RayHit out;
+  const int i = static_cast<int>(inst_id);
+  const RenderScene::Impl::Instance& inst = impl.instances[i];
+  const RenderScene::Impl::Geometry& geo = impl.geometries[inst.geometry];
   out.hit = true;
-  out.t = rh.ray.tfar;
+  out.t = tfar;
   out.instance = i;
   out.label = inst.label;
-  const Eigen::Vector3d p_world = origin + out.t * dir;
-  const Eigen::Vector3d p_obj = inst.T_obj_world * p_world;
+  // The hit in the object frame, needed only by spheres (normal) and procedural textures.
+  const bool need_p_obj = geo.is_sphere || geo.material.kind == Material::Kind::kChecker;
+  const Eigen::Vector3d p_obj = need_p_obj ? Eigen::Vector3d(inst.T_obj_world * (origin + out.t * dir))
+                                           : Eigen::Vector3d::Zero();
   Eigen::Vector3d n_obj;
   Eigen::Vector3d color = geo.material.color;
   if (geo.is_sphere) {
     n_obj = p_obj.normalized();
   } else {
-    const Eigen::Vector3i& f = geo.faces[rh.hit.primID];
-    const double u = rh.hit.u, v = rh.hit.v, w = 1.0 - u - v;
+    const Eigen::Vector3i& f = geo.faces[prim_id];
+    const double u = u_bary, v = v_bary, w = 1.0 - u - v;
     n_obj = (w * geo.normals[f[0]].cast<double>() + u * geo.normals[f[1]].cast<double>() +
              v * geo.normals[f[2]].cast<double>());
-    if (n_obj.norm() < 1e-12) n_obj = Eigen::Vector3d(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+    if (n_obj.norm() < 1e-12) n_obj = Ng;
     n_obj.normalize();
     if (geo.material.kind == Material::Kind::kVertexColor && !geo.colors.empty()) {
       color = Eigen::Vector3d::Zero();
@@ -245,6 +331,7 @@ RayHit RenderScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector
   if (out.normal_world.dot(dir) > 0) out.normal_world = -out.normal_world;
   return out;
 }
+}  // namespace
 
 bool RenderScene::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_near,
                            double t_far) const {

@@ -67,8 +67,19 @@ class RenderScene {
   // True if anything lies on the segment origin + t * direction, t in (t_near, t_far).
   bool Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_near, double t_far) const;
 
+  // Packets of up to kPacket rays traced together (Embree's rtcIntersect16 / rtcOccluded16; emulated on
+  // CPUs without AVX-512), several times faster than single rays for the coherent rays of a camera.
+  // Rays i >= count are ignored.
+  static constexpr int kPacket = 16;
+  void IntersectPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* directions, int count, RayHit* hits,
+                  int only_instance = -1) const;
+  // occluded[i] for the segments origins[i] + t directions[i], t in (t_near[i], t_far[i]).
+  void OccludedPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* directions, const double* t_near,
+                 const double* t_far, int count, bool* occluded) const;
+
+  struct Impl;  // Embree state, defined in render_scene.cc
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

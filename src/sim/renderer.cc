@@ -58,23 +58,32 @@ RenderedFrame Render(const RenderScene& scene, const PinholeIntrinsics& K, const
   const Eigen::Matrix3d R = T_world_cam.linear();
   const Eigen::Vector3d o = T_world_cam.translation();
   const LightOptions& L = options.light;
+  constexpr int P = RenderScene::kPacket;
   ParallelRows(0, K.height, options.threads, [&](int v) {
-    for (int u = 0; u < K.width; ++u) {
-      const Eigen::Vector3d d_cam((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
-      const Eigen::Vector3d d = R * d_cam;
-      const RayHit h = scene.Intersect(o, d);
-      if (!h.hit) continue;
-      f.depth.at(u, v) = static_cast<float>(h.t);
-      f.label.at(u, v) = h.label;
-      f.instance.at(u, v) = h.instance;
-      f.cos_incidence.at(u, v) = static_cast<float>(std::abs(h.normal_world.dot(d.normalized())));
-      if (options.render_rgb) {
-        const Eigen::Vector3d p = o + h.t * d;
-        const Eigen::Vector3d l = (L.position_world - p).normalized();
-        const double lambert = std::max(0.0, h.normal_world.dot(l));
-        const Eigen::Vector3d c = (h.color * (L.ambient + L.diffuse * lambert)).cwiseProduct(L.color);
-        for (int k = 0; k < 3; ++k) {
-          f.rgb.at(u, v, k) = static_cast<uint8_t>(std::lround(std::clamp(c[k], 0.0, 1.0) * 255.0));
+    Eigen::Vector3d origins[P], dirs[P];
+    RayHit hits[P];
+    for (int k = 0; k < P; ++k) origins[k] = o;
+    for (int u0 = 0; u0 < K.width; u0 += P) {
+      const int n = std::min(P, K.width - u0);
+      for (int k = 0; k < n; ++k) dirs[k] = R * Eigen::Vector3d((u0 + k - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
+      scene.IntersectPacket(origins, dirs, n, hits);
+      for (int k = 0; k < n; ++k) {
+        const RayHit& h = hits[k];
+        if (!h.hit) continue;
+        const int u = u0 + k;
+        const Eigen::Vector3d& d = dirs[k];
+        f.depth.at(u, v) = static_cast<float>(h.t);
+        f.label.at(u, v) = h.label;
+        f.instance.at(u, v) = h.instance;
+        f.cos_incidence.at(u, v) = static_cast<float>(std::abs(h.normal_world.dot(d.normalized())));
+        if (options.render_rgb) {
+          const Eigen::Vector3d p = o + h.t * d;
+          const Eigen::Vector3d l = (L.position_world - p).normalized();
+          const double lambert = std::max(0.0, h.normal_world.dot(l));
+          const Eigen::Vector3d c = (h.color * (L.ambient + L.diffuse * lambert)).cwiseProduct(L.color);
+          for (int ch = 0; ch < 3; ++ch) {
+            f.rgb.at(u, v, ch) = static_cast<uint8_t>(std::lround(std::clamp(c[ch], 0.0, 1.0) * 255.0));
+          }
         }
       }
     }
@@ -91,11 +100,18 @@ DepthImage RenderInstanceDepth(const RenderScene& scene, int instance, const Pin
   if (x0 >= x1 || y0 >= y1) return depth;
   const Eigen::Matrix3d R = T_world_cam.linear();
   const Eigen::Vector3d o = T_world_cam.translation();
+  constexpr int P = RenderScene::kPacket;
   ParallelRows(y0, y1, threads, [&](int v) {
-    for (int u = x0; u < x1; ++u) {
-      const Eigen::Vector3d d = R * Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
-      const RayHit h = scene.Intersect(o, d, 0.0, std::numeric_limits<double>::infinity(), instance);
-      if (h.hit) depth.at(u, v) = static_cast<float>(h.t);
+    Eigen::Vector3d origins[P], dirs[P];
+    RayHit hits[P];
+    for (int k = 0; k < P; ++k) origins[k] = o;
+    for (int u0 = x0; u0 < x1; u0 += P) {
+      const int n = std::min(P, x1 - u0);
+      for (int k = 0; k < n; ++k) dirs[k] = R * Eigen::Vector3d((u0 + k - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
+      scene.IntersectPacket(origins, dirs, n, hits, instance);
+      for (int k = 0; k < n; ++k) {
+        if (hits[k].hit) depth.at(u0 + k, v) = static_cast<float>(hits[k].t);
+      }
     }
   });
   return depth;

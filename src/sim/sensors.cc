@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <thread>
 #include <vector>
@@ -72,6 +73,43 @@ uint64_t Mix(uint64_t a, uint64_t b) {
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
 }
+
+// A small, fast and fully specified random stream (xoshiro256+, Blackman and Vigna 2018) with uniform
+// and Box-Muller normal variates: the sensor model draws one normal per pixel, and its output must not
+// depend on a standard library's distribution implementation.
+class PixelRng {
+ public:
+  explicit PixelRng(uint64_t seed) {
+    for (uint64_t& w : s_) w = seed = Mix(seed, 0x5EED);
+  }
+  double Uniform() {  // [0, 1)
+    const uint64_t r = s_[0] + s_[3];
+    const uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = (s_[3] << 45) | (s_[3] >> 19);
+    return static_cast<double>(r >> 11) * 0x1.0p-53;
+  }
+  double Normal() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    const double u1 = 1.0 - Uniform(), u2 = Uniform();
+    const double r = std::sqrt(-2.0 * std::log(u1)), a = 2.0 * M_PI * u2;
+    spare_ = r * std::sin(a);
+    has_spare_ = true;
+    return r * std::cos(a);
+  }
+
+ private:
+  uint64_t s_[4];
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
 }  // namespace
 
 SensorDepth ApplyStereoModel(const RenderedFrame& ideal, const RenderScene& scene, const StereoDepthModel& m,
@@ -93,27 +131,21 @@ SensorDepth ApplyStereoModel(const RenderedFrame& ideal, const RenderScene& scen
   const Eigen::Vector3d right_world = ideal.T_world_cam * Eigen::Vector3d(m.baseline_mm, 0, 0);
   const DepthImage& Z = ideal.depth;
 
+  // Pass 1 per row: everything but the shadow test; pass 2: shadow rays towards the second imager in
+  // packets, then noise and quantisation.
   auto row = [&](int v) {
-    std::mt19937_64 rng(Mix(seed, static_cast<uint64_t>(v)));
-    std::normal_distribution<double> gauss(0.0, 1.0);
-    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    PixelRng rng(Mix(seed, static_cast<uint64_t>(v)));
+    std::vector<int> candidates;
+    std::vector<double> z_candidate, noise;
+    candidates.reserve(K.width);
     for (int u = 0; u < K.width; ++u) {
-      // Draw the pixel's random numbers first so every pixel consumes the same amount of the stream.
-      const double g = gauss(rng), r_edge = uni(rng), r_mix = uni(rng);
       double z = Z.at(u, v);
       if (!(z > 0)) continue;
       if (z < min_z || z > m.max_z_mm) continue;
       if (ideal.cos_incidence.at(u, v) < m.min_cos_incidence) continue;
-      // The second imager must see the point: inside its image (band on the left edge) and unoccluded.
+      // The second imager must see the point: inside its image (the band on the left edge) ...
       const double u_right = u - fB / z;
       if (u_right < -0.5) continue;
-      if (m.occlusion_shadows) {
-        const Eigen::Vector3d p = o + z * (R * Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0));
-        const Eigen::Vector3d to_right = right_world - p;
-        const double len = to_right.norm();
-        const double eps = std::max(0.5, 1e-3 * z) / len;  // leave the surface the ray starts on
-        if (scene.Occluded(p, to_right, eps, 1.0 - 1e-6)) continue;
-      }
       // Depth discontinuity within one pixel: dropout or a flying pixel between the two surfaces.
       double z_far = 0.0;
       const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
@@ -124,18 +156,62 @@ SensorDepth ApplyStereoModel(const RenderedFrame& ideal, const RenderScene& scen
         const double other = zn > 0 ? zn : m.max_z_mm;  // a hole next to the surface is a jump too
         if (std::abs(other - z) > m.edge_jump_ratio * z && other > z_far) z_far = other;
       }
+      double z_meas = z;
       if (z_far > 0) {
+        const double r_edge = rng.Uniform(), r_mix = rng.Uniform();
         if (r_edge < m.edge_dropout_prob) continue;
         if (r_edge < m.edge_dropout_prob + m.flying_pixel_prob && z_far < m.max_z_mm) {
-          z += (0.15 + 0.7 * r_mix) * (z_far - z);
+          z_meas += (0.15 + 0.7 * r_mix) * (z_far - z);
         }
       }
-      double d = fB / z + m.subpixel_sigma_px * g;
+      candidates.push_back(u);
+      z_candidate.push_back(z_meas);
+      noise.push_back(rng.Normal());
+    }
+    // ... and unoccluded: the segment from the surface point to the second imager's centre is free.
+    std::vector<char> visible(candidates.size(), 1);
+    if (m.occlusion_shadows && !m.occlusion_ray_cast) {
+      // Right-to-left sweep keeping the smallest second-image column of the pixels to the right.
+      std::vector<double> min_right(K.width + 1, std::numeric_limits<double>::infinity());
+      for (int u = K.width - 1; u >= 0; --u) {
+        const double z = Z.at(u, v);
+        const double x_r = z > 0 ? u - fB / z : std::numeric_limits<double>::infinity();
+        min_right[u] = std::min(min_right[u + 1], x_r);
+      }
+      for (size_t i = 0; i < candidates.size(); ++i) {
+        const int u = candidates[i];
+        visible[i] = min_right[u + 1] > u - fB / Z.at(u, v) + 1e-6;
+      }
+    }
+    if (m.occlusion_shadows && m.occlusion_ray_cast) {
+      constexpr int P = RenderScene::kPacket;
+      Eigen::Vector3d origins[P], dirs[P];
+      double t0[P], t1[P];
+      bool occ[P];
+      for (size_t i0 = 0; i0 < candidates.size(); i0 += P) {
+        const int n = static_cast<int>(std::min<size_t>(P, candidates.size() - i0));
+        for (int k = 0; k < n; ++k) {
+          const int u = candidates[i0 + k];
+          const double z = Z.at(u, v);
+          origins[k] = o + z * (R * Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0));
+          dirs[k] = right_world - origins[k];
+          const double len = dirs[k].norm();
+          t0[k] = std::max(0.5, 1e-3 * z) / len;  // leave the surface the ray starts on
+          t1[k] = 1.0 - 1e-6;
+        }
+        scene.OccludedPacket(origins, dirs, t0, t1, n, occ);
+        for (int k = 0; k < n; ++k) visible[i0 + k] = !occ[k];
+      }
+    }
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      if (!visible[i]) continue;
+      const int u = candidates[i];
+      double d = fB / z_candidate[i] + m.subpixel_sigma_px * noise[i];
       if (m.disparity_step_px > 0) d = std::round(d / m.disparity_step_px) * m.disparity_step_px;
       if (!(d > 0) || d > m.max_disparity_px) continue;
-      const double z_meas = fB / d;
-      if (z_meas > m.max_z_mm) continue;
-      out.depth.at(u, v) = static_cast<float>(z_meas);
+      const double z_out = fB / d;
+      if (z_out > m.max_z_mm) continue;
+      out.depth.at(u, v) = static_cast<float>(z_out);
       out.disparity.at(u, v) = static_cast<float>(d);
     }
   };

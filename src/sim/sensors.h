@@ -34,7 +34,11 @@ struct StereoDepthModel {
   double edge_jump_ratio = 0.03;    // a neighbour farther than 3 % of Z in depth marks a discontinuity
   double edge_dropout_prob = 0.5;   // at a discontinuity: pixel lost ...
   double flying_pixel_prob = 0.25;  // ... or mixed between foreground and background depth
-  bool occlusion_shadows = true;    // invalidate what the second imager cannot see
+  bool occlusion_shadows = true;    // invalidate what the second imager cannot see ...
+  // ... found as a stereo matcher finds it, from the image itself: pixel u is occluded when a pixel to
+  // its right lands at or left of its column in the second image (u' - d(u') <= u - d(u)); one sweep per
+  // row. true: trace a shadow ray to the second imager instead (also catches occluders outside the view).
+  bool occlusion_ray_cast = false;
 
   std::string Check() const;
   double focal_px() const { return intrinsics.fx; }

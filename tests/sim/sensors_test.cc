@@ -83,8 +83,11 @@ TEST(SensorsTest, MinZAndMaxRangeInvalidate) {
   EXPECT_GT(n, 10000);
 }
 
-TEST(SensorsTest, LeftBandAndOcclusionShadow) {
+class ShadowTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(ShadowTest, LeftBandAndOcclusionShadow) {
   StereoDepthModel m = D435Depth(D435Mode::k320x240);
+  m.occlusion_ray_cast = GetParam();
   m.edge_dropout_prob = 0;
   m.flying_pixel_prob = 0;
   RenderScene scene;
@@ -112,6 +115,8 @@ TEST(SensorsTest, LeftBandAndOcclusionShadow) {
   EXPECT_GT(s.depth.at(static_cast<int>(edge_u - shadow - 2), v), 0.0f);
   EXPECT_NEAR(s.depth.at(static_cast<int>(cx), v), 500.0, 5.0);  // the board itself is measured
 }
+
+INSTANTIATE_TEST_SUITE_P(ImageSpaceAndRayCast, ShadowTest, ::testing::Bool());
 
 TEST(SensorsTest, SameSeedSameDepthAnyThreads) {
   const StereoDepthModel m = D435Depth(D435Mode::k320x240);
