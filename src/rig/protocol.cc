@@ -17,6 +17,7 @@
 #include "src/core/file_io.h"
 
 namespace dlppf {
+namespace fs = std::filesystem;
 namespace {
 
 namespace ju = json_util;
@@ -82,13 +83,47 @@ std::string HandSplitName(double distance_mm) {
   return "test_hand_" + std::to_string(static_cast<int>(std::lround(distance_mm)));
 }
 
+namespace {
+TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableProtocolOptions& opt,
+                                    const std::function<void(const ProtocolProgress&)>& progress);
+}  // namespace
+
 TurntableDatasetSummary CollectTurntableDataset(const std::string& out_dir, const TurntableProtocolOptions& opt,
                                                 const std::function<void(const ProtocolProgress&)>& progress) {
   const std::string problem = opt.Check();
   if (!problem.empty()) ThrowError("", "turntable protocol", problem);
   const auto t0 = std::chrono::steady_clock::now();
+  // Everything is written into a temporary sibling folder that replaces `out_dir` only when the whole
+  // dataset is complete: an interrupted or failed run never leaves a half-written dataset behind.
+  const fs::path final_dir = fs::path(out_dir).lexically_normal();
+  const fs::path work_dir = final_dir.string() + ".partial";
+  std::error_code ec;
+  fs::remove_all(work_dir, ec);
+  MakeDirectories(work_dir.string());
+  try {
+    TurntableDatasetSummary summary = CollectInto(work_dir.string(), opt, progress);
+    if (fs::exists(final_dir)) {
+      const fs::path old = final_dir.string() + ".old";
+      fs::remove_all(old, ec);
+      fs::rename(final_dir, old);
+      fs::rename(work_dir, final_dir);
+      fs::remove_all(old, ec);
+    } else {
+      fs::rename(work_dir, final_dir);
+    }
+    summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return summary;
+  } catch (...) {
+    fs::remove_all(work_dir, ec);
+    throw;
+  }
+}
+
+namespace {
+
+TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableProtocolOptions& opt,
+                                    const std::function<void(const ProtocolProgress&)>& progress) {
   const BopPaths paths(out_dir);
-  MakeDirectories(out_dir);
 
   SimWorld world(opt.layout, opt.mesh_cell_mm);
   SimRobot robot(opt.noise, opt.seed);
@@ -96,6 +131,10 @@ TurntableDatasetSummary CollectTurntableDataset(const std::string& out_dir, cons
   SimStereoCamera top("top", &world, RcVisardDepth(opt.top_mode), 2, [&]() { return opt.layout.T_base_cam_top; });
   const Pose T_flange_cam = opt.layout.T_flange_cam_hand;
   SimStereoCamera hand("hand", &world, D435Depth(opt.hand_mode), 2, [&]() { return robot.TruePose() * T_flange_cam; });
+  // Depths beyond what a 16-bit PNG holds at depth_scale are dropped by the sensors (not written wrong).
+  for (SimStereoCamera* cam : {&top, &hand}) cam->ClampMaxRange(65535.0 * opt.depth_scale);
+  top.SetUseSgbm(opt.sgbm_stereo);
+  hand.SetUseSgbm(opt.sgbm_stereo);
 
   // Splits: the top view, then one per working distance.
   std::vector<SplitState> splits(1 + opt.distances_mm.size());
@@ -278,28 +317,30 @@ TurntableDatasetSummary CollectTurntableDataset(const std::string& out_dir, cons
   rig["protocol"] = {{"objects", opt.objects}, {"steps", opt.steps}, {"step_deg", opt.step_deg},
                      {"repeats", opt.repeats}, {"distances_mm", opt.distances_mm}, {"occluders", opt.occluders},
                      {"seed", opt.seed}};
-  rig["sensors"] = {{"top", RcVisardDepth(opt.top_mode).name}, {"hand", D435Depth(opt.hand_mode).name}};
+  rig["sensors"] = {{"top", RcVisardDepth(opt.top_mode).name}, {"hand", D435Depth(opt.hand_mode).name},
+                    {"depth_model", opt.sgbm_stereo ? "ir-pair+sgbm" : "analytic"}};
   Json split_json = Json::object();
   for (SplitState& split : splits) {
     std::sort(split.targets.begin(), split.targets.end(), [](const TestTarget& a, const TestTarget& b) {
       return std::tie(a.scene_id, a.im_id, a.obj_id) < std::tie(b.scene_id, b.im_id, b.obj_id);
     });
-    WriteTestTargets((std::filesystem::path(out_dir) / ("test_targets_bop19_" + split.name + ".json")).string(),
+    WriteTestTargets((fs::path(out_dir) / ("test_targets_bop19_" + split.name + ".json")).string(),
                      split.targets);
     CameraInfo ci;
     ci.intrinsics = split.K;
     ci.depth_scale = opt.depth_scale;
     const std::string cam_type = split.name.substr(5);  // "top", "hand_1000", ...
-    WriteCameraInfo((std::filesystem::path(out_dir) / ("camera_" + cam_type + ".json")).string(), ci);
+    WriteCameraInfo((fs::path(out_dir) / ("camera_" + cam_type + ".json")).string(), ci);
     split_json[split.name] = {{"images", split.images}};
     summary.splits.push_back(split.name);
     for (const auto& [obj, tp] : split.target_points) summary.target_points[split.name][obj] = tp.first / tp.second;
   }
   rig["splits"] = split_json;
-  WriteFileAtomic((std::filesystem::path(out_dir) / "rig.json").string(), rig.dump(1) + "\n");
+  WriteFileAtomic((fs::path(out_dir) / "rig.json").string(), rig.dump(1) + "\n");
   summary.samples_per_split = opt.objects.size() * opt.steps * opt.repeats;
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;
 }
+
+}  // namespace
 
 }  // namespace dlppf

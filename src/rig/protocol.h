@@ -32,6 +32,7 @@ struct TurntableProtocolOptions {
   double gt_delta_mm = 15.0;            // visibility tolerance of scene_gt_info (calc_gt_info.py)
   bool write_masks = true;
   bool randomize_light = true;
+  bool sgbm_stereo = false;             // depth from a rendered IR pair + SGBM instead of the analytic model
   double mesh_cell_mm = 2.0;
   RigLayout layout;
   SimNoiseOptions noise;

@@ -4,6 +4,7 @@
 
 #include "src/core/error.h"
 #include "src/sim/set_pieces.h"
+#include "src/sim/stereo_sgbm.h"
 
 namespace dlppf {
 
@@ -149,10 +150,15 @@ RgbdFrame SimStereoCamera::Capture() {
   colour.light = light_;
   const RenderedFrame rgb = Render(world_->scene(), f.K, T_base_cam, colour);
   f.rgb = rgb.rgb;
-  RenderOptions geometry;
-  geometry.render_rgb = false;
-  const RenderedFrame ideal = Render(world_->scene(), model_.intrinsics, T_base_cam, geometry);
-  const SensorDepth measured = ApplyStereoModel(ideal, world_->scene(), model_, seed_);
+  SensorDepth measured;
+  if (use_sgbm_) {
+    measured = SimulateStereoSgbm(world_->scene(), model_, T_base_cam, seed_).depth;
+  } else {
+    RenderOptions geometry;
+    geometry.render_rgb = false;
+    const RenderedFrame ideal = Render(world_->scene(), model_.intrinsics, T_base_cam, geometry);
+    measured = ApplyStereoModel(ideal, world_->scene(), model_, seed_);
+  }
   f.depth = DepthImage(f.K.width, f.K.height);
   for (int v = 0; v < f.K.height; ++v)
     for (int u = 0; u < f.K.width; ++u) f.depth.at(u, v) = measured.depth.at(u / rgb_scale_, v / rgb_scale_);

@@ -7,6 +7,7 @@
 #ifndef DLPPF_SRC_RIG_SIM_RIG_H_
 #define DLPPF_SRC_RIG_SIM_RIG_H_
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -128,6 +129,11 @@ class SimStereoCamera : public Camera {
   std::string Name() const override { return name_; }
 
   void SetSeed(uint64_t seed) { seed_ = seed; }
+  // false (default): the analytic disparity-domain model; true: an IR pair with a random-dot projector
+  // matched by OpenCV SGBM (src/sim/stereo_sgbm.h).
+  void SetUseSgbm(bool use) { use_sgbm_ = use; }
+  // Lowers the depth model's maximum range (e.g. to what the output format can store).
+  void ClampMaxRange(double max_z_mm) { model_.max_z_mm = std::min(model_.max_z_mm, max_z_mm); }
   void SetLight(const LightOptions& light) { light_ = light; }
   const StereoDepthModel& depth_model() const { return model_; }
   PinholeIntrinsics RgbIntrinsics() const { return model_.intrinsics.Scaled(rgb_scale_); }
@@ -140,6 +146,7 @@ class SimStereoCamera : public Camera {
   int rgb_scale_;
   std::function<Pose()> pose_;
   uint64_t seed_ = 0;
+  bool use_sgbm_ = false;
   LightOptions light_;
   double clock_s_ = 0.0;
 };

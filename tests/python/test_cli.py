@@ -49,3 +49,40 @@ def test_dataset_check_reports_broken_json(dlppf, exported_objects, tmp_path):
     proc = dlppf("dataset", "check", "--dataset", tmp_path / "ds", check=False)
     assert proc.returncode == 2
     assert "models_info.json" in proc.stderr and "diameter" in proc.stderr
+
+
+def test_simulate_turntable_preview_and_render(dlppf, tmp_path):
+    out = tmp_path / "tt"
+    proc = dlppf("simulate", "turntable", "--out", out, "--objects", "3,5", "--steps", "2", "--repeats", "1",
+                 "--distances", "0.85,0.2", "--quiet")
+    assert "3 splits x 4 samples" in proc.stdout
+    for split in ("test_top", "test_hand_850", "test_hand_200"):
+        assert sorted(p.name for p in (out / split).iterdir()) == ["000003", "000005"]
+        assert len(list((out / split / "000003" / "rgb").iterdir())) == 2
+    assert (out / "rig.json").exists() and not (tmp_path / "tt.partial").exists()
+    check = dlppf("dataset", "check", "--dataset", out, "--split", "test_hand_200").stdout
+    assert "2 scenes, 4 images, 4 GT instances" in check
+    dlppf("dataset", "preview", out, "--out", tmp_path / "sheet.png")
+    assert (tmp_path / "sheet.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    dlppf("render", "--model", out / "models" / "obj_000003.ply", "--out", tmp_path / "duck.png",
+          "--depth-out", tmp_path / "duck_depth.png")
+    assert (tmp_path / "duck.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["simulate", "turntable", "--out", "{tmp}/x", "--objects", "0"], "objects"),
+    (["simulate", "turntable", "--out", "{tmp}/x", "--objects", "9-3"], "--objects"),
+    (["simulate", "turntable", "--out", "{tmp}/x", "--repeats", "-1"], "repeats"),
+    (["simulate", "turntable", "--out", "{tmp}/x", "--distances", "nan"], "--distances"),
+    (["simulate", "turntable", "--out", "{tmp}/x", "--stereo", "laser"], "--stereo"),
+    (["render", "--model", "{tmp}/missing.ply", "--out", "{tmp}/x.png"], "missing.ply"),
+    (["render", "--model", "{tmp}", "--out", "{tmp}/x.png"], "directory"),
+    (["dataset", "preview", "{tmp}", "--out", "{tmp}/x.png"], "no split"),
+])
+def test_simulate_and_render_bad_input(dlppf, tmp_path, args, needle):
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    proc = dlppf(*args, check=False)
+    assert proc.returncode == 2, proc.stderr
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1 and needle in err[0], proc.stderr
+    assert not (tmp_path / "x").exists() and not (tmp_path / "x.png").exists()

@@ -188,6 +188,12 @@ TEST(ProtocolTest, RejectsBadOptions) {
   EXPECT_NE(o.Check(), "");
   EXPECT_THROW(CollectTurntableDataset(testing::TempDir() + "/dlppf_never", o), Error);
   EXPECT_FALSE(DirectoryExists(testing::TempDir() + "/dlppf_never"));
+  // A run that fails after it started writing leaves neither the dataset nor its temporary folder.
+  o = SmallProtocol();
+  o.depth_scale = 0.001;  // 65 mm of range: below the sensors' min-Z, the cameras refuse it
+  EXPECT_THROW(CollectTurntableDataset(testing::TempDir() + "/dlppf_failed", o), Error);
+  EXPECT_FALSE(DirectoryExists(testing::TempDir() + "/dlppf_failed"));
+  EXPECT_FALSE(DirectoryExists(testing::TempDir() + "/dlppf_failed.partial"));
 }
 
 TEST(SimRigTest, RobotRepeatabilityAndTurntableEncoder) {

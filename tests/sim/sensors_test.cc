@@ -2,8 +2,12 @@
 // left band of stereo, determinism.
 #include "src/sim/sensors.h"
 
+#include "src/core/error.h"
+#include "src/sim/stereo_sgbm.h"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace dlppf {
@@ -134,6 +138,46 @@ TEST(SensorsTest, SameSeedSameDepthAnyThreads) {
       EXPECT_NEAR(a.depth.data[i], m.intrinsics.fx * 50.0 / a.disparity.data[i], 1e-2);
     }
   }
+}
+
+}  // namespace
+}  // namespace dlppf
+
+namespace dlppf {
+namespace {
+
+TEST(SgbmStereoTest, MatchesAPlaneAndLeavesTheShadowEmpty) {
+  const StereoDepthModel m = D435Depth(D435Mode::k320x240);
+  RenderScene scene;
+  TriangleMesh quad;
+  quad.vertices = {{-5000, -5000, 0}, {5000, -5000, 0}, {5000, 5000, 0}, {-5000, 5000, 0}};
+  quad.faces = {{0, 1, 2}, {0, 2, 3}};
+  scene.AddInstance(scene.AddMesh(quad), MakePose(Eigen::Matrix3d::Identity(), {0, 0, 600}), 0);
+  const SgbmStereoResult r = SimulateStereoSgbm(scene, m, Pose::Identity(), 9);
+  size_t valid = 0, inside = 0;
+  std::vector<float> zs;
+  // Away from the left band (width f B / Z) and the matcher's border.
+  const int band = static_cast<int>(m.intrinsics.fx * m.baseline_mm / 600.0) + 8;
+  for (int v = 8; v < m.intrinsics.height - 8; ++v) {
+    for (int u = band; u < m.intrinsics.width - 8; ++u) {
+      ++inside;
+      const float z = r.depth.depth.at(u, v);
+      if (z > 0) {
+        ++valid;
+        zs.push_back(z);
+      }
+    }
+  }
+  ASSERT_GT(valid, 0.8 * inside);
+  std::nth_element(zs.begin(), zs.begin() + zs.size() / 2, zs.end());
+  // Within 2 %: SGBM's sub-pixel interpolation is biased towards integer disparities ("pixel
+  // locking", a real matcher artifact that the analytic model does not have).
+  EXPECT_NEAR(zs[zs.size() / 2], 600.0, 12.0);
+  // The left band has no match.
+  EXPECT_EQ(r.depth.depth.at(5, 120), 0.0f);
+  SgbmStereoOptions bad;
+  bad.block_size = 4;
+  EXPECT_THROW(SimulateStereoSgbm(scene, m, Pose::Identity(), 9, bad), Error);
 }
 
 }  // namespace

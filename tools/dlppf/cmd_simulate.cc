@@ -28,6 +28,8 @@ constexpr const char* kHelp =
     "  --distances LIST   eye-in-hand working distances in metres (default 1.0,0.85,0.2)\n"
     "  --occluders N      other catalogue objects placed next to the target (default 0)\n"
     "  --seed S           seed of every random process (default 1)\n"
+    "  --stereo MODEL     depth model: analytic (default; disparity-domain noise, shadows, dropouts) or\n"
+    "                     sgbm (render the IR pair with a random-dot projector, match with OpenCV SGBM)\n"
     "  --no-masks         skip mask/ and mask_visib/ images (scene_gt_info is still computed)\n"
     "  --quiet            no progress bar\n";
 
@@ -86,7 +88,7 @@ int RunSimulate(const std::vector<std::string>& argv) {
     }
   }
   if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable");
-  const Args a(rest, {"out", "objects", "steps", "step-deg", "repeats", "distances", "occluders", "seed"},
+  const Args a(rest, {"out", "objects", "steps", "step-deg", "repeats", "distances", "occluders", "seed", "stereo"},
                {"quiet", "no-masks"});
   TurntableProtocolOptions o;
   const std::string out = a.RequiredString("out");
@@ -100,6 +102,9 @@ int RunSimulate(const std::vector<std::string>& argv) {
   if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
   o.seed = static_cast<uint64_t>(seed);
   o.write_masks = !a.Flag("no-masks");
+  const std::string stereo = a.String("stereo", "analytic");
+  if (stereo != "analytic" && stereo != "sgbm") ThrowError("", "--stereo", "expected analytic or sgbm, got '" + stereo + "'");
+  o.sgbm_stereo = stereo == "sgbm";
   const std::string problem = o.Check();
   if (!problem.empty()) ThrowError("", "options", problem);
   ProgressBar bar("simulate", a.Flag("quiet"));
