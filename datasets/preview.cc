@@ -31,7 +31,14 @@ void WriteDatasetPreview(const std::string& dir, const std::string& out_png, con
       if (name.rfind("models", 0) == 0) continue;
       if (!paths.ListScenes(name).empty()) splits.push_back(name);
     }
-    std::sort(splits.begin(), splits.end());
+    // Natural order: names with numbers sort by value (test_hand_200 before test_hand_850 before 1000).
+    std::sort(splits.begin(), splits.end(), [](const std::string& a, const std::string& b) {
+      const size_t ia = a.find_first_of("0123456789"), ib = b.find_first_of("0123456789");
+      if (ia != std::string::npos && ib != std::string::npos && a.substr(0, ia) == b.substr(0, ib)) {
+        return std::stol(a.substr(ia)) < std::stol(b.substr(ib));
+      }
+      return a < b;
+    });
   }
   if (splits.empty()) ThrowError(dir, "", "no split with scenes found");
   std::vector<cv::Mat> rows;
@@ -65,7 +72,8 @@ void WriteDatasetPreview(const std::string& dir, const std::string& out_png, con
       th = static_cast<int>(std::lround(static_cast<double>(tw) * rgb.height / rgb.width));
       cv::Mat thumb;
       cv::resize(bgr, thumb, cv::Size(tw, th), 0, 0, cv::INTER_AREA);
-      cv::putText(thumb, split + " " + Id6(scene_id) + "/" + Id6(im_id), {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.38,
+      cv::putText(thumb, split + " sc" + std::to_string(scene_id) + " im" + std::to_string(im_id), {4, 14},
+                  cv::FONT_HERSHEY_SIMPLEX, 0.38,
                   cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
       cells.push_back(thumb);
     }
