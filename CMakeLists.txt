@@ -33,6 +33,7 @@ add_subdirectory(src/core)
 add_subdirectory(datasets)
 add_subdirectory(src/sim)
 add_subdirectory(src/rig)
+add_subdirectory(eval)
 add_subdirectory(tools/dlppf)
 
 if(DLPPF_BUILD_TESTS)

@@ -326,6 +326,12 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
     });
     WriteTestTargets((fs::path(out_dir) / ("test_targets_bop19_" + split.name + ".json")).string(),
                      split.targets);
+    // The paper's protocol scores the turntable's target only (one instance per image): a second
+    // targets file without the occluders, for `dlppf eval --targets`.
+    std::vector<TestTarget> turntable;
+    for (const TestTarget& t : split.targets)
+      if (t.obj_id == t.scene_id) turntable.push_back({t.scene_id, t.im_id, t.obj_id, 1});
+    WriteTestTargets((fs::path(out_dir) / ("test_targets_turntable_" + split.name + ".json")).string(), turntable);
     CameraInfo ci;
     ci.intrinsics = split.K;
     ci.depth_scale = opt.depth_scale;

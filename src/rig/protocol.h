@@ -57,7 +57,8 @@ struct TurntableDatasetSummary {
 std::string HandSplitName(double distance_mm);
 
 // Runs the protocol on the simulated rig and writes the dataset under `out_dir`: the splits, a
-// models/ + models_eval/ folder of the objects used, camera_<split>.json, test_targets_bop19_<split>.json,
+// models/ + models_eval/ folder of the objects used, camera_<split>.json, test_targets_bop19_<split>.json
+// (every visible instance) and test_targets_turntable_<split>.json (the turntable's target only),
 // and rig.json (every true transform, commanded robot pose and turntable reading per image).
 // Deterministic: the same options give byte-identical files.
 TurntableDatasetSummary CollectTurntableDataset(const std::string& out_dir, const TurntableProtocolOptions& options,

@@ -18,6 +18,8 @@ int RunObjects(const std::vector<std::string>& args);
 int RunDataset(const std::vector<std::string>& args);
 int RunSimulate(const std::vector<std::string>& args);
 int RunRender(const std::vector<std::string>& args);
+int RunEval(const std::vector<std::string>& args);
+int RunResults(const std::vector<std::string>& args);
 
 }  // namespace dlppf
 

@@ -17,6 +17,8 @@ const dlppf::Command kCommands[] = {
     {"simulate", "the simulated rig: collect a turntable dataset (the paper's protocol) as BOP",
      dlppf::RunSimulate},
     {"render", "render a mesh to a PNG for a quick look", dlppf::RunRender},
+    {"eval", "score pose results (BOP CSV): 5cm5deg, 3cm3deg, ADD(-S), VSD, MSSD, MSPD, AR", dlppf::RunEval},
+    {"results", "results files: the GT as results, optionally perturbed (checks dlppf eval)", dlppf::RunResults},
 };
 
 void Usage(FILE* out) {

@@ -1,0 +1,1 @@
+dlppf_test(eval_test SOURCES metrics_test.cc scoring_test.cc DEPS dlppf_eval dlppf_rig dlppf_sim)

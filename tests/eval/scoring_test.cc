@@ -1,0 +1,178 @@
+// End-to-end scoring on a simulated split: the GT scores 1 on every metric, known perturbations score
+// exactly what the thresholds predict, and the BOP matching rules hold.
+#include "eval/scoring.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <random>
+
+#include "datasets/bop.h"
+#include "datasets/objects/catalogue.h"
+#include "eval/gt_results.h"
+#include "src/core/error.h"
+#include "src/rig/protocol.h"
+
+namespace dlppf {
+namespace {
+
+const std::string kSplit = "test_hand_200";
+
+// A small dataset (duck and glue, 2 steps, 1 repeat, at 0.2 m), made once per test process.
+const std::string& Dataset() {
+  static const std::string dir = [] {
+    const std::string d = testing::TempDir() + "/dlppf_eval_ds_" + std::to_string(getpid());
+    std::filesystem::remove_all(d);
+    TurntableProtocolOptions o;
+    o.objects = {3, 5};
+    o.steps = 2;
+    o.repeats = 1;
+    o.distances_mm = {200.0};
+    o.mesh_cell_mm = 3.0;
+    o.layout.clutter_objects = 2;
+    CollectTurntableDataset(d, o);
+    return d;
+  }();
+  return dir;
+}
+
+double Recall(const EvalReport& r, const std::string& metric) {
+  for (const MetricScore& m : r.metrics)
+    if (m.name == metric) return m.recall;
+  ADD_FAILURE() << "no metric " << metric;
+  return -1;
+}
+
+std::vector<PoseEstimate> Perturbed(double t_mm, double r_deg, uint64_t seed = 3) {
+  GtResultsOptions o;
+  o.translation_mm = t_mm;
+  o.rotation_deg = r_deg;
+  o.seed = seed;
+  return GtAsResults(Dataset(), kSplit, o);
+}
+
+TEST(ScoringTest, GroundTruthScoresOneEverywhere) {
+  const std::vector<PoseEstimate> gt = Perturbed(0, 0);
+  ASSERT_EQ(gt.size(), 4u);  // 2 objects x 2 steps, one target each
+  const EvalReport r = EvaluatePoses(Dataset(), kSplit, gt);
+  EXPECT_EQ(r.num_targets, 4u);
+  EXPECT_EQ(r.num_estimates, 4u);
+  for (const MetricScore& m : r.metrics) {
+    EXPECT_DOUBLE_EQ(m.recall, 1.0) << m.name;
+    for (double v : m.recall_per_threshold) EXPECT_DOUBLE_EQ(v, 1.0) << m.name;
+    for (const auto& [obj, v] : m.recall_per_object) EXPECT_DOUBLE_EQ(v, 1.0) << m.name << " obj " << obj;
+  }
+  ASSERT_TRUE(r.ar);
+  EXPECT_DOUBLE_EQ(*r.ar, 1.0);
+  ASSERT_EQ(r.samples.size(), 4u);
+  for (const SampleErrors& s : r.samples) {
+    EXPECT_EQ(s.gt_index, 0);
+    EXPECT_NEAR(s.te_mm, 0.0, 1e-9);
+    EXPECT_NEAR(s.errors.at("add"), 0.0, 1e-9);
+    for (double v : s.vsd) EXPECT_EQ(v, 0.0);
+  }
+}
+
+TEST(ScoringTest, KnownPerturbationsScoreAsPredicted) {
+  EvalOptions o;
+  o.metrics = {"5cm5deg", "3cm3deg", "add", "mssd"};
+  // 40 mm and 4 degrees: within 5cm5deg, outside 3cm3deg on both counts.
+  EvalReport r = EvaluatePoses(Dataset(), kSplit, Perturbed(40, 4), o);
+  EXPECT_EQ(Recall(r, "5cm5deg"), 1.0);
+  EXPECT_EQ(Recall(r, "3cm3deg"), 0.0);
+  // 20 mm and 4 degrees: the rotation alone fails 3cm3deg.
+  r = EvaluatePoses(Dataset(), kSplit, Perturbed(20, 4), o);
+  EXPECT_EQ(Recall(r, "5cm5deg"), 1.0);
+  EXPECT_EQ(Recall(r, "3cm3deg"), 0.0);
+  // 6 degrees fails 5cm5deg.
+  r = EvaluatePoses(Dataset(), kSplit, Perturbed(0, 6), o);
+  EXPECT_EQ(Recall(r, "5cm5deg"), 0.0);
+  // A pure translation of t gives ADD = t and MSSD = t: correct iff t < 0.1 d (ADD) and, for MSSD,
+  // for the thresholds th with t < th d.
+  const double d_duck = ReadModelsInfo(Dataset() + "/models/models_info.json").at(3).diameter;
+  const double d_glue = ReadModelsInfo(Dataset() + "/models/models_info.json").at(5).diameter;
+  const double t = 0.12 * std::max(d_duck, d_glue);  // above 0.1 d for both, below 0.15 d for both
+  ASSERT_LT(t, 0.15 * std::min(d_duck, d_glue));
+  r = EvaluatePoses(Dataset(), kSplit, Perturbed(t, 0), o);
+  EXPECT_EQ(Recall(r, "add"), 0.0);
+  // MSSD thresholds 0.05 .. 0.5: t fails 0.05 and 0.1, passes the other 8 -> 0.8.
+  EXPECT_NEAR(Recall(r, "mssd"), 0.8, 1e-12);
+  r = EvaluatePoses(Dataset(), kSplit, Perturbed(0.09 * std::min(d_duck, d_glue), 0), o);
+  EXPECT_EQ(Recall(r, "add"), 1.0);
+}
+
+TEST(ScoringTest, SymmetricObjectFlippedBySymmetry) {
+  // The glue (obj 5) turned by its annotated half turn about y: ADD fails, ADD-S / ADD(-S) / MSSD pass.
+  std::vector<PoseEstimate> results;
+  for (PoseEstimate e : Perturbed(0, 0)) {
+    if (e.obj_id != 5) continue;
+    e.R = e.R * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    results.push_back(e);
+  }
+  EvalOptions o;
+  o.metrics = {"add", "adds", "add-s", "mssd", "5cm5deg"};
+  const EvalReport r = EvaluatePoses(Dataset(), kSplit, results, o);
+  for (const MetricScore& m : r.metrics) {
+    const double glue = m.recall_per_object.at(5);
+    if (m.name == "add" || m.name == "5cm5deg") EXPECT_EQ(glue, 0.0) << m.name;
+    else EXPECT_EQ(glue, 1.0) << m.name;
+    EXPECT_EQ(m.recall_per_object.at(3), 0.0) << m.name;  // no estimate for the duck: misses
+  }
+}
+
+TEST(ScoringTest, MatchingRules) {
+  EvalOptions o;
+  o.metrics = {"5cm5deg"};
+  std::vector<PoseEstimate> gt = Perturbed(0, 0);
+  // Empty results: recall 0, no crash.
+  EvalReport r = EvaluatePoses(Dataset(), kSplit, {}, o);
+  EXPECT_EQ(Recall(r, "5cm5deg"), 0.0);
+  EXPECT_EQ(r.num_targets, 4u);
+  // The order of the estimates does not matter.
+  std::vector<PoseEstimate> shuffled = Perturbed(30, 2);
+  const double before = Recall(EvaluatePoses(Dataset(), kSplit, shuffled, o), "5cm5deg");
+  std::mt19937 rng(1);
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  EXPECT_EQ(Recall(EvaluatePoses(Dataset(), kSplit, shuffled, o), "5cm5deg"), before);
+  // Only the inst_count (= 1) best-scored estimates of a target count: a right estimate with a lower
+  // score than a wrong one is not used.
+  std::vector<PoseEstimate> two = {gt[0], gt[0]};
+  two[0].score = 0.4;                       // right, lower score
+  two[1].score = 0.9;
+  two[1].t += Eigen::Vector3d(100, 0, 0);   // wrong, higher score
+  r = EvaluatePoses(Dataset(), kSplit, two, o);
+  EXPECT_EQ(Recall(r, "5cm5deg"), 0.0);
+  EXPECT_EQ(r.num_estimates, 1u);
+  // With the right one scored higher it is the one used: 1 target of 4 found.
+  two[0].score = 0.95;
+  r = EvaluatePoses(Dataset(), kSplit, two, o);
+  EXPECT_NEAR(Recall(r, "5cm5deg"), 0.25, 1e-12);
+  // Estimates of images or objects without a target are ignored.
+  PoseEstimate stray = gt[0];
+  stray.obj_id = 9;
+  stray.im_id = 999;
+  r = EvaluatePoses(Dataset(), kSplit, {stray}, o);
+  EXPECT_EQ(r.num_estimates, 0u);
+  EXPECT_EQ(Recall(r, "5cm5deg"), 0.0);
+  // Bad options are refused.
+  o.metrics = {"iou"};
+  EXPECT_NE(o.Check(), "");
+  EXPECT_THROW(EvaluatePoses(Dataset(), kSplit, gt, o), Error);
+}
+
+TEST(ScoringTest, ReportsRenderTheTableThreeLayout) {
+  const EvalReport r = EvaluatePoses(Dataset(), kSplit, Perturbed(40, 4));
+  const std::string md = ReportMarkdown(r, true, {{3, "Duck"}, {5, "Glue"}});
+  EXPECT_NE(md.find("| Metric (%) | Duck | Glue | Average |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 5cm5° | 100.00 | 100.00 | 100.00 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 3cm3° | 0.00 | 0.00 | 0.00 |"), std::string::npos) << md;
+  const std::string json = ReportJson(r);
+  EXPECT_NE(json.find("\"samples\""), std::string::npos);
+  EXPECT_NE(json.find("\"te_axis_mm\""), std::string::npos);
+  EXPECT_NE(json.find("\"AR\""), std::string::npos);
+}
+
+}  // namespace
+}  // namespace dlppf
