@@ -118,24 +118,30 @@ double Mspd(const Pose& T_est, const Pose& T_gt, const PinholeIntrinsics& K, con
   return best;
 }
 
-std::vector<double> Vsd(const Pose& T_est, const Pose& T_gt, const DepthImage& depth_test, const PinholeIntrinsics& K,
-                        double delta, const std::vector<double>& taus, const ModelDepthRenderer& render) {
-  const DepthImage dist_test = DepthToDistance(depth_test, K);
-  const DepthImage dist_gt = DepthToDistance(render(T_gt, K), K);
-  const DepthImage dist_est = DepthToDistance(render(T_est, K), K);
-  const MaskImage visib_gt = EstimateVisibMask(dist_test, dist_gt, delta, VisibilityMode::kBop19);
-  MaskImage visib_est = EstimateVisibMask(dist_test, dist_est, delta, VisibilityMode::kBop19);
+VsdGt PrepareVsdGt(const Pose& T_gt, const DepthImage& depth_test, const PinholeIntrinsics& K, double delta,
+                   const ModelDepthRenderer& render) {
+  VsdGt g;
+  g.dist_test = DepthToDistance(depth_test, K);
+  g.dist_gt = DepthToDistance(render(T_gt, K), K);
+  g.visib_gt = EstimateVisibMask(g.dist_test, g.dist_gt, delta, VisibilityMode::kBop19);
+  return g;
+}
+
+std::vector<double> VsdFromEstimate(const VsdGt& g, const DepthImage& depth_est, const PinholeIntrinsics& K,
+                                    double delta, const std::vector<double>& taus) {
+  const DepthImage dist_est = DepthToDistance(depth_est, K);
+  MaskImage visib_est = EstimateVisibMask(g.dist_test, dist_est, delta, VisibilityMode::kBop19);
   for (size_t i = 0; i < visib_est.data.size(); ++i) {
-    if (visib_gt.data[i] && dist_est.data[i] > 0) visib_est.data[i] = 255;  // Hodan 2016, eq. 14
+    if (g.visib_gt.data[i] && dist_est.data[i] > 0) visib_est.data[i] = 255;  // Hodan 2016, eq. 14
   }
   std::vector<double> dists;
   size_t union_count = 0, inter_count = 0;
-  for (size_t i = 0; i < visib_gt.data.size(); ++i) {
-    const bool g = visib_gt.data[i] != 0, e = visib_est.data[i] != 0;
-    union_count += g || e;
-    if (g && e) {
+  for (size_t i = 0; i < g.visib_gt.data.size(); ++i) {
+    const bool in_gt = g.visib_gt.data[i] != 0, in_est = visib_est.data[i] != 0;
+    union_count += in_gt || in_est;
+    if (in_gt && in_est) {
       ++inter_count;
-      dists.push_back(std::abs(static_cast<double>(dist_gt.data[i]) - dist_est.data[i]));
+      dists.push_back(std::abs(static_cast<double>(g.dist_gt.data[i]) - dist_est.data[i]));
     }
   }
   std::vector<double> errors;
@@ -149,6 +155,12 @@ std::vector<double> Vsd(const Pose& T_est, const Pose& T_gt, const DepthImage& d
     errors.push_back(static_cast<double>(cost + (union_count - inter_count)) / union_count);
   }
   return errors;
+}
+
+std::vector<double> Vsd(const Pose& T_est, const Pose& T_gt, const DepthImage& depth_test, const PinholeIntrinsics& K,
+                        double delta, const std::vector<double>& taus, const ModelDepthRenderer& render) {
+  const VsdGt g = PrepareVsdGt(T_gt, depth_test, K, delta, render);
+  return VsdFromEstimate(g, render(T_est, K), K, delta, taus);
 }
 
 }  // namespace dlppf

@@ -75,6 +75,18 @@ using ModelDepthRenderer = std::function<DepthImage(const Pose& T_cam_obj, const
 std::vector<double> Vsd(const Pose& T_est, const Pose& T_gt, const DepthImage& depth_test, const PinholeIntrinsics& K,
                         double delta_mm, const std::vector<double>& taus_mm, const ModelDepthRenderer& render);
 
+// The parts of VSD that depend only on the test image and the GT pose, computed once per GT instance
+// and shared by all estimates of it; then VSD from an estimate's rendered depth.
+struct VsdGt {
+  DepthImage dist_test;
+  DepthImage dist_gt;
+  MaskImage visib_gt;
+};
+VsdGt PrepareVsdGt(const Pose& T_gt, const DepthImage& depth_test, const PinholeIntrinsics& K, double delta_mm,
+                   const ModelDepthRenderer& render);
+std::vector<double> VsdFromEstimate(const VsdGt& gt, const DepthImage& depth_est, const PinholeIntrinsics& K,
+                                    double delta_mm, const std::vector<double>& taus_mm);
+
 }  // namespace dlppf
 
 #endif  // DLPPF_EVAL_METRICS_H_

@@ -159,7 +159,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
     if (need_vsd) {
       const TriangleMesh full = ReadPly(paths.ModelPly(t.obj_id));
       o.box = ComputeAabb(full.vertices);
-      o.scene = std::make_unique<RenderScene>();
+      o.scene = std::make_unique<RenderScene>(/*high_quality_bvh=*/false);
       o.scene->AddInstance(o.scene->AddMesh(full), Pose::Identity(), 0);
       o.scene->Commit();
     }
@@ -236,8 +236,14 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
           return RenderInstanceDepth(*o.scene, 0, K, T_cam_obj.inverse(), window, 1);
         };
         t.errors.assign(t.ests.size(), std::vector<PairErrors>(t.gts.size()));
+        // VSD: the GT side once per GT instance, one render per estimate.
+        std::vector<VsdGt> vsd_gt;
+        if (need_vsd && !t.ests.empty()) {
+          for (const Pose& T_gt : t.gt_poses) vsd_gt.push_back(PrepareVsdGt(T_gt, depth, t.K, opt.vsd_delta_mm, render));
+        }
         for (size_t e = 0; e < t.ests.size(); ++e) {
           const Pose T_est = results[t.ests[e]].T_cam_obj();
+          const DepthImage depth_est = need_vsd && !t.gts.empty() ? render(T_est, t.K) : DepthImage();
           for (size_t g = 0; g < t.gts.size(); ++g) {
             const Pose& T_gt = t.gt_poses[g];
             PairErrors& pe = t.errors[e][g];
@@ -251,7 +257,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
             }
             if (Has(opt, "mssd")) pe.e["mssd"] = Mssd(T_est, T_gt, o.pts->pts(), o.syms);
             if (Has(opt, "mspd")) pe.e["mspd"] = Mspd(T_est, T_gt, t.K, o.pts->pts(), o.syms);
-            if (need_vsd) pe.vsd = Vsd(T_est, T_gt, depth, t.K, opt.vsd_delta_mm, taus, render);
+            if (need_vsd) pe.vsd = VsdFromEstimate(vsd_gt[g], depth_est, t.K, opt.vsd_delta_mm, taus);
           }
         }
       } catch (const std::exception& ex) {

@@ -63,10 +63,13 @@ class BodyReader {
   BodyReader(const std::string& bytes, size_t pos, PlyFormat format, const std::string& file)
       : data_(bytes), pos_(pos), format_(format), file_(file) {}
 
-  double Read(Type t, const std::string& where) {
+  // `where` returns the location for error messages; it is only called when there is an error, so the
+  // hot path builds no strings.
+  template <typename Where>
+  double Read(Type t, const Where& where) {
     if (format_ == PlyFormat::kAscii) return ReadAscii(t, where);
     const size_t n = TypeSize(t);
-    if (pos_ + n > data_.size()) ThrowError(file_, where, "unexpected end of file (truncated?)");
+    if (pos_ + n > data_.size()) ThrowError(file_, where(), "unexpected end of file (truncated?)");
     unsigned char buf[8];
     std::memcpy(buf, data_.data() + pos_, n);
     pos_ += n;
@@ -99,22 +102,25 @@ class BodyReader {
     while (pos_ < data_.size() && std::isspace(static_cast<unsigned char>(data_[pos_]))) ++pos_;
   }
 
-  double ReadAscii(Type t, const std::string& where) {
+  template <typename Where>
+  double ReadAscii(Type t, const Where& where) {
     SkipSpace();
-    if (pos_ >= data_.size()) ThrowError(file_, where, "unexpected end of file (truncated?)");
+    if (pos_ >= data_.size()) ThrowError(file_, where(), "unexpected end of file (truncated?)");
     size_t end = pos_;
     while (end < data_.size() && !std::isspace(static_cast<unsigned char>(data_[end]))) ++end;
-    const std::string token = data_.substr(pos_, end - pos_);
+    // Tokens are short: parse from a small stack buffer (a too long token is an error anyway).
+    char token[64];
+    const size_t len = end - pos_;
+    const size_t start = pos_;
+    auto shown = [&]() { return data_.substr(start, std::min<size_t>(len, 32)); };
+    if (len >= sizeof(token)) ThrowError(file_, where(), "expected a number, got '" + shown() + "...'");
+    std::memcpy(token, data_.data() + pos_, len);
+    token[len] = '\0';
     pos_ = end;
     char* stop = nullptr;
-    errno = 0;
-    const double v = std::strtod(token.c_str(), &stop);
-    if (stop == token.c_str() || *stop != '\0') {
-      ThrowError(file_, where, "expected a number, got '" + token.substr(0, 32) + "'");
-    }
-    if (IsIntegral(t) && v != std::floor(v)) {
-      ThrowError(file_, where, "expected an integer, got '" + token.substr(0, 32) + "'");
-    }
+    const double v = std::strtod(token, &stop);
+    if (stop == token || *stop != '\0') ThrowError(file_, where(), "expected a number, got '" + shown() + "'");
+    if (IsIntegral(t) && v != std::floor(v)) ThrowError(file_, where(), "expected an integer, got '" + shown() + "'");
     return v;
   }
 
@@ -256,30 +262,31 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
     std::vector<double> vals(e.props.size());
     std::vector<int> poly;
     for (size_t i = 0; i < e.count; ++i) {
-      const std::string where = e.name + " " + std::to_string(i);
+      auto item = [&]() { return e.name + " " + std::to_string(i); };
       for (size_t k = 0; k < e.props.size(); ++k) {
         const Property& p = e.props[k];
+        auto where_prop = [&]() { return item() + " property " + p.name; };
         if (!p.is_list) {
-          vals[k] = body.Read(p.type, where + " property " + p.name);
+          vals[k] = body.Read(p.type, where_prop);
           continue;
         }
-        const double n = body.Read(p.count_type, where + " list count");
+        const double n = body.Read(p.count_type, [&]() { return item() + " list count"; });
         if (n < 0 || n > kMaxListLength) {
-          ThrowError(name, where, "list length " + std::to_string(static_cast<long long>(n)) + " is invalid");
+          ThrowError(name, item(), "list length " + std::to_string(static_cast<long long>(n)) + " is invalid");
         }
         const bool keep = static_cast<int>(k) == iface;
         if (keep) poly.assign(static_cast<size_t>(n), 0);
         for (size_t j = 0; j < static_cast<size_t>(n); ++j) {
-          const double idx = body.Read(p.type, where + " property " + p.name);
+          const double idx = body.Read(p.type, where_prop);
           if (!keep) continue;
           if (!(idx >= 0 && idx < static_cast<double>(mesh.vertices.size()))) {
-            ThrowError(name, where, "vertex index " + std::to_string(static_cast<long long>(idx)) +
+            ThrowError(name, item(), "vertex index " + std::to_string(static_cast<long long>(idx)) +
                                         " out of range 0.." + std::to_string(mesh.vertices.size()) + "-1");
           }
           poly[j] = static_cast<int>(idx);
         }
         if (keep) {
-          Require(poly.size() >= 3, name, where, "a face needs at least 3 vertices");
+          if (poly.size() < 3) ThrowError(name, item(), "a face needs at least 3 vertices");
           for (size_t j = 1; j + 1 < poly.size(); ++j) mesh.faces.emplace_back(poly[0], poly[j], poly[j + 1]);
         }
       }
@@ -287,7 +294,7 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
         Eigen::Vector3f& v = mesh.vertices[i];
         v = Eigen::Vector3f(vals[ix], vals[iy], vals[iz]);
         if (!std::isfinite(vals[ix]) || !std::isfinite(vals[iy]) || !std::isfinite(vals[iz]) || !v.allFinite()) {
-          ThrowError(name, where, "non-finite vertex coordinate");
+          ThrowError(name, item(), "non-finite vertex coordinate");
         }
         if (!mesh.normals.empty()) mesh.normals[i] = Eigen::Vector3f(vals[inx], vals[iny], vals[inz]);
         if (!mesh.colors.empty()) {

@@ -33,6 +33,7 @@ struct RenderScene::Impl {
   std::vector<Geometry> geometries;
   std::vector<Instance> instances;
   bool dirty = true;
+  bool high_quality = true;
 
   RTCGeometry MakeInstance(const Instance& inst) {
     RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
@@ -72,7 +73,8 @@ struct RenderScene::Impl {
   }
 };
 
-RenderScene::RenderScene() : impl_(std::make_unique<Impl>()) {
+RenderScene::RenderScene(bool high_quality_bvh) : impl_(std::make_unique<Impl>()) {
+  impl_->high_quality = high_quality_bvh;
   impl_->device = rtcNewDevice("threads=1");
   if (!impl_->device) ThrowError("", "Embree", "cannot create a device");
 }
@@ -113,7 +115,7 @@ int RenderScene::AddMesh(const TriangleMesh& mesh, const Material& material) {
   rtcCommitGeometry(g);
   rtcAttachGeometry(geo.blas, g);
   rtcReleaseGeometry(g);
-  rtcSetSceneBuildQuality(geo.blas, RTC_BUILD_QUALITY_HIGH);  // static meshes: built once, traced often
+  rtcSetSceneBuildQuality(geo.blas, impl_->high_quality ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
   rtcCommitScene(geo.blas);
   impl_->geometries.push_back(std::move(geo));
   return static_cast<int>(impl_->geometries.size()) - 1;
@@ -218,7 +220,7 @@ RayHit RenderScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector
 }
 
 void RenderScene::IntersectPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* dirs, int count, RayHit* hits,
-                             int only_instance) const {
+                                  int only_instance, bool geometry_only) const {
   if (impl_->dirty) const_cast<RenderScene*>(this)->Commit();
   for (int i = 0; i < count; ++i) hits[i] = RayHit{};
   RTCScene scene = impl_->top;
@@ -254,6 +256,13 @@ void RenderScene::IntersectPacket(const Eigen::Vector3d* origins, const Eigen::V
   rtcIntersect16(valid, scene, &ctx, &rh);
   for (int i = 0; i < count; ++i) {
     if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+    if (geometry_only) {
+      hits[i].hit = true;
+      hits[i].t = rh.ray.tfar[i];
+      hits[i].instance = static_cast<int>(rh.hit.instID[0][i]);
+      hits[i].label = impl_->instances[hits[i].instance].label;
+      continue;
+    }
     hits[i] = Shade(*impl_, origins[i], dirs[i], rh.ray.tfar[i], rh.hit.instID[0][i], rh.hit.primID[i], rh.hit.u[i],
                     rh.hit.v[i], Eigen::Vector3d(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]));
   }

@@ -39,7 +39,9 @@ struct RayHit {
 
 class RenderScene {
  public:
-  RenderScene();
+  // `high_quality_bvh`: spend more time building each mesh's BVH for faster ray casting later (the
+  // simulator renders every mesh many times); false suits scenes that are rendered only a few times.
+  explicit RenderScene(bool high_quality_bvh = true);
   ~RenderScene();
   RenderScene(const RenderScene&) = delete;
   RenderScene& operator=(const RenderScene&) = delete;
@@ -71,8 +73,9 @@ class RenderScene {
   // CPUs without AVX-512), several times faster than single rays for the coherent rays of a camera.
   // Rays i >= count are ignored.
   static constexpr int kPacket = 16;
+  // `geometry_only`: fill only hit, t, instance and label (no normal or colour: depth renders).
   void IntersectPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* directions, int count, RayHit* hits,
-                  int only_instance = -1) const;
+                       int only_instance = -1, bool geometry_only = false) const;
   // occluded[i] for the segments origins[i] + t directions[i], t in (t_near[i], t_far[i]).
   void OccludedPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* directions, const double* t_near,
                  const double* t_far, int count, bool* occluded) const;

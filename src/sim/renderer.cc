@@ -108,7 +108,7 @@ DepthImage RenderInstanceDepth(const RenderScene& scene, int instance, const Pin
     for (int u0 = x0; u0 < x1; u0 += P) {
       const int n = std::min(P, x1 - u0);
       for (int k = 0; k < n; ++k) dirs[k] = R * Eigen::Vector3d((u0 + k - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0);
-      scene.IntersectPacket(origins, dirs, n, hits, instance);
+      scene.IntersectPacket(origins, dirs, n, hits, instance, /*geometry_only=*/true);
       for (int k = 0; k < n; ++k) {
         if (hits[k].hit) depth.at(u0 + k, v) = static_cast<float>(hits[k].t);
       }

@@ -1,4 +1,5 @@
 """The dlppf command line: help texts, the catalogue table, and bad input handled as one clear error."""
+import json
 import os
 
 import pytest
@@ -86,3 +87,48 @@ def test_simulate_and_render_bad_input(dlppf, tmp_path, args, needle):
     err = proc.stderr.strip().splitlines()
     assert len(err) == 1 and needle in err[0], proc.stderr
     assert not (tmp_path / "x").exists() and not (tmp_path / "x.png").exists()
+
+
+@pytest.fixture(scope="module")
+def small_split(dlppf, tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval") / "ds"
+    dlppf("simulate", "turntable", "--out", out, "--objects", "3,5", "--steps", "2", "--repeats", "1",
+          "--distances", "0.2", "--quiet")
+    return out
+
+
+def test_eval_gt_scores_100_and_perturbed_as_predicted(dlppf, small_split, tmp_path):
+    gt = tmp_path / "gt.csv"
+    dlppf("results", "from-gt", "--dataset", small_split, "--split", "test_hand_200", "--out", gt)
+    out = dlppf("eval", "--dataset", small_split, "--split", "test_hand_200", "--results", gt,
+                "--out", tmp_path / "gt.json", "--per-object").stdout
+    assert "| Metric (%) | Duck | Glue | Average |" in out
+    for row in [l for l in out.splitlines() if l.startswith("| ") and "Metric" not in l]:
+        assert row.count("100.00") == 3, row
+    report = json.loads((tmp_path / "gt.json").read_text())
+    assert report["AR"] == 1.0 and report["num_targets"] == 4 and len(report["samples"]) == 4
+    assert (tmp_path / "gt.md").read_text().startswith("| Metric (%) |")
+    moved = tmp_path / "moved.csv"
+    dlppf("results", "from-gt", "--dataset", small_split, "--split", "test_hand_200", "--out", moved,
+          "--translation", "40", "--rotation", "4")
+    dlppf("eval", "--dataset", small_split, "--split", "test_hand_200", "--results", moved,
+          "--out", tmp_path / "moved.json", "--metrics", "5cm5deg,3cm3deg")
+    metrics = json.loads((tmp_path / "moved.json").read_text())["metrics"]
+    assert metrics["5cm5deg"]["recall"] == 1.0 and metrics["3cm3deg"]["recall"] == 0.0
+
+
+@pytest.mark.parametrize("line, needle", [
+    ("3,0,3,1.0,1 0 0 0 1 0 0 0 1,0 0 nan,-1", "line 2 t"),
+    ("3,0,3,1.0,1 0 0 0 1 0 0 0 1,0 0 inf,-1", "line 2 t"),
+    ("3,0,3,1.0,2 0 0 0 1 0 0 0 1,0 0 0,-1", "line 2 R"),
+    ("3,0,3,1.0,1 0 0 0 1 0 0 0 1,0 0 0", "line 2"),
+])
+def test_eval_rejects_bad_results_with_line_number(dlppf, small_split, tmp_path, line, needle):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("scene_id,im_id,obj_id,score,R,t,time\n" + line + "\n")
+    proc = dlppf("eval", "--dataset", small_split, "--split", "test_hand_200", "--results", bad,
+                 "--out", tmp_path / "r.json", check=False)
+    assert proc.returncode == 2
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1 and "bad.csv" in err[0] and needle in err[0], proc.stderr
+    assert not (tmp_path / "r.json").exists()
