@@ -116,13 +116,7 @@ std::string SerializeSceneCameras(const SceneCameras& cameras) {
 }
 
 void WriteSceneCameras(const std::string& path, const SceneCameras& cameras) {
-  std::string bytes;
-  try {
-    bytes = SerializeSceneCameras(cameras);
-  } catch (const Error& e) {
-    ThrowError(path, "", e.what());
-  }
-  WriteFileAtomic(path, bytes);
+  WriteSerializedAtomic(path, [&]() { return SerializeSceneCameras(cameras); });
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -169,13 +163,7 @@ std::string SerializeSceneGt(const SceneGt& gt) {
 }
 
 void WriteSceneGt(const std::string& path, const SceneGt& gt) {
-  std::string bytes;
-  try {
-    bytes = SerializeSceneGt(gt);
-  } catch (const Error& e) {
-    ThrowError(path, "", e.what());
-  }
-  WriteFileAtomic(path, bytes);
+  WriteSerializedAtomic(path, [&]() { return SerializeSceneGt(gt); });
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -239,13 +227,7 @@ std::string SerializeSceneGtInfo(const SceneGtInfo& info) {
 }
 
 void WriteSceneGtInfo(const std::string& path, const SceneGtInfo& info) {
-  std::string bytes;
-  try {
-    bytes = SerializeSceneGtInfo(info);
-  } catch (const Error& e) {
-    ThrowError(path, "", e.what());
-  }
-  WriteFileAtomic(path, bytes);
+  WriteSerializedAtomic(path, [&]() { return SerializeSceneGtInfo(info); });
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -336,13 +318,7 @@ std::string SerializeModelsInfo(const ModelsInfo& info) {
 }
 
 void WriteModelsInfo(const std::string& path, const ModelsInfo& info) {
-  std::string bytes;
-  try {
-    bytes = SerializeModelsInfo(info);
-  } catch (const Error& e) {
-    ThrowError(path, "", e.what());
-  }
-  WriteFileAtomic(path, bytes);
+  WriteSerializedAtomic(path, [&]() { return SerializeModelsInfo(info); });
 }
 
 // ---------------------------------------------------------------------------------------------------

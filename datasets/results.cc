@@ -126,13 +126,7 @@ std::string SerializeBopResults(const std::vector<PoseEstimate>& results) {
 }
 
 void WriteBopResults(const std::string& path, const std::vector<PoseEstimate>& results) {
-  std::string bytes;
-  try {
-    bytes = SerializeBopResults(results);
-  } catch (const Error& e) {
-    ThrowError(path, "", e.what());
-  }
-  WriteFileAtomic(path, bytes);
+  WriteSerializedAtomic(path, [&]() { return SerializeBopResults(results); });
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -272,13 +266,7 @@ std::string SerializeDetections(const std::vector<Detection2D>& dets) {
 }
 
 void WriteDetections(const std::string& path, const std::vector<Detection2D>& detections) {
-  std::string bytes;
-  try {
-    bytes = SerializeDetections(detections);
-  } catch (const Error& e) {
-    ThrowError(path, "", e.what());
-  }
-  WriteFileAtomic(path, bytes);
+  WriteSerializedAtomic(path, [&]() { return SerializeDetections(detections); });
 }
 
 }  // namespace dlppf

@@ -85,6 +85,8 @@ void WriteFileAtomicWith(const std::string& path,
   }
 }
 
+void RethrowWithPath(const std::string& path, const std::exception& e) { ThrowError(path, "", e.what()); }
+
 void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   WriteFileAtomicWith(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

@@ -3,6 +3,7 @@
 #define DLPPF_SRC_CORE_FILE_IO_H_
 
 #include <functional>
+#include <stdexcept>
 #include <string>
 
 namespace dlppf {
@@ -21,11 +22,30 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes);
 void WriteFileAtomicWith(const std::string& path,
                          const std::function<void(const std::string& tmp_path)>& write_to);
 
+// Serialises with `serialize` and writes the bytes atomically; an error of the serialiser (a dlppf::Error
+// such as a non-finite value) is reported with `path` in front, and nothing is written then.
+template <typename Serialize>
+void WriteSerializedAtomic(const std::string& path, const Serialize& serialize);
+
 // Creates `dir` and its parents; throws dlppf::Error if that fails or a non-directory is in the way.
 void MakeDirectories(const std::string& dir);
 
 bool FileExists(const std::string& path);
 bool DirectoryExists(const std::string& path);
+
+// Rethrows the current dlppf::Error with `path` in front (implementation detail of the template below).
+[[noreturn]] void RethrowWithPath(const std::string& path, const std::exception& e);
+
+template <typename Serialize>
+void WriteSerializedAtomic(const std::string& path, const Serialize& serialize) {
+  std::string bytes;
+  try {
+    bytes = serialize();
+  } catch (const std::runtime_error& e) {
+    RethrowWithPath(path, e);
+  }
+  WriteFileAtomic(path, bytes);
+}
 
 }  // namespace dlppf
 

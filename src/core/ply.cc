@@ -402,13 +402,7 @@ std::string SerializePly(const TriangleMesh& mesh, PlyFormat format, const std::
 
 void WritePly(const std::string& path, const TriangleMesh& mesh, PlyFormat format,
               const std::string& comment) {
-  std::string bytes;
-  try {
-    bytes = SerializePly(mesh, format, comment);
-  } catch (const Error& e) {
-    ThrowError(path, "", e.what());
-  }
-  WriteFileAtomic(path, bytes);
+  WriteSerializedAtomic(path, [&]() { return SerializePly(mesh, format, comment); });
 }
 
 }  // namespace dlppf

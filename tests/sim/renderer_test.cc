@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/sim/test_meshes.h"
+
 #include <cmath>
 
 #include "src/sim/render_scene.h"
@@ -10,13 +12,7 @@
 namespace dlppf {
 namespace {
 
-TriangleMesh Quad(float half) {
-  TriangleMesh m;
-  m.vertices = {{-half, -half, 0}, {half, -half, 0}, {half, half, 0}, {-half, half, 0}};
-  m.faces = {{0, 1, 2}, {0, 2, 3}};
-  m.normals.assign(4, Eigen::Vector3f::UnitZ());
-  return m;
-}
+using testing_util::Quad;
 
 const PinholeIntrinsics kK{160, 120, 150.0, 150.0, 79.5, 59.5};
 

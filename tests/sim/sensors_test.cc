@@ -7,19 +7,15 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/sim/test_meshes.h"
+
 #include <algorithm>
 #include <cmath>
 
 namespace dlppf {
 namespace {
 
-TriangleMesh Quad(float half) {
-  TriangleMesh m;
-  m.vertices = {{-half, -half, 0}, {half, -half, 0}, {half, half, 0}, {-half, half, 0}};
-  m.faces = {{0, 1, 2}, {0, 2, 3}};
-  m.normals.assign(4, Eigen::Vector3f::UnitZ());
-  return m;
-}
+using testing_util::Quad;
 
 // Std of the measured depth of a fronto-parallel plane at z, over the valid pixels of a few frames.
 double PlaneStd(const StereoDepthModel& model, double z, int frames, int* count) {

@@ -1,12 +1,29 @@
 #include "tools/dlppf/args.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
 #include "src/core/error.h"
 
 namespace dlppf {
+
+bool HelpRequested(const std::vector<std::string>& argv, const char* help, int* exit_code) {
+  if (argv.empty()) {
+    std::fputs(help, stderr);
+    *exit_code = 2;
+    return true;
+  }
+  for (const std::string& a : argv) {
+    if (a == "--help" || a == "-h") {
+      std::fputs(help, stdout);
+      *exit_code = 0;
+      return true;
+    }
+  }
+  return false;
+}
 
 Args::Args(const std::vector<std::string>& argv, const std::set<std::string>& value_options,
            const std::set<std::string>& flag_options) {

@@ -11,6 +11,10 @@
 
 namespace dlppf {
 
+// Prints `help` and returns true when the command should stop there: on stderr with *exit_code = 2 when
+// there are no arguments, on stdout with *exit_code = 0 when --help or -h is among them.
+bool HelpRequested(const std::vector<std::string>& argv, const char* help, int* exit_code);
+
 class Args {
  public:
   // `value_options` take a value, `flag_options` do not; anything else is an error.

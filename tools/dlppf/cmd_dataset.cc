@@ -28,17 +28,9 @@ constexpr const char* kHelp =
 }  // namespace
 
 int RunDataset(const std::vector<std::string>& argv) {
-  if (argv.empty() || argv[0] == "--help" || argv[0] == "-h") {
-    std::fputs(kHelp, argv.empty() ? stderr : stdout);
-    return argv.empty() ? 2 : 0;
-  }
+  int code = 0;
+  if (HelpRequested(argv, kHelp, &code)) return code;
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
-  for (const std::string& s : rest) {
-    if (s == "--help" || s == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-  }
   if (argv[0] == "preview") {
     if (rest.empty() || rest[0].rfind("--", 0) == 0) ThrowError("", "preview", "expected the dataset folder: dlppf dataset preview DIR --out PNG");
     const std::vector<std::string> opts(rest.begin() + 1, rest.end());

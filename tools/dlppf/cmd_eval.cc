@@ -33,16 +33,8 @@ constexpr const char* kHelp =
 }  // namespace
 
 int RunEval(const std::vector<std::string>& argv) {
-  for (const std::string& s : argv) {
-    if (s == "--help" || s == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-  }
-  if (argv.empty()) {
-    std::fputs(kHelp, stderr);
-    return 2;
-  }
+  int code = 0;
+  if (HelpRequested(argv, kHelp, &code)) return code;
   const Args a(argv, {"dataset", "split", "results", "out", "metrics", "targets", "threads"}, {"per-object"});
   EvalOptions o;
   const std::string dataset = a.RequiredString("dataset");

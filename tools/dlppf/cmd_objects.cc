@@ -58,17 +58,9 @@ int Export(const Args& a) {
 }  // namespace
 
 int RunObjects(const std::vector<std::string>& argv) {
-  if (argv.empty() || argv[0] == "--help" || argv[0] == "-h") {
-    std::fputs(kHelp, argv.empty() ? stderr : stdout);
-    return argv.empty() ? 2 : 0;
-  }
+  int code = 0;
+  if (HelpRequested(argv, kHelp, &code)) return code;
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
-  for (const std::string& s : rest) {
-    if (s == "--help" || s == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-  }
   if (argv[0] == "show") return Show(Args(rest, {"cell-size"}, {}));
   if (argv[0] == "export") return Export(Args(rest, {"out", "ids", "cell-size", "eval-cell-size"}, {}));
   ThrowError("", argv[0], "unknown objects action, expected export or show");

@@ -29,16 +29,8 @@ constexpr const char* kHelp =
 }  // namespace
 
 int RunRender(const std::vector<std::string>& argv) {
-  for (const std::string& s : argv) {
-    if (s == "--help" || s == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-  }
-  if (argv.empty()) {
-    std::fputs(kHelp, stderr);
-    return 2;
-  }
+  int code = 0;
+  if (HelpRequested(argv, kHelp, &code)) return code;
   const Args a(argv, {"model", "out", "pose", "distance", "size", "focal", "depth-out"}, {});
   const std::string model_path = a.RequiredString("model");
   const std::string out = a.RequiredString("out");

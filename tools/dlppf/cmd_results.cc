@@ -23,17 +23,9 @@ constexpr const char* kHelp =
 }  // namespace
 
 int RunResults(const std::vector<std::string>& argv) {
-  if (argv.empty() || argv[0] == "--help" || argv[0] == "-h") {
-    std::fputs(kHelp, argv.empty() ? stderr : stdout);
-    return argv.empty() ? 2 : 0;
-  }
+  int code = 0;
+  if (HelpRequested(argv, kHelp, &code)) return code;
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
-  for (const std::string& s : rest) {
-    if (s == "--help" || s == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-  }
   if (argv[0] != "from-gt") ThrowError("", argv[0], "unknown results action, expected from-gt");
   const Args a(rest, {"dataset", "split", "out", "translation", "rotation", "targets", "seed"}, {});
   GtResultsOptions o;

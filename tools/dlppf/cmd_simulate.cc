@@ -76,17 +76,9 @@ int IntOption(const Args& a, const std::string& name, int fallback) {
 }  // namespace
 
 int RunSimulate(const std::vector<std::string>& argv) {
-  if (argv.empty() || argv[0] == "--help" || argv[0] == "-h") {
-    std::fputs(kHelp, argv.empty() ? stderr : stdout);
-    return argv.empty() ? 2 : 0;
-  }
+  int code = 0;
+  if (HelpRequested(argv, kHelp, &code)) return code;
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
-  for (const std::string& s : rest) {
-    if (s == "--help" || s == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-  }
   if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable");
   const Args a(rest, {"out", "objects", "steps", "step-deg", "repeats", "distances", "occluders", "seed", "stereo"},
                {"quiet", "no-masks"});
