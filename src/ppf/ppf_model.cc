@@ -1,0 +1,226 @@
+// PPF model building, normal-aware sampling and the model file.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <tuple>
+
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+#include "src/ppf/ppf.h"
+#include "src/ppf/ppf_common.h"
+
+namespace dlppf {
+
+std::string PpfModelOptions::Check() const {
+  if (!(sampling_rel > 0.005 && sampling_rel <= 0.5)) return "sampling_rel must be in (0.005, 0.5]";
+  if (angle_bins < 4 || angle_bins > 64) return "angle_bins must be in [4, 64]";
+  if (alpha_bins < 4 || alpha_bins > 32) return "alpha_bins must be in [4, 32] (one bit each in the flag array)";
+  if (!(normal_cluster_deg > 0 && normal_cluster_deg < 180)) return "normal_cluster_deg must be in (0, 180)";
+  if (surface_samples < 100) return "surface_samples must be >= 100";
+  return "";
+}
+
+PointCloud NormalAwareDownsample(const PointCloud& cloud, double voxel, double cluster_deg) {
+  if (!(voxel > 0)) ThrowError("", "NormalAwareDownsample", "voxel must be positive");
+  if (!cloud.HasNormals()) ThrowError("", "NormalAwareDownsample", "the cloud needs normals");
+  const float cos_th = static_cast<float>(std::cos(cluster_deg * M_PI / 180.0));
+  struct Cluster {
+    Eigen::Vector3f sum_p = Eigen::Vector3f::Zero();
+    Eigen::Vector3f sum_n = Eigen::Vector3f::Zero();
+    Eigen::Vector3f first_n;
+    int count = 0;
+  };
+  // Ordered map: the output order (and so the model) does not depend on hashing.
+  std::map<std::tuple<int, int, int>, std::vector<Cluster>> voxels;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f& p = cloud.points[i];
+    const Eigen::Vector3f& n = cloud.normals[i];
+    if (!p.allFinite() || !n.allFinite() || n.norm() < 0.5f) continue;
+    const auto key = std::make_tuple(static_cast<int>(std::floor(p.x() / voxel)),
+                                     static_cast<int>(std::floor(p.y() / voxel)),
+                                     static_cast<int>(std::floor(p.z() / voxel)));
+    std::vector<Cluster>& cs = voxels[key];
+    Cluster* target = nullptr;
+    for (Cluster& c : cs) {
+      if (c.first_n.dot(n) >= cos_th) {
+        target = &c;
+        break;
+      }
+    }
+    if (!target) {
+      cs.emplace_back();
+      target = &cs.back();
+      target->first_n = n;
+    }
+    target->sum_p += p;
+    target->sum_n += n;
+    ++target->count;
+  }
+  PointCloud out;
+  for (const auto& kv : voxels) {
+    for (const Cluster& c : kv.second) {
+      const float len = c.sum_n.norm();
+      if (len < 1e-6f) continue;
+      out.points.push_back(c.sum_p / static_cast<float>(c.count));
+      out.normals.push_back(c.sum_n / len);
+    }
+  }
+  return out;
+}
+
+PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
+  const std::string problem = opt.Check();
+  if (!problem.empty()) ThrowError("", "PpfModelOptions", problem);
+  if (mesh.faces.empty()) ThrowError("", "BuildPpfModel", "the mesh has no faces");
+  using namespace ppf_internal;
+  PpfModel m;
+  m.options = opt;
+  m.diameter = ComputeDiameter(mesh.vertices);
+  m.step = opt.sampling_rel * m.diameter;
+  const PointCloud dense = SampleSurfaceUniform(mesh, opt.surface_samples, opt.seed);
+  const PointCloud sampled = NormalAwareDownsample(dense, m.step, opt.normal_cluster_deg);
+  m.points = sampled.points;
+  m.normals = sampled.normals;
+  m.distance_bins = static_cast<int>(std::ceil(m.diameter / m.step)) + 2;
+  const int A = opt.angle_bins;
+  const float angle_step = static_cast<float>(M_PI / A);
+  auto key_of = [&](const Eigen::Vector4f& f) {
+    const int qd = std::min(m.distance_bins - 1, static_cast<int>(f[0] / m.step));
+    auto qa = [&](float a) { return std::min(A - 1, static_cast<int>(a / angle_step)); };
+    return ((static_cast<uint32_t>(qd) * A + qa(f[1])) * A + qa(f[2])) * A + qa(f[3]);
+  };
+  // Two passes over all ordered pairs: count per key, then fill (CSR layout, deterministic order).
+  const size_t n = m.points.size();
+  std::vector<uint32_t> counts(m.KeyCount() + 1, 0);
+  std::vector<Eigen::Matrix3f> R_g(n);
+  for (size_t i = 0; i < n; ++i) R_g[i] = AlignToX(m.normals[i]);
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < n; ++j)
+      if (i != j) ++counts[key_of(Feature(m.points[i], m.normals[i], m.points[j], m.normals[j])) + 1];
+  m.offsets.assign(m.KeyCount() + 1, 0);
+  for (size_t k = 0; k < m.KeyCount(); ++k) m.offsets[k + 1] = m.offsets[k] + counts[k + 1];
+  m.entry_point.resize(m.offsets.back());
+  m.entry_alpha.resize(m.offsets.back());
+  std::vector<uint32_t> fill(m.offsets.begin(), m.offsets.end() - 1);
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = 0; j < n; ++j) {
+      if (i == j) continue;
+      const uint32_t k = key_of(Feature(m.points[i], m.normals[i], m.points[j], m.normals[j]));
+      m.entry_point[fill[k]] = static_cast<uint32_t>(i);
+      m.entry_alpha[fill[k]] = Alpha(R_g[i], m.points[i], m.points[j]);
+      ++fill[k];
+    }
+  }
+  return m;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// File format: "DLPPFMDL" magic, u32 version, then options, scalars and arrays (little-endian).
+
+namespace {
+constexpr char kMagic[8] = {'D', 'L', 'P', 'P', 'F', 'M', 'D', 'L'};
+constexpr uint32_t kVersion = 1;
+
+template <typename T>
+void Put(std::string* out, const T& v) {
+  out->append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <typename T>
+void PutVector(std::string* out, const std::vector<T>& v) {
+  Put<uint64_t>(out, v.size());
+  out->append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+}
+
+class Reader {
+ public:
+  Reader(const std::string& bytes, const std::string& path) : b_(bytes), path_(path) {}
+  template <typename T>
+  T Get(const char* field) {
+    if (pos_ + sizeof(T) > b_.size()) ThrowError(path_, field, "file truncated");
+    T v;
+    std::memcpy(&v, b_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return v;
+  }
+  template <typename T>
+  std::vector<T> GetVector(const char* field) {
+    const uint64_t n = Get<uint64_t>(field);
+    if (n > (b_.size() - pos_) / sizeof(T)) ThrowError(path_, field, "array longer than the file (corrupt or truncated)");
+    std::vector<T> v(n);
+    std::memcpy(static_cast<void*>(v.data()), b_.data() + pos_, n * sizeof(T));
+    pos_ += n * sizeof(T);
+    return v;
+  }
+  bool AtEnd() const { return pos_ == b_.size(); }
+
+ private:
+  const std::string& b_;
+  const std::string& path_;
+  size_t pos_ = 0;
+};
+}  // namespace
+
+void SavePpfModel(const std::string& path, const PpfModel& m) {
+  std::string out(kMagic, 8);
+  Put(&out, kVersion);
+  Put(&out, m.options.sampling_rel);
+  Put<int32_t>(&out, m.options.angle_bins);
+  Put<int32_t>(&out, m.options.alpha_bins);
+  Put(&out, m.options.normal_cluster_deg);
+  Put<uint64_t>(&out, m.options.surface_samples);
+  Put<uint64_t>(&out, m.options.seed);
+  Put(&out, m.diameter);
+  Put(&out, m.step);
+  Put<int32_t>(&out, m.distance_bins);
+  PutVector(&out, m.points);
+  PutVector(&out, m.normals);
+  PutVector(&out, m.offsets);
+  PutVector(&out, m.entry_point);
+  PutVector(&out, m.entry_alpha);
+  WriteFileAtomic(path, out);
+}
+
+PpfModel LoadPpfModel(const std::string& path) {
+  const std::string bytes = ReadFileToString(path);
+  if (bytes.size() < 12 || std::memcmp(bytes.data(), kMagic, 8) != 0) ThrowError(path, "header", "not a dlppf PPF model file");
+  Reader r(bytes, path);
+  for (int i = 0; i < 8; ++i) r.Get<char>("magic");
+  const uint32_t version = r.Get<uint32_t>("version");
+  if (version != kVersion) {
+    ThrowError(path, "version", "model file version " + std::to_string(version) + ", this dlppf reads version " +
+                                    std::to_string(kVersion) + " (rebuild it with dlppf ppf train)");
+  }
+  PpfModel m;
+  m.options.sampling_rel = r.Get<double>("sampling_rel");
+  m.options.angle_bins = r.Get<int32_t>("angle_bins");
+  m.options.alpha_bins = r.Get<int32_t>("alpha_bins");
+  m.options.normal_cluster_deg = r.Get<double>("normal_cluster_deg");
+  m.options.surface_samples = r.Get<uint64_t>("surface_samples");
+  m.options.seed = r.Get<uint64_t>("seed");
+  const std::string problem = m.options.Check();
+  if (!problem.empty()) ThrowError(path, "options", problem);
+  m.diameter = r.Get<double>("diameter");
+  m.step = r.Get<double>("step");
+  m.distance_bins = r.Get<int32_t>("distance_bins");
+  Require(std::isfinite(m.diameter) && m.diameter > 0 && std::isfinite(m.step) && m.step > 0 && m.distance_bins > 0 &&
+              m.distance_bins < 10000, path, "scalars", "invalid diameter, step or distance bins");
+  m.points = r.GetVector<Eigen::Vector3f>("points");
+  m.normals = r.GetVector<Eigen::Vector3f>("normals");
+  m.offsets = r.GetVector<uint32_t>("offsets");
+  m.entry_point = r.GetVector<uint32_t>("entry_point");
+  m.entry_alpha = r.GetVector<float>("entry_alpha");
+  Require(r.AtEnd(), path, "body", "trailing bytes after the model (corrupt file)");
+  Require(m.normals.size() == m.points.size() && m.offsets.size() == m.KeyCount() + 1 &&
+              m.entry_alpha.size() == m.entry_point.size() && m.offsets.back() == m.entry_point.size(),
+          path, "arrays", "inconsistent array sizes (corrupt file)");
+  for (size_t k = 0; k + 1 < m.offsets.size(); ++k) {
+    if (m.offsets[k] > m.offsets[k + 1]) ThrowError(path, "offsets", "not monotonic (corrupt file)");
+  }
+  for (uint32_t p : m.entry_point) {
+    if (p >= m.points.size()) ThrowError(path, "entry_point", "index out of range (corrupt file)");
+  }
+  return m;
+}
+
+}  // namespace dlppf
