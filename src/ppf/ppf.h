@@ -35,6 +35,10 @@ struct PpfModel {
   double step = 0.0;                       // sampling_rel * diameter
   std::vector<Eigen::Vector3f> points;     // model frame
   std::vector<Eigen::Vector3f> normals;
+  // A denser sampling (a third of the step) for ICP and verification: the voting points are too sparse
+  // to pin the pose down to a millimetre.
+  std::vector<Eigen::Vector3f> refine_points;
+  std::vector<Eigen::Vector3f> refine_normals;
   int distance_bins = 0;
   // Hash table as a CSR array over the key space: entries of key k are [offsets[k], offsets[k + 1]).
   std::vector<uint32_t> offsets;
@@ -63,7 +67,7 @@ struct PpfMatchOptions {
   double cluster_translation_rel = 0.1;  // pose clustering thresholds (Drost: diameter / 10, 12 deg)
   double cluster_rotation_deg = 12.0;
   int max_hypotheses = 5;            // clusters refined and returned
-  int icp_iterations = 15;
+  int icp_iterations = 30;
   double icp_max_distance_rel = 0.1;  // initial ICP inlier distance, x diameter (shrinks to a third)
   double verify_distance_rel = 0.03;  // a model point is supported by a scene point this close
   std::string Check() const;
@@ -90,7 +94,8 @@ struct PpfResult {
 // Finds the model in a scene cloud (camera frame, with normals facing the camera).
 PpfResult MatchPpf(const PpfModel& model, const PointCloud& scene, const PpfMatchOptions& options = {});
 
-// Point-to-plane ICP (Chen and Medioni 1992) of the model's points onto the scene, from T_cam_obj.
+// Point-to-plane ICP (Chen and Medioni 1992) of the model's refinement points onto the scene, from
+// T_cam_obj.
 Pose RefinePointToPlane(const PpfModel& model, const PointCloud& scene_cam, const Pose& T_cam_obj, int iterations,
                         double max_distance_mm, double* rms_mm = nullptr);
 

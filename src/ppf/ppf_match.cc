@@ -64,9 +64,9 @@ double Verify(const PpfModel& m, const KdTree3& scene_tree, const Pose& T, doubl
   const Eigen::Vector3f t = T.translation().cast<float>();
   size_t facing = 0, supported = 0;
   const float d2 = static_cast<float>(dist * dist);
-  for (size_t i = 0; i < m.points.size(); ++i) {
-    const Eigen::Vector3f p = R * m.points[i] + t;
-    const Eigen::Vector3f n = R * m.normals[i];
+  for (size_t i = 0; i < m.refine_points.size(); ++i) {
+    const Eigen::Vector3f p = R * m.refine_points[i] + t;
+    const Eigen::Vector3f n = R * m.refine_normals[i];
     if (n.dot(p) >= 0) continue;  // faces away from the camera at the origin
     ++facing;
     if (scene_tree.Nearest(p).squared_distance <= d2) ++supported;
@@ -89,8 +89,8 @@ Pose RefinePointToPlane(const PpfModel& m, const PointCloud& scene, const Pose& 
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     double sum2 = 0.0;
     int n = 0;
-    for (size_t i = 0; i < m.points.size(); ++i) {
-      const Eigen::Vector3d p = T * m.points[i].cast<double>();
+    for (size_t i = 0; i < m.refine_points.size(); ++i) {
+      const Eigen::Vector3d p = T * m.refine_points[i].cast<double>();
       const Neighbour nb = tree.Nearest(p.cast<float>());
       if (nb.index < 0 || nb.squared_distance > d * d) continue;
       const Eigen::Vector3d q = scene.points[nb.index].cast<double>();
@@ -242,8 +242,13 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
     h.score = Verify(m, full_tree, h.T_cam_obj, opt.verify_distance_rel * m.diameter);
     result.poses.push_back(h);
   }
-  std::stable_sort(result.poses.begin(), result.poses.end(),
-                   [](const PoseHypothesis& a, const PoseHypothesis& b) { return a.score > b.score; });
+  // Best first: the verification score in steps of half a percent (it saturates on clean data), then the
+  // lower ICP residual.
+  auto bucket = [](double score) { return static_cast<int>(std::floor(score / 0.005)); };
+  std::stable_sort(result.poses.begin(), result.poses.end(), [&](const PoseHypothesis& a, const PoseHypothesis& b) {
+    if (bucket(a.score) != bucket(b.score)) return bucket(a.score) > bucket(b.score);
+    return a.icp_rms_mm < b.icp_rms_mm;
+  });
   result.timing.refinement_ms = Ms(t3, Clock::now());
   return result;
 }

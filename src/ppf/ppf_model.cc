@@ -82,6 +82,9 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
   const PointCloud sampled = NormalAwareDownsample(dense, m.step, opt.normal_cluster_deg);
   m.points = sampled.points;
   m.normals = sampled.normals;
+  const PointCloud fine = NormalAwareDownsample(dense, m.step / 3.0, opt.normal_cluster_deg);
+  m.refine_points = fine.points;
+  m.refine_normals = fine.normals;
   m.distance_bins = static_cast<int>(std::ceil(m.diameter / m.step)) + 2;
   const int A = opt.angle_bins;
   const float angle_step = static_cast<float>(M_PI / A);
@@ -175,6 +178,8 @@ void SavePpfModel(const std::string& path, const PpfModel& m) {
   Put<int32_t>(&out, m.distance_bins);
   PutVector(&out, m.points);
   PutVector(&out, m.normals);
+  PutVector(&out, m.refine_points);
+  PutVector(&out, m.refine_normals);
   PutVector(&out, m.offsets);
   PutVector(&out, m.entry_point);
   PutVector(&out, m.entry_alpha);
@@ -207,11 +212,14 @@ PpfModel LoadPpfModel(const std::string& path) {
               m.distance_bins < 10000, path, "scalars", "invalid diameter, step or distance bins");
   m.points = r.GetVector<Eigen::Vector3f>("points");
   m.normals = r.GetVector<Eigen::Vector3f>("normals");
+  m.refine_points = r.GetVector<Eigen::Vector3f>("refine_points");
+  m.refine_normals = r.GetVector<Eigen::Vector3f>("refine_normals");
   m.offsets = r.GetVector<uint32_t>("offsets");
   m.entry_point = r.GetVector<uint32_t>("entry_point");
   m.entry_alpha = r.GetVector<float>("entry_alpha");
   Require(r.AtEnd(), path, "body", "trailing bytes after the model (corrupt file)");
-  Require(m.normals.size() == m.points.size() && m.offsets.size() == m.KeyCount() + 1 &&
+  Require(m.normals.size() == m.points.size() && m.refine_normals.size() == m.refine_points.size() &&
+              !m.refine_points.empty() && m.offsets.size() == m.KeyCount() + 1 &&
               m.entry_alpha.size() == m.entry_point.size() && m.offsets.back() == m.entry_point.size(),
           path, "arrays", "inconsistent array sizes (corrupt file)");
   for (size_t k = 0; k + 1 < m.offsets.size(); ++k) {
