@@ -132,3 +132,12 @@ def test_eval_rejects_bad_results_with_line_number(dlppf, small_split, tmp_path,
     err = proc.stderr.strip().splitlines()
     assert len(err) == 1 and "bad.csv" in err[0] and needle in err[0], proc.stderr
     assert not (tmp_path / "r.json").exists()
+
+
+def test_ppf_train_writes_a_model_and_rejects_bad_input(dlppf, exported_objects, tmp_path):
+    out = tmp_path / "duck.ppf"
+    msg = dlppf("ppf", "train", "--model", exported_objects / "models" / "obj_000003.ply", "--out", out).stdout
+    assert "points" in msg and out.read_bytes()[:8] == b"DLPPFMDL"
+    proc = dlppf("ppf", "train", "--model", exported_objects / "models" / "obj_000003.ply", "--out",
+                 tmp_path / "x.ppf", "--sampling", "-1", check=False)
+    assert proc.returncode == 2 and "--sampling" in proc.stderr and not (tmp_path / "x.ppf").exists()
