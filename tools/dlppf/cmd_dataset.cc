@@ -74,8 +74,9 @@ int RunDataset(const std::vector<std::string>& argv) {
       for (const auto& kv : s.gt) instances += kv.second.size();
     }
   }
-  std::printf("%s: %zu models (%zu vertices); split '%s': %zu scenes, %zu images, %zu GT instances: OK\n",
-              paths.root().c_str(), models, vertices, split.c_str(), scenes, images, instances);
+  std::printf("%s: %zu models (%zu vertices)", paths.root().c_str(), models, vertices);
+  if (!split.empty()) std::printf("; split '%s': %zu scenes, %zu images, %zu GT instances", split.c_str(), scenes, images, instances);
+  std::printf(": OK\n");
   return 0;
 }
 
