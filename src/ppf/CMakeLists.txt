@@ -1,3 +1,3 @@
 dlppf_library(dlppf_ppf
-  SOURCES ppf_match.cc ppf_model.cc
-  PUBLIC_DEPS dlppf_core)
+  SOURCES estimator.cc ppf_match.cc ppf_model.cc
+  PUBLIC_DEPS dlppf_datasets dlppf_core)

@@ -141,3 +141,20 @@ def test_ppf_train_writes_a_model_and_rejects_bad_input(dlppf, exported_objects,
     proc = dlppf("ppf", "train", "--model", exported_objects / "models" / "obj_000003.ply", "--out",
                  tmp_path / "x.ppf", "--sampling", "-1", check=False)
     assert proc.returncode == 2 and "--sampling" in proc.stderr and not (tmp_path / "x.ppf").exists()
+
+
+def test_estimate_ppf_on_the_close_split_writes_valid_bop_results(dlppf, small_split, tmp_path):
+    targets = small_split / "test_targets_turntable_test_hand_200.json"
+    out = tmp_path / "ppf.csv"
+    dlppf("estimate", "--dataset", small_split, "--split", "test_hand_200", "--method", "ppf",
+          "--crop", "gt-sphere", "--targets", targets, "--out", out)
+    lines = out.read_text().splitlines()
+    assert lines[0] == "scene_id,im_id,obj_id,score,R,t,time" and len(lines) == 5
+    assert all(float(l.split(",")[6]) > 0 for l in lines[1:])  # times filled in
+    dlppf("eval", "--dataset", small_split, "--split", "test_hand_200", "--results", out, "--targets", targets,
+          "--out", tmp_path / "ppf.json", "--metrics", "add-s,mssd")
+    metrics = json.loads((tmp_path / "ppf.json").read_text())["metrics"]
+    assert metrics["add-s"]["recall"] >= 0.75  # duck and glue from above at 0.2 m, GT-sphere crop
+    proc = dlppf("estimate", "--dataset", small_split, "--split", "test_hand_200", "--method", "magic",
+                 "--out", tmp_path / "x.csv", check=False)
+    assert proc.returncode == 2 and "--method" in proc.stderr and not (tmp_path / "x.csv").exists()

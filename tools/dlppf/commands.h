@@ -21,6 +21,7 @@ int RunRender(const std::vector<std::string>& args);
 int RunEval(const std::vector<std::string>& args);
 int RunResults(const std::vector<std::string>& args);
 int RunPpf(const std::vector<std::string>& args);
+int RunEstimate(const std::vector<std::string>& args);
 
 }  // namespace dlppf
 

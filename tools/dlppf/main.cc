@@ -18,6 +18,7 @@ const dlppf::Command kCommands[] = {
      dlppf::RunSimulate},
     {"render", "render a mesh to a PNG for a quick look", dlppf::RunRender},
     {"eval", "score pose results (BOP CSV): 5cm5deg, 3cm3deg, ADD(-S), VSD, MSSD, MSPD, AR", dlppf::RunEval},
+    {"estimate", "run a pose estimator on a BOP split, write BOP results (CSV)", dlppf::RunEstimate},
     {"ppf", "point pair feature models: train one from a mesh", dlppf::RunPpf},
     {"results", "results files: the GT as results, optionally perturbed (checks dlppf eval)", dlppf::RunResults},
 };

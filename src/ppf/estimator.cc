@@ -1,0 +1,160 @@
+#include "src/ppf/estimator.h"
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <limits>
+#include <thread>
+
+#include "datasets/bop.h"
+#include "datasets/bop_dataset.h"
+#include "datasets/bop_images.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+#include "src/core/normals.h"
+#include "src/core/ply.h"
+
+namespace dlppf {
+namespace fs = std::filesystem;
+
+PpfEstimator::PpfEstimator(std::string models_dir, PpfModelOptions model_options, PpfMatchOptions match_options)
+    : models_dir_(std::move(models_dir)), model_options_(model_options), match_options_(match_options) {
+  std::string problem = model_options_.Check();
+  if (problem.empty()) problem = match_options_.Check();
+  if (!problem.empty()) ThrowError("", "PpfEstimator", problem);
+}
+
+const PpfModel& PpfEstimator::Model(int obj_id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = models_.find(obj_id);
+  if (it == models_.end()) {
+    const std::string path = (fs::path(models_dir_) / ("obj_" + Id6(obj_id) + ".ply")).string();
+    it = models_.emplace(obj_id, std::make_unique<PpfModel>(BuildPpfModel(ReadPly(path), model_options_))).first;
+  }
+  return *it->second;
+}
+
+EstimateOutput PpfEstimator::Estimate(const PointCloud& scene, int obj_id) const {
+  const PpfModel& model = Model(obj_id);
+  const auto t0 = std::chrono::steady_clock::now();
+  const PpfResult r = MatchPpf(model, scene, match_options_);
+  EstimateOutput out;
+  out.poses = r.poses;
+  out.timing = r.timing;
+  out.total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+std::string EstimateSplitOptions::Check() const {
+  if (threads < 0) return "threads must be >= 0";
+  return "";
+}
+
+std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const std::string& split,
+                                        const PoseEstimator& estimator, const EstimateSplitOptions& opt) {
+  const std::string problem = opt.Check();
+  if (!problem.empty()) ThrowError("", "EstimateSplitOptions", problem);
+  const BopPaths paths(dataset_dir);
+  std::string targets_path = opt.targets_file;
+  if (targets_path.empty()) {
+    for (const std::string& name : {"test_targets_bop19_" + split + ".json", std::string("test_targets_bop19.json")}) {
+      if (FileExists((fs::path(dataset_dir) / name).string())) {
+        targets_path = (fs::path(dataset_dir) / name).string();
+        break;
+      }
+    }
+  }
+  if (targets_path.empty()) ThrowError(dataset_dir, "targets", "no test_targets_bop19 file; pass one with --targets");
+  const std::vector<TestTarget> targets = ReadTestTargets(targets_path);
+  const ModelsInfo info = ReadModelsInfo(paths.ModelsInfo());
+  std::map<int, SceneAnnotations> scenes;
+  for (const TestTarget& t : targets)
+    if (!scenes.count(t.scene_id)) scenes[t.scene_id] = ReadScene(paths, split, t.scene_id);
+
+  struct Job {
+    TestTarget target;
+    std::vector<PoseEstimate> estimates;
+    double seconds = 0.0;
+  };
+  std::vector<Job> jobs;
+  for (const TestTarget& t : targets) jobs.push_back({t, {}, 0.0});
+  std::atomic<size_t> next{0};
+  std::mutex failure_mutex;
+  std::string failure;
+  auto worker = [&]() {
+    for (size_t j = next++; j < jobs.size(); j = next++) {
+      Job& job = jobs[j];
+      try {
+        const TestTarget& t = job.target;
+        const SceneAnnotations& s = scenes.at(t.scene_id);
+        const SceneCamera& cam = s.cameras.at(t.im_id);
+        const DepthImage depth = ReadDepthPng(paths.DepthPath(split, t.scene_id, t.im_id), cam.depth_scale);
+        const PinholeIntrinsics K = PinholeIntrinsics::FromK(cam.cam_K, depth.width, depth.height);
+        const auto t0 = std::chrono::steady_clock::now();
+        PointCloud cloud = DepthToPointCloud(depth, K, /*organized=*/true);
+        EstimateNormalsOrganized(&cloud);
+        // GT instances of the target's object, for the GT crops.
+        std::vector<int> gts;
+        const auto gt_it = s.gt.find(t.im_id);
+        if (gt_it == s.gt.end()) ThrowError(paths.SceneGtJson(split, t.scene_id), std::to_string(t.im_id), "image of a target has no GT");
+        for (size_t g = 0; g < gt_it->second.size(); ++g)
+          if (gt_it->second[g].obj_id == t.obj_id) gts.push_back(static_cast<int>(g));
+        std::vector<PointCloud> crops;
+        if (opt.crop == CropMode::kNone) {
+          crops.push_back(RemoveInvalidPoints(cloud));
+        } else {
+          for (int g : gts) {
+            PointCloud c = cloud;
+            if (opt.crop == CropMode::kGtMask) {
+              const MaskImage mask = ReadMask(paths.MaskVisibPath(split, t.scene_id, t.im_id, g));
+              for (size_t i = 0; i < c.points.size(); ++i)
+                if (!mask.data[i]) c.points[i].setConstant(std::numeric_limits<float>::quiet_NaN());
+            } else {
+              const Eigen::Vector3f centre = gt_it->second[g].cam_t_m2c.cast<float>();  // model origin = box centre
+              const float r = static_cast<float>(0.5 * info.at(t.obj_id).diameter);
+              for (Eigen::Vector3f& p : c.points)
+                if (!((p - centre).norm() <= r)) p.setConstant(std::numeric_limits<float>::quiet_NaN());
+            }
+            crops.push_back(RemoveInvalidPoints(c));
+            if (static_cast<int>(crops.size()) >= t.inst_count) break;
+          }
+        }
+        for (const PointCloud& c : crops) {
+          const EstimateOutput out = estimator.Estimate(c, t.obj_id);
+          for (size_t k = 0; k < out.poses.size() && k < 1; ++k) {
+            PoseEstimate e;
+            e.scene_id = t.scene_id;
+            e.im_id = t.im_id;
+            e.obj_id = t.obj_id;
+            e.score = out.poses[k].score;
+            e.R = out.poses[k].T_cam_obj.linear();
+            e.t = out.poses[k].T_cam_obj.translation();
+            job.estimates.push_back(e);
+          }
+        }
+        job.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(failure_mutex);
+        if (failure.empty()) failure = e.what();
+      }
+    }
+  };
+  const int n = opt.threads > 0 ? opt.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (int k = 0; k < n; ++k) pool.emplace_back(worker);
+  for (auto& th : pool) th.join();
+  if (!failure.empty()) throw Error(failure);
+  // BOP: the time of an image is the total time of its estimates, shared by all of them.
+  std::map<std::pair<int, int>, double> image_time;
+  for (const Job& j : jobs) image_time[{j.target.scene_id, j.target.im_id}] += j.seconds;
+  std::vector<PoseEstimate> out;
+  for (const Job& j : jobs) {
+    for (PoseEstimate e : j.estimates) {
+      e.time = image_time.at({e.scene_id, e.im_id});
+      out.push_back(e);
+    }
+  }
+  return out;
+}
+
+}  // namespace dlppf

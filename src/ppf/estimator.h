@@ -1,0 +1,65 @@
+// Pose estimators behind one interface, and running one over the targets of a BOP split.
+#ifndef DLPPF_SRC_PPF_ESTIMATOR_H_
+#define DLPPF_SRC_PPF_ESTIMATOR_H_
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "datasets/results.h"
+#include "src/core/point_cloud.h"
+#include "src/ppf/ppf.h"
+
+namespace dlppf {
+
+struct EstimateOutput {
+  std::vector<PoseHypothesis> poses;  // T_cam_obj, best first
+  PpfTiming timing;
+  double total_ms = 0.0;
+};
+
+class PoseEstimator {
+ public:
+  virtual ~PoseEstimator() = default;
+  virtual std::string Name() const = 0;
+  // Finds object `obj_id` in a scene cloud (camera frame, normals facing the camera). Thread-safe.
+  virtual EstimateOutput Estimate(const PointCloud& scene_cam, int obj_id) const = 0;
+};
+
+// dlppf's PPF (ppf.h) with one model per object, built from the dataset's models/ meshes on first use.
+class PpfEstimator : public PoseEstimator {
+ public:
+  PpfEstimator(std::string models_dir, PpfModelOptions model_options = {}, PpfMatchOptions match_options = {});
+  std::string Name() const override { return "ppf"; }
+  EstimateOutput Estimate(const PointCloud& scene_cam, int obj_id) const override;
+  const PpfModel& Model(int obj_id) const;
+
+ private:
+  std::string models_dir_;
+  PpfModelOptions model_options_;
+  PpfMatchOptions match_options_;
+  mutable std::mutex mutex_;
+  mutable std::map<int, std::unique_ptr<PpfModel>> models_;
+};
+
+enum class CropMode { kNone, kGtMask, kGtSphere };
+
+struct EstimateSplitOptions {
+  std::string targets_file;   // empty: test_targets_bop19_<split>.json, else test_targets_bop19.json
+  CropMode crop = CropMode::kNone;
+  int threads = 0;            // over targets; each target single-threaded
+  std::string Check() const;
+};
+
+// Runs `estimator` on every target of `split` (scene cloud from the depth image, organized normals,
+// optionally cropped with the GT: the visible mask, or a sphere of the object's radius around the GT
+// centre, so that the estimator can be measured before a detector exists). One estimate per target
+// instance, best first; `time` is the sum of the image's estimation times, in seconds.
+std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const std::string& split,
+                                        const PoseEstimator& estimator, const EstimateSplitOptions& options);
+
+}  // namespace dlppf
+
+#endif  // DLPPF_SRC_PPF_ESTIMATOR_H_

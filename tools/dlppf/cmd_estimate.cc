@@ -1,0 +1,60 @@
+// dlppf estimate
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "datasets/bop_dataset.h"
+#include "datasets/results.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+#include "src/ppf/estimator.h"
+#include "tools/dlppf/args.h"
+#include "tools/dlppf/commands.h"
+
+namespace dlppf {
+namespace {
+
+constexpr const char* kHelp =
+    "usage: dlppf estimate --dataset DIR --split S --method ppf --out results.csv\n"
+    "                      [--targets FILE] [--crop none|gt-mask|gt-sphere] [--threads N]\n\n"
+    "Runs a pose estimator on every target of a BOP split and writes a BOP19 results CSV (the time of each\n"
+    "image filled in). The scene cloud comes from the depth image with organized normals; --crop gt-mask\n"
+    "keeps the target's visible mask, --crop gt-sphere the points within the object's radius of its GT\n"
+    "centre (measuring the estimator before a detector exists). Methods: ppf (dlppf's point pair features).\n";
+
+}  // namespace
+
+int RunEstimate(const std::vector<std::string>& argv) {
+  int code = 0;
+  if (HelpRequested(argv, kHelp, &code)) return code;
+  const Args a(argv, {"dataset", "split", "method", "out", "targets", "crop", "threads"}, {});
+  const std::string dataset = a.RequiredString("dataset");
+  const std::string split = a.RequiredString("split");
+  const std::string out = a.RequiredString("out");
+  const std::string method = a.String("method", "ppf");
+  if (method != "ppf") ThrowError("", "--method", "unknown method '" + method + "', expected ppf");
+  if (!DirectoryExists(dataset)) ThrowError(dataset, "--dataset", "not a directory");
+  EstimateSplitOptions o;
+  o.targets_file = a.String("targets", "");
+  const std::string crop = a.String("crop", "none");
+  if (crop == "none") o.crop = CropMode::kNone;
+  else if (crop == "gt-mask") o.crop = CropMode::kGtMask;
+  else if (crop == "gt-sphere") o.crop = CropMode::kGtSphere;
+  else ThrowError("", "--crop", "expected none, gt-mask or gt-sphere, got '" + crop + "'");
+  const double threads = a.Double("threads", 0);
+  if (threads < 0 || threads > 256 || threads != std::floor(threads)) ThrowError("", "--threads", "expected an integer in [0, 256]");
+  o.threads = static_cast<int>(threads);
+  const PpfEstimator estimator(BopPaths(dataset).ModelsDir());
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<PoseEstimate> results = EstimateSplit(dataset, split, estimator, o);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  WriteBopResults(out, results);
+  std::printf("wrote %zu estimates to %s (%s, crop %s) in %.1f s\n", results.size(), out.c_str(), method.c_str(),
+              crop.c_str(), s);
+  return 0;
+}
+
+}  // namespace dlppf
