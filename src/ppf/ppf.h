@@ -24,6 +24,11 @@ struct PpfModelOptions {
   double normal_cluster_deg = 30.0;  // points of a voxel whose normals differ more stay apart (Vidal)
   size_t surface_samples = 40000;    // dense surface sampling before the voxel grid
   uint64_t seed = 1;
+  // Pairs that are both short (< this x diameter) and nearly coplanar (normals within
+  // `pair_filter_deg`) carry little information and crowd the hash table on smooth surfaces; they are
+  // left out of the model and skipped in the scene (Hinterstoisser 2016; Misc3D uses r_min / 3, 30 deg).
+  double pair_filter_distance_rel = 0.25;
+  double pair_filter_deg = 30.0;
   std::string Check() const;
 };
 
@@ -66,9 +71,10 @@ struct PpfMatchOptions {
   bool spread_votes = true;          // Vidal's border-aware neighbour bins (<= 16 cells)
   double cluster_translation_rel = 0.1;  // pose clustering thresholds (Drost: diameter / 10, 12 deg)
   double cluster_rotation_deg = 12.0;
-  int max_hypotheses = 5;            // clusters refined and returned
+  int max_hypotheses = 3;            // clusters refined and returned
   int icp_iterations = 30;
   double icp_max_distance_rel = 0.1;  // initial ICP inlier distance, x diameter (shrinks to a third)
+  double icp_scene_sampling_rel = 0.01;  // the scene is voxel-averaged at this size for ICP and verification
   double verify_distance_rel = 0.03;  // a model point is supported by a scene point this close
   std::string Check() const;
 };
@@ -89,6 +95,7 @@ struct PpfResult {
   std::vector<PoseHypothesis> poses;  // best first
   PpfTiming timing;
   size_t scene_points = 0, reference_points = 0;
+  size_t pairs = 0, votes = 0;  // scene pairs looked up, accumulator increments
 };
 
 // Finds the model in a scene cloud (camera frame, with normals facing the camera).

@@ -19,6 +19,7 @@ std::string PpfMatchOptions::Check() const {
   if (max_hypotheses < 1) return "max_hypotheses must be >= 1";
   if (icp_iterations < 0) return "icp_iterations must be >= 0";
   if (!(icp_max_distance_rel > 0) || !(verify_distance_rel > 0)) return "ICP and verification distances must be positive";
+  if (!(icp_scene_sampling_rel > 0)) return "icp_scene_sampling_rel must be positive";
   return "";
 }
 
@@ -111,7 +112,7 @@ Pose RefinePointToPlane(const PpfModel& m, const PointCloud& scene, const Pose& 
     if (!x.allFinite()) break;
     const Pose dT = MakePose(AxisAngleToRotation(x.head<3>()), x.tail<3>());
     T = dT * T;
-    if (x.norm() < 1e-7) break;
+    if (x.norm() < 1e-6) break;  // converged: below a micrometre / microradian
   }
   if (rms_out) *rms_out = rms;
   return T;
@@ -138,6 +139,8 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   std::vector<uint32_t> flags(m.KeyCount(), 0);
   std::vector<uint32_t> touched;
   const float radius = static_cast<float>(opt.pair_radius_rel * m.diameter);
+  const float filter_d = static_cast<float>(m.options.pair_filter_distance_rel * m.diameter);
+  const float filter_a = static_cast<float>(m.options.pair_filter_deg * M_PI / 180.0);
   const int stride = std::max(1, static_cast<int>(std::lround(1.0 / opt.reference_fraction)));
   std::vector<Candidate> candidates;
   uint32_t cells[16];
@@ -154,6 +157,8 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
       const Eigen::Vector3f& si = scene.points[nb.index];
       const Eigen::Vector4f f = Feature(sr, nr, si, scene.normals[nb.index]);
       if (f[0] >= m.step * (m.distance_bins - 1)) continue;
+      if (f[0] < filter_d && f[3] < filter_a) continue;  // short, coplanar: not in the model either
+      ++result.pairs;
       const float alpha_s = Alpha(R_s, sr, si);
       const int alpha_s_bin = std::min(n_alpha - 1, static_cast<int>((alpha_s + M_PI) / alpha_step));
       const int nc = VoteCells(m, f, opt.spread_votes, cells);
@@ -164,6 +169,7 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
         if (flags[key] & bit) continue;
         if (!flags[key]) touched.push_back(key);
         flags[key] |= bit;
+        result.votes += m.offsets[key + 1] - m.offsets[key];
         for (uint32_t e = m.offsets[key]; e < m.offsets[key + 1]; ++e) {
           float alpha = alpha_s - m.entry_alpha[e];  // R_x(alpha) maps the model pair onto the scene pair
           if (alpha < 0) alpha += static_cast<float>(2 * M_PI);
@@ -229,8 +235,9 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   auto t3 = Clock::now();
   result.timing.clustering_ms = Ms(t2, t3);
 
-  // Refinement and verification against the full-resolution scene.
-  const PointCloud full = RemoveInvalidPoints(scene_in);
+  // Refinement and verification against the scene voxel-averaged at a fine step (keeps ICP's cost
+  // independent of the camera resolution).
+  const PointCloud full = NormalAwareDownsample(scene_in, opt.icp_scene_sampling_rel * m.diameter, m.options.normal_cluster_deg);
   const KdTree3 full_tree(full.points);
   for (const ClusterAcc& cl : clusters) {
     PoseHypothesis h;

@@ -18,6 +18,8 @@ std::string PpfModelOptions::Check() const {
   if (alpha_bins < 4 || alpha_bins > 32) return "alpha_bins must be in [4, 32] (one bit each in the flag array)";
   if (!(normal_cluster_deg > 0 && normal_cluster_deg < 180)) return "normal_cluster_deg must be in (0, 180)";
   if (surface_samples < 100) return "surface_samples must be >= 100";
+  if (!(pair_filter_distance_rel >= 0 && pair_filter_distance_rel < 1)) return "pair_filter_distance_rel must be in [0, 1)";
+  if (!(pair_filter_deg >= 0 && pair_filter_deg < 90)) return "pair_filter_deg must be in [0, 90)";
   return "";
 }
 
@@ -98,9 +100,15 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
   std::vector<uint32_t> counts(m.KeyCount() + 1, 0);
   std::vector<Eigen::Matrix3f> R_g(n);
   for (size_t i = 0; i < n; ++i) R_g[i] = AlignToX(m.normals[i]);
+  const float filter_d = static_cast<float>(opt.pair_filter_distance_rel * m.diameter);
+  const float filter_a = static_cast<float>(opt.pair_filter_deg * M_PI / 180.0);
+  auto kept = [&](const Eigen::Vector4f& f) { return !(f[0] < filter_d && f[3] < filter_a); };
   for (size_t i = 0; i < n; ++i)
-    for (size_t j = 0; j < n; ++j)
-      if (i != j) ++counts[key_of(Feature(m.points[i], m.normals[i], m.points[j], m.normals[j])) + 1];
+    for (size_t j = 0; j < n; ++j) {
+      if (i == j) continue;
+      const Eigen::Vector4f f = Feature(m.points[i], m.normals[i], m.points[j], m.normals[j]);
+      if (kept(f)) ++counts[key_of(f) + 1];
+    }
   m.offsets.assign(m.KeyCount() + 1, 0);
   for (size_t k = 0; k < m.KeyCount(); ++k) m.offsets[k + 1] = m.offsets[k] + counts[k + 1];
   m.entry_point.resize(m.offsets.back());
@@ -109,7 +117,9 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = 0; j < n; ++j) {
       if (i == j) continue;
-      const uint32_t k = key_of(Feature(m.points[i], m.normals[i], m.points[j], m.normals[j]));
+      const Eigen::Vector4f f = Feature(m.points[i], m.normals[i], m.points[j], m.normals[j]);
+      if (!kept(f)) continue;
+      const uint32_t k = key_of(f);
       m.entry_point[fill[k]] = static_cast<uint32_t>(i);
       m.entry_alpha[fill[k]] = Alpha(R_g[i], m.points[i], m.points[j]);
       ++fill[k];
@@ -123,7 +133,7 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
 
 namespace {
 constexpr char kMagic[8] = {'D', 'L', 'P', 'P', 'F', 'M', 'D', 'L'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;
 
 template <typename T>
 void Put(std::string* out, const T& v) {
@@ -173,6 +183,8 @@ void SavePpfModel(const std::string& path, const PpfModel& m) {
   Put(&out, m.options.normal_cluster_deg);
   Put<uint64_t>(&out, m.options.surface_samples);
   Put<uint64_t>(&out, m.options.seed);
+  Put(&out, m.options.pair_filter_distance_rel);
+  Put(&out, m.options.pair_filter_deg);
   Put(&out, m.diameter);
   Put(&out, m.step);
   Put<int32_t>(&out, m.distance_bins);
@@ -203,6 +215,8 @@ PpfModel LoadPpfModel(const std::string& path) {
   m.options.normal_cluster_deg = r.Get<double>("normal_cluster_deg");
   m.options.surface_samples = r.Get<uint64_t>("surface_samples");
   m.options.seed = r.Get<uint64_t>("seed");
+  m.options.pair_filter_distance_rel = r.Get<double>("pair_filter_distance_rel");
+  m.options.pair_filter_deg = r.Get<double>("pair_filter_deg");
   const std::string problem = m.options.Check();
   if (!problem.empty()) ThrowError(path, "options", problem);
   m.diameter = r.Get<double>("diameter");

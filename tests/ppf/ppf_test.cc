@@ -38,7 +38,9 @@ TEST(PpfTest, ModelFileRoundTripAndCorruption) {
   EXPECT_NEAR(m.diameter, duck.info.diameter, 1.0);
   EXPECT_GT(m.points.size(), 200u);
   EXPECT_LT(m.points.size(), 3000u);
-  EXPECT_EQ(m.entry_point.size(), m.points.size() * (m.points.size() - 1));
+  // All ordered pairs but the short coplanar ones.
+  EXPECT_LT(m.entry_point.size(), m.points.size() * (m.points.size() - 1));
+  EXPECT_GT(m.entry_point.size(), m.points.size() * (m.points.size() - 1) / 2);
   const std::string path = testing::TempDir() + "/dlppf_duck_" + std::to_string(getpid()) + ".ppf";
   SavePpfModel(path, m);
   const PpfModel l = LoadPpfModel(path);
