@@ -47,8 +47,14 @@ struct PpfModel {
   int distance_bins = 0;
   // Hash table as a CSR array over the key space: entries of key k are [offsets[k], offsets[k + 1]).
   std::vector<uint32_t> offsets;
-  std::vector<uint32_t> entry_point;       // model reference point index
-  std::vector<float> entry_alpha;          // alpha_m, rad
+  // One entry per model pair: the reference point (low 24 bits) and alpha_m in 256 levels over
+  // [-pi, pi) (high 8 bits, 1.4 degrees), so that voting touches 4 bytes per entry and works in integers
+  // (alpha = alpha_s - alpha_m modulo 256, then mapped to the alpha_bins accumulator bins).
+  std::vector<uint32_t> entries;
+  static constexpr int kPointBits = 24;
+  static constexpr int kAlphaLevels = 256;
+  uint32_t EntryPoint(uint32_t e) const { return entries[e] & ((1u << kPointBits) - 1); }
+  int EntryAlphaLevel(uint32_t e) const { return static_cast<int>(entries[e] >> kPointBits); }
 
   size_t KeyCount() const { return static_cast<size_t>(distance_bins) * options.angle_bins * options.angle_bins * options.angle_bins; }
 };
@@ -71,7 +77,7 @@ struct PpfMatchOptions {
   bool spread_votes = true;          // Vidal's border-aware neighbour bins (<= 16 cells)
   double cluster_translation_rel = 0.1;  // pose clustering thresholds (Drost: diameter / 10, 12 deg)
   double cluster_rotation_deg = 12.0;
-  int max_hypotheses = 3;            // clusters refined and returned
+  int max_hypotheses = 5;            // clusters refined and returned
   int icp_iterations = 30;
   double icp_max_distance_rel = 0.1;  // initial ICP inlier distance, x diameter (shrinks to a third)
   double icp_scene_sampling_rel = 0.01;  // the scene is voxel-averaged at this size for ICP and verification

@@ -112,7 +112,7 @@ Pose RefinePointToPlane(const PpfModel& m, const PointCloud& scene, const Pose& 
     if (!x.allFinite()) break;
     const Pose dT = MakePose(AxisAngleToRotation(x.head<3>()), x.tail<3>());
     T = dT * T;
-    if (x.norm() < 1e-6) break;  // converged: below a micrometre / microradian
+    if (x.norm() < 1e-5) break;  // converged: below 10 micrometres / microradians
   }
   if (rms_out) *rms_out = rms;
   return T;
@@ -144,6 +144,12 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   const int stride = std::max(1, static_cast<int>(std::lround(1.0 / opt.reference_fraction)));
   std::vector<Candidate> candidates;
   uint32_t cells[16];
+  constexpr uint32_t kPointMask = (1u << PpfModel::kPointBits) - 1;
+  // Level difference d in [0, 256) stands for alpha = d * 2 pi / 256 in [0, 2 pi): its accumulator bin.
+  uint8_t level_to_bin[PpfModel::kAlphaLevels];
+  for (int d = 0; d < PpfModel::kAlphaLevels; ++d) {
+    level_to_bin[d] = static_cast<uint8_t>(std::min(n_alpha - 1, d * n_alpha / PpfModel::kAlphaLevels));
+  }
   for (size_t r = 0; r < scene.size(); r += stride) {
     ++result.reference_points;
     const Eigen::Vector3f& sr = scene.points[r];
@@ -161,6 +167,8 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
       ++result.pairs;
       const float alpha_s = Alpha(R_s, sr, si);
       const int alpha_s_bin = std::min(n_alpha - 1, static_cast<int>((alpha_s + M_PI) / alpha_step));
+      const uint8_t alpha_s_level = static_cast<uint8_t>(
+          std::min(PpfModel::kAlphaLevels - 1, static_cast<int>((alpha_s + M_PI) / (2 * M_PI) * PpfModel::kAlphaLevels)));
       const int nc = VoteCells(m, f, opt.spread_votes, cells);
       for (int c = 0; c < nc; ++c) {
         const uint32_t key = cells[c];
@@ -170,12 +178,12 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
         if (!flags[key]) touched.push_back(key);
         flags[key] |= bit;
         result.votes += m.offsets[key + 1] - m.offsets[key];
+        // R_x(alpha) maps the model pair onto the scene pair: alpha = alpha_s - alpha_m (mod 2 pi), in
+        // 256 levels, then the accumulator bin of that level.
+        const uint32_t* entry = m.entries.data();
         for (uint32_t e = m.offsets[key]; e < m.offsets[key + 1]; ++e) {
-          float alpha = alpha_s - m.entry_alpha[e];  // R_x(alpha) maps the model pair onto the scene pair
-          if (alpha < 0) alpha += static_cast<float>(2 * M_PI);
-          int bin = static_cast<int>(alpha / alpha_step);
-          if (bin >= n_alpha) bin -= n_alpha;
-          acc[m.entry_point[e] * n_alpha + bin] += 1.0f;
+          const uint8_t level = static_cast<uint8_t>(alpha_s_level - (entry[e] >> PpfModel::kPointBits));
+          acc[(entry[e] & kPointMask) * n_alpha + level_to_bin[level]] += 1.0f;
         }
       }
     }

@@ -111,8 +111,9 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
     }
   m.offsets.assign(m.KeyCount() + 1, 0);
   for (size_t k = 0; k < m.KeyCount(); ++k) m.offsets[k + 1] = m.offsets[k] + counts[k + 1];
-  m.entry_point.resize(m.offsets.back());
-  m.entry_alpha.resize(m.offsets.back());
+  if (n >= (1u << PpfModel::kPointBits)) ThrowError("", "BuildPpfModel", "too many model points");
+  m.entries.resize(m.offsets.back());
+  const double level_step = 2 * M_PI / PpfModel::kAlphaLevels;
   std::vector<uint32_t> fill(m.offsets.begin(), m.offsets.end() - 1);
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = 0; j < n; ++j) {
@@ -120,8 +121,9 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
       const Eigen::Vector4f f = Feature(m.points[i], m.normals[i], m.points[j], m.normals[j]);
       if (!kept(f)) continue;
       const uint32_t k = key_of(f);
-      m.entry_point[fill[k]] = static_cast<uint32_t>(i);
-      m.entry_alpha[fill[k]] = Alpha(R_g[i], m.points[i], m.points[j]);
+      const double alpha = Alpha(R_g[i], m.points[i], m.points[j]) + M_PI;  // [0, 2 pi]
+      const uint32_t level = std::min<uint32_t>(PpfModel::kAlphaLevels - 1, static_cast<uint32_t>(alpha / level_step));
+      m.entries[fill[k]] = static_cast<uint32_t>(i) | (level << PpfModel::kPointBits);
       ++fill[k];
     }
   }
@@ -133,7 +135,7 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
 
 namespace {
 constexpr char kMagic[8] = {'D', 'L', 'P', 'P', 'F', 'M', 'D', 'L'};
-constexpr uint32_t kVersion = 2;
+constexpr uint32_t kVersion = 3;  // 3: alpha_m in 256 levels
 
 template <typename T>
 void Put(std::string* out, const T& v) {
@@ -193,8 +195,7 @@ void SavePpfModel(const std::string& path, const PpfModel& m) {
   PutVector(&out, m.refine_points);
   PutVector(&out, m.refine_normals);
   PutVector(&out, m.offsets);
-  PutVector(&out, m.entry_point);
-  PutVector(&out, m.entry_alpha);
+  PutVector(&out, m.entries);
   WriteFileAtomic(path, out);
 }
 
@@ -229,18 +230,19 @@ PpfModel LoadPpfModel(const std::string& path) {
   m.refine_points = r.GetVector<Eigen::Vector3f>("refine_points");
   m.refine_normals = r.GetVector<Eigen::Vector3f>("refine_normals");
   m.offsets = r.GetVector<uint32_t>("offsets");
-  m.entry_point = r.GetVector<uint32_t>("entry_point");
-  m.entry_alpha = r.GetVector<float>("entry_alpha");
+  m.entries = r.GetVector<uint32_t>("entries");
   Require(r.AtEnd(), path, "body", "trailing bytes after the model (corrupt file)");
   Require(m.normals.size() == m.points.size() && m.refine_normals.size() == m.refine_points.size() &&
               !m.refine_points.empty() && m.offsets.size() == m.KeyCount() + 1 &&
-              m.entry_alpha.size() == m.entry_point.size() && m.offsets.back() == m.entry_point.size(),
+              m.offsets.back() == m.entries.size(),
           path, "arrays", "inconsistent array sizes (corrupt file)");
   for (size_t k = 0; k + 1 < m.offsets.size(); ++k) {
     if (m.offsets[k] > m.offsets[k + 1]) ThrowError(path, "offsets", "not monotonic (corrupt file)");
   }
-  for (uint32_t p : m.entry_point) {
-    if (p >= m.points.size()) ThrowError(path, "entry_point", "index out of range (corrupt file)");
+  for (uint32_t e = 0; e < m.entries.size(); ++e) {
+    if (m.EntryPoint(e) >= m.points.size()) {
+      ThrowError(path, "entries", "point index out of range (corrupt file)");
+    }
   }
   return m;
 }

@@ -39,14 +39,14 @@ TEST(PpfTest, ModelFileRoundTripAndCorruption) {
   EXPECT_GT(m.points.size(), 200u);
   EXPECT_LT(m.points.size(), 3000u);
   // All ordered pairs but the short coplanar ones.
-  EXPECT_LT(m.entry_point.size(), m.points.size() * (m.points.size() - 1));
-  EXPECT_GT(m.entry_point.size(), m.points.size() * (m.points.size() - 1) / 2);
+  EXPECT_LT(m.entries.size(), m.points.size() * (m.points.size() - 1));
+  EXPECT_GT(m.entries.size(), m.points.size() * (m.points.size() - 1) / 2);
   const std::string path = testing::TempDir() + "/dlppf_duck_" + std::to_string(getpid()) + ".ppf";
   SavePpfModel(path, m);
   const PpfModel l = LoadPpfModel(path);
   EXPECT_EQ(l.points.size(), m.points.size());
   EXPECT_EQ(l.offsets, m.offsets);
-  EXPECT_EQ(l.entry_alpha, m.entry_alpha);
+  EXPECT_EQ(l.entries, m.entries);
   const std::string bytes = ReadFileToString(path);
   WriteFileAtomic(path, bytes.substr(0, bytes.size() / 2));
   EXPECT_THROW(LoadPpfModel(path), Error);

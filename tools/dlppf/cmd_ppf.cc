@@ -42,7 +42,7 @@ int RunPpf(const std::vector<std::string>& argv) {
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   SavePpfModel(out, m);
   std::printf("wrote %s: diameter %.1f mm, %zu points, %zu pairs, built in %.0f ms\n", out.c_str(), m.diameter,
-              m.points.size(), m.entry_point.size(), ms);
+              m.points.size(), m.entries.size(), ms);
   return 0;
 }
 
