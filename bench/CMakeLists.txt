@@ -8,3 +8,7 @@ target_compile_options(core_bench PRIVATE -Wall -Wextra)
 add_executable(sim_bench sim_bench.cc)
 target_link_libraries(sim_bench PRIVATE dlppf_rig benchmark::benchmark)
 target_compile_options(sim_bench PRIVATE -Wall -Wextra)
+
+add_executable(ppf_bench ppf_bench.cc)
+target_link_libraries(ppf_bench PRIVATE dlppf_ppf dlppf_objects benchmark::benchmark)
+target_compile_options(ppf_bench PRIVATE -Wall -Wextra)
