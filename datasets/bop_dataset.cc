@@ -29,6 +29,16 @@ std::string BopPaths::ModelPly(int obj_id, const std::string& t) const {
 std::string BopPaths::ModelsInfo(const std::string& t) const { return Join(ModelsDir(t), "models_info.json"); }
 std::string BopPaths::TestTargetsBop19() const { return Join(root_, "test_targets_bop19.json"); }
 std::string BopPaths::TestTargetsBop24() const { return Join(root_, "test_targets_bop24.json"); }
+std::string BopPaths::FindTestTargets(const std::string& split) const {
+  for (const std::string& name : {"test_targets_bop19_" + split + ".json", std::string("test_targets_bop19.json")}) {
+    const std::string path = Join(root_, name);
+    if (FileExists(path)) return path;
+  }
+  return "";
+}
+std::string BopPaths::SplitCameraJson(const std::string& split) const {
+  return Join(root_, "camera_" + (split.rfind("test_", 0) == 0 ? split.substr(5) : split) + ".json");
+}
 std::string BopPaths::SplitDir(const std::string& split) const { return Join(root_, split); }
 std::string BopPaths::SceneDir(const std::string& split, int scene_id) const {
   return Join(SplitDir(split), Id6(scene_id));

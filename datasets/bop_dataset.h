@@ -22,6 +22,12 @@ class BopPaths {
   std::string ModelsInfo(const std::string& model_type = "") const;
   std::string TestTargetsBop19() const;                           // test_targets_bop19.json
   std::string TestTargetsBop24() const;
+  // The BOP19 targets of a split: test_targets_bop19_<split>.json if present, else
+  // test_targets_bop19.json if present, else "".
+  std::string FindTestTargets(const std::string& split) const;
+  // camera_<type>.json of a split, type = the split name without a leading "test_" (BOP's
+  // camera[_CAMTYPE].json), e.g. camera_hand_200.json for test_hand_200.
+  std::string SplitCameraJson(const std::string& split) const;
   std::string SplitDir(const std::string& split) const;
   std::string SceneDir(const std::string& split, int scene_id) const;  // split/000001
   std::string SceneCameraJson(const std::string& split, int scene_id) const;

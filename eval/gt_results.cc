@@ -26,11 +26,7 @@ std::vector<PoseEstimate> GtAsResults(const std::string& dataset_dir, const std:
   if (!problem.empty()) ThrowError("", "GtResultsOptions", problem);
   const BopPaths paths(dataset_dir);
   std::set<std::tuple<int, int, int>> wanted;  // (scene, im, obj) from a targets file, if any
-  std::string targets_path = opt.targets_file;
-  if (targets_path.empty()) {
-    const std::string p = (fs::path(dataset_dir) / ("test_targets_bop19_" + split + ".json")).string();
-    if (FileExists(p)) targets_path = p;
-  }
+  const std::string targets_path = opt.targets_file.empty() ? paths.FindTestTargets(split) : opt.targets_file;
   if (!targets_path.empty()) {
     for (const TestTarget& t : ReadTestTargets(targets_path)) wanted.insert({t.scene_id, t.im_id, t.obj_id});
   }

@@ -117,15 +117,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
 
   // Targets.
   std::vector<TestTarget> targets;
-  std::string targets_path = opt.targets_file;
-  if (targets_path.empty()) {
-    for (const std::string& name : {"test_targets_bop19_" + split + ".json", std::string("test_targets_bop19.json")}) {
-      if (FileExists((fs::path(dataset_dir) / name).string())) {
-        targets_path = (fs::path(dataset_dir) / name).string();
-        break;
-      }
-    }
-  }
+  const std::string targets_path = opt.targets_file.empty() ? paths.FindTestTargets(split) : opt.targets_file;
   std::map<int, SceneAnnotations> scenes;
   if (!targets_path.empty()) {
     targets = ReadTestTargets(targets_path);
@@ -175,6 +167,16 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
                      [&](size_t a, size_t b) { return results[a].score > results[b].score; });
   }
 
+  // Image size: from the split's camera file (or the dataset's camera.json), read once; else from each
+  // target's depth image.
+  std::optional<CameraInfo> split_camera;
+  for (const std::string& cam_file : {paths.SplitCameraJson(split), paths.CameraJson()}) {
+    if (FileExists(cam_file)) {
+      split_camera = ReadCameraInfo(cam_file);
+      break;
+    }
+  }
+
   std::vector<Target> jobs;
   for (const TestTarget& tt : targets) {
     if (!scenes.count(tt.scene_id)) scenes[tt.scene_id] = ReadScene(paths, split, tt.scene_id);
@@ -199,13 +201,9 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
       t.depth_path = paths.DepthPath(split, tt.scene_id, tt.im_id);
       t.depth_scale = cam.depth_scale;
     }
-    // Image size: from the split's camera file if present, else from the depth image.
-    const std::string cam_file = (fs::path(dataset_dir) / ("camera_" + (split.rfind("test_", 0) == 0 ? split.substr(5) : split) + ".json")).string();
-    const std::string cam_root = paths.CameraJson();
-    if (FileExists(cam_file) || FileExists(cam_root)) {
-      const CameraInfo ci = ReadCameraInfo(FileExists(cam_file) ? cam_file : cam_root);
-      width = ci.intrinsics.width;
-      height = ci.intrinsics.height;
+    if (split_camera) {
+      width = split_camera->intrinsics.width;
+      height = split_camera->intrinsics.height;
     } else {
       const DepthImage d = ReadDepthPng(paths.DepthPath(split, tt.scene_id, tt.im_id), cam.depth_scale);
       width = d.width;

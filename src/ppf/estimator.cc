@@ -55,15 +55,7 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
   const std::string problem = opt.Check();
   if (!problem.empty()) ThrowError("", "EstimateSplitOptions", problem);
   const BopPaths paths(dataset_dir);
-  std::string targets_path = opt.targets_file;
-  if (targets_path.empty()) {
-    for (const std::string& name : {"test_targets_bop19_" + split + ".json", std::string("test_targets_bop19.json")}) {
-      if (FileExists((fs::path(dataset_dir) / name).string())) {
-        targets_path = (fs::path(dataset_dir) / name).string();
-        break;
-      }
-    }
-  }
+  const std::string targets_path = opt.targets_file.empty() ? paths.FindTestTargets(split) : opt.targets_file;
   if (targets_path.empty()) ThrowError(dataset_dir, "targets", "no test_targets_bop19 file; pass one with --targets");
   const std::vector<TestTarget> targets = ReadTestTargets(targets_path);
   const ModelsInfo info = ReadModelsInfo(paths.ModelsInfo());

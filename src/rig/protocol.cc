@@ -335,8 +335,7 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
     CameraInfo ci;
     ci.intrinsics = split.K;
     ci.depth_scale = opt.depth_scale;
-    const std::string cam_type = split.name.substr(5);  // "top", "hand_1000", ...
-    WriteCameraInfo((fs::path(out_dir) / ("camera_" + cam_type + ".json")).string(), ci);
+    WriteCameraInfo(paths.SplitCameraJson(split.name), ci);
     split_json[split.name] = {{"images", split.images}};
     summary.splits.push_back(split.name);
     for (const auto& [obj, tp] : split.target_points) summary.target_points[split.name][obj] = tp.first / tp.second;

@@ -197,28 +197,6 @@ RayHit Shade(const RenderScene::Impl& impl, const Eigen::Vector3d& origin, const
              unsigned inst_id, unsigned prim_id, float u_bary, float v_bary, const Eigen::Vector3d& Ng);
 }  // namespace
 
-RayHit RenderScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_near,
-                              double t_far, int only_instance) const {
-  if (impl_->dirty) const_cast<RenderScene*>(this)->Commit();
-  RayHit out;
-  RTCScene scene = impl_->top;
-  if (only_instance >= 0) {
-    if (only_instance >= num_instances()) return out;
-    scene = impl_->instances[only_instance].solo;
-    if (!scene) return out;
-  }
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  RTCRayHit rh;
-  InitRay(&rh.ray, origin, dir, t_near, t_far);
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(scene, &ctx, &rh);
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return out;
-  return Shade(*impl_, origin, dir, rh.ray.tfar, rh.hit.instID[0], rh.hit.primID, rh.hit.u, rh.hit.v,
-               Eigen::Vector3d(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
-}
-
 void RenderScene::IntersectPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* dirs, int count, RayHit* hits,
                                   int only_instance, bool geometry_only) const {
   if (impl_->dirty) const_cast<RenderScene*>(this)->Commit();

@@ -62,23 +62,20 @@ class RenderScene {
   // query functions too, but not thread-safe: commit before casting rays from several threads.
   void Commit();
 
-  // Closest hit along origin + t * direction for t in (t_near, t_far). `only_instance` >= 0 restricts the
-  // query to that instance (amodal renders). Thread-safe after Commit().
-  RayHit Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_near = 0.0,
-                   double t_far = std::numeric_limits<double>::infinity(), int only_instance = -1) const;
   // True if anything lies on the segment origin + t * direction, t in (t_near, t_far).
   bool Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_near, double t_far) const;
 
-  // Packets of up to kPacket rays traced together (Embree's rtcIntersect16 / rtcOccluded16; emulated on
-  // CPUs without AVX-512), several times faster than single rays for the coherent rays of a camera.
-  // Rays i >= count are ignored.
+  // Closest hits of up to kPacket rays origins[i] + t directions[i], t > 0, traced together as one
+  // packet (Embree's rtcIntersect16 / rtcOccluded16; emulated on CPUs without AVX-512), several times
+  // faster than single rays for the coherent rays of a camera. Rays i >= count are ignored.
   static constexpr int kPacket = 16;
-  // `geometry_only`: fill only hit, t, instance and label (no normal or colour: depth renders).
+  // `only_instance` >= 0 restricts the query to that instance (amodal renders); `geometry_only` fills
+  // only hit, t, instance and label (no normal or colour: depth renders). Thread-safe after Commit().
   void IntersectPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* directions, int count, RayHit* hits,
                        int only_instance = -1, bool geometry_only = false) const;
   // occluded[i] for the segments origins[i] + t directions[i], t in (t_near[i], t_far[i]).
   void OccludedPacket(const Eigen::Vector3d* origins, const Eigen::Vector3d* directions, const double* t_near,
-                 const double* t_far, int count, bool* occluded) const;
+                      const double* t_far, int count, bool* occluded) const;
 
   struct Impl;  // Embree state, defined in render_scene.cc
 
