@@ -1,5 +1,7 @@
 #include "src/core/kdtree.h"
 
+#include <cmath>
+#include <limits>
 #include <nanoflann.hpp>
 
 namespace dlppf {
@@ -37,9 +39,45 @@ KdTree3::~KdTree3() = default;
 
 size_t KdTree3::size() const { return impl_->pts.size(); }
 
+namespace {
+// nanoflann result set for the one nearest point within a bound: the bound prunes the search from
+// the start (queries without a close point end after a few nodes), and nothing is allocated.
+class NearestWithinResultSet {
+ public:
+  explicit NearestWithinResultSet(float bound_squared) : worst_(bound_squared) {}
+  void init() {}
+  size_t size() const { return found_ ? 1 : 0; }
+  bool full() const { return true; }
+  bool addPoint(float d2, size_t index) {
+    if (d2 < worst_) {
+      worst_ = d2;
+      index_ = index;
+      found_ = true;
+    }
+    return true;
+  }
+  float worstDist() const { return worst_; }
+  bool found() const { return found_; }
+  size_t index() const { return index_; }
+
+ private:
+  float worst_;
+  size_t index_ = 0;
+  bool found_ = false;
+};
+}  // namespace
+
 Neighbour KdTree3::Nearest(const Eigen::Vector3f& query) const {
-  std::vector<Neighbour> nn = Knn(query, 1);
-  return nn.empty() ? Neighbour{} : nn[0];
+  return NearestWithin(query, std::numeric_limits<float>::infinity());
+}
+
+Neighbour KdTree3::NearestWithin(const Eigen::Vector3f& query, float max_distance) const {
+  if (impl_->pts.empty()) return Neighbour{};
+  const float bound = std::isfinite(max_distance) ? max_distance * max_distance : std::numeric_limits<float>::max();
+  NearestWithinResultSet rs(bound);
+  impl_->tree->findNeighbors(rs, query.data(), nanoflann::SearchParams());
+  if (!rs.found()) return Neighbour{};
+  return {impl_->ids[rs.index()], rs.worstDist()};
 }
 
 std::vector<Neighbour> KdTree3::Knn(const Eigen::Vector3f& query, int k) const {
@@ -57,12 +95,12 @@ std::vector<Neighbour> KdTree3::Knn(const Eigen::Vector3f& query, int k) const {
   return out;
 }
 
-std::vector<Neighbour> KdTree3::Radius(const Eigen::Vector3f& query, float radius) const {
+std::vector<Neighbour> KdTree3::Radius(const Eigen::Vector3f& query, float radius, bool sorted) const {
   std::vector<Neighbour> out;
   if (impl_->pts.empty()) return out;
   std::vector<std::pair<size_t, float>> matches;
   nanoflann::SearchParams params;
-  params.sorted = true;
+  params.sorted = sorted;
   impl_->tree->radiusSearch(query.data(), radius * radius, matches, params);
   out.reserve(matches.size());
   for (const auto& m : matches) out.push_back({impl_->ids[m.first], m.second});

@@ -25,10 +25,13 @@ class KdTree3 {
   size_t size() const;
   // Nearest point to `query`; index -1 if the tree is empty.
   Neighbour Nearest(const Eigen::Vector3f& query) const;
+  // Nearest point within `max_distance` (mm); index -1 if there is none. Much faster than Nearest when
+  // most queries have no close point (the bound prunes the search), e.g. ICP with an inlier distance.
+  Neighbour NearestWithin(const Eigen::Vector3f& query, float max_distance) const;
   // The k nearest points, closest first.
   std::vector<Neighbour> Knn(const Eigen::Vector3f& query, int k) const;
-  // All points within `radius` (mm), closest first.
-  std::vector<Neighbour> Radius(const Eigen::Vector3f& query, float radius) const;
+  // All points within `radius` (mm), closest first (or in no particular order if !sorted).
+  std::vector<Neighbour> Radius(const Eigen::Vector3f& query, float radius, bool sorted = true) const;
 
  private:
   struct Impl;

@@ -51,25 +51,30 @@ std::string EstimateSplitOptions::Check() const {
 }
 
 std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const std::string& split,
-                                        const PoseEstimator& estimator, const EstimateSplitOptions& opt) {
+                                        const PoseEstimator& estimator, const EstimateSplitOptions& opt,
+                                        std::vector<TargetRun>* runs) {
   const std::string problem = opt.Check();
   if (!problem.empty()) ThrowError("", "EstimateSplitOptions", problem);
   const BopPaths paths(dataset_dir);
   const std::string targets_path = opt.targets_file.empty() ? paths.FindTestTargets(split) : opt.targets_file;
   if (targets_path.empty()) ThrowError(dataset_dir, "targets", "no test_targets_bop19 file; pass one with --targets");
-  const std::vector<TestTarget> targets = ReadTestTargets(targets_path);
+  std::vector<TestTarget> targets = ReadTestTargets(targets_path);
+  if (opt.max_targets > 0 && targets.size() > opt.max_targets) {
+    std::vector<TestTarget> subset;
+    for (size_t k = 0; k < opt.max_targets; ++k) subset.push_back(targets[k * targets.size() / opt.max_targets]);
+    targets = subset;
+  }
   const ModelsInfo info = ReadModelsInfo(paths.ModelsInfo());
   std::map<int, SceneAnnotations> scenes;
   for (const TestTarget& t : targets)
     if (!scenes.count(t.scene_id)) scenes[t.scene_id] = ReadScene(paths, split, t.scene_id);
 
   struct Job {
-    TestTarget target;
+    TargetRun run;
     std::vector<PoseEstimate> estimates;
-    double seconds = 0.0;
   };
-  std::vector<Job> jobs;
-  for (const TestTarget& t : targets) jobs.push_back({t, {}, 0.0});
+  std::vector<Job> jobs(targets.size());
+  for (size_t j = 0; j < targets.size(); ++j) jobs[j].run.target = targets[j];
   std::atomic<size_t> next{0};
   std::mutex failure_mutex;
   std::string failure;
@@ -77,7 +82,7 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
     for (size_t j = next++; j < jobs.size(); j = next++) {
       Job& job = jobs[j];
       try {
-        const TestTarget& t = job.target;
+        const TestTarget& t = job.run.target;
         const SceneAnnotations& s = scenes.at(t.scene_id);
         const SceneCamera& cam = s.cameras.at(t.im_id);
         const DepthImage depth = ReadDepthPng(paths.DepthPath(split, t.scene_id, t.im_id), cam.depth_scale);
@@ -113,6 +118,8 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
         }
         for (const PointCloud& c : crops) {
           const EstimateOutput out = estimator.Estimate(c, t.obj_id);
+          job.run.crop_points.push_back(c.size());
+          job.run.outputs.push_back(out);
           for (size_t k = 0; k < out.poses.size() && k < 1; ++k) {
             PoseEstimate e;
             e.scene_id = t.scene_id;
@@ -124,7 +131,7 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
             job.estimates.push_back(e);
           }
         }
-        job.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        job.run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(failure_mutex);
         if (failure.empty()) failure = e.what();
@@ -138,13 +145,17 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
   if (!failure.empty()) throw Error(failure);
   // BOP: the time of an image is the total time of its estimates, shared by all of them.
   std::map<std::pair<int, int>, double> image_time;
-  for (const Job& j : jobs) image_time[{j.target.scene_id, j.target.im_id}] += j.seconds;
+  for (const Job& j : jobs) image_time[{j.run.target.scene_id, j.run.target.im_id}] += j.run.seconds;
   std::vector<PoseEstimate> out;
   for (const Job& j : jobs) {
     for (PoseEstimate e : j.estimates) {
       e.time = image_time.at({e.scene_id, e.im_id});
       out.push_back(e);
     }
+  }
+  if (runs) {
+    runs->clear();
+    for (Job& j : jobs) runs->push_back(std::move(j.run));
   }
   return out;
 }

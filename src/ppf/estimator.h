@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "datasets/bop.h"
 #include "datasets/results.h"
 #include "src/core/point_cloud.h"
 #include "src/ppf/ppf.h"
@@ -44,13 +45,27 @@ class PpfEstimator : public PoseEstimator {
   mutable std::map<int, std::unique_ptr<PpfModel>> models_;
 };
 
+// The estimators by name: "ppf", "opencv-ppf", "pcl-ppf"; models from a BOP models/ folder.
+std::vector<std::string> PoseEstimatorMethods();
+std::unique_ptr<PoseEstimator> MakePoseEstimator(const std::string& method, const std::string& models_dir);
+
 enum class CropMode { kNone, kGtMask, kGtSphere };
 
 struct EstimateSplitOptions {
   std::string targets_file;   // empty: test_targets_bop19_<split>.json, else test_targets_bop19.json
   CropMode crop = CropMode::kNone;
   int threads = 0;            // over targets; each target single-threaded
+  size_t max_targets = 0;     // 0: every target; else this many, evenly spaced over the targets file
   std::string Check() const;
+};
+
+// What one target's estimation took: the estimator's own time per cropped instance (the BOP `time`
+// also counts reading the depth image, the cloud and its normals).
+struct TargetRun {
+  TestTarget target;
+  std::vector<size_t> crop_points;       // per instance
+  std::vector<EstimateOutput> outputs;   // per instance
+  double seconds = 0.0;                  // everything after reading the depth image
 };
 
 // Runs `estimator` on every target of `split` (scene cloud from the depth image, organized normals,
@@ -58,7 +73,8 @@ struct EstimateSplitOptions {
 // centre, so that the estimator can be measured before a detector exists). One estimate per target
 // instance, best first; `time` is the sum of the image's estimation times, in seconds.
 std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const std::string& split,
-                                        const PoseEstimator& estimator, const EstimateSplitOptions& options);
+                                        const PoseEstimator& estimator, const EstimateSplitOptions& options,
+                                        std::vector<TargetRun>* runs = nullptr);
 
 }  // namespace dlppf
 

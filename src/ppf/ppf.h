@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "src/core/kdtree.h"
 #include "src/core/mesh.h"
 #include "src/core/point_cloud.h"
 #include "src/core/pose.h"
@@ -29,6 +30,20 @@ struct PpfModelOptions {
   // left out of the model and skipped in the scene (Hinterstoisser 2016; Misc3D uses r_min / 3, 30 deg).
   double pair_filter_distance_rel = 0.25;
   double pair_filter_deg = 30.0;
+  // Also leave out the pairs of points on one plane at any distance (see ppf_common.h IsFilteredPair).
+  bool filter_coplanar_pairs = true;
+  // A key holding more model pairs than this keeps this many, evenly spaced (0: no limit). Such keys
+  // come from surfaces that look alike everywhere (the planes and spheres of a teapot body, a box face):
+  // like stop words they say little about the pose, and without a cap they dominate the voting time
+  // (one key of the teapot holds 16k of its 1.6M pairs). Capping bounds the work of one lookup and
+  // weighs the rare, discriminative keys up.
+  int max_key_entries = 0;
+  // Vidal's second preprocessing step: after the voxel grid, a point is dropped when a kept point
+  // within `flat_radius_rel` x step has a normal within `flat_deg` (0: off). Flat regions (and the
+  // support plane in a scene) thin out to about one point per flat_radius, curved regions and edges
+  // stay dense. Applied to the model's voting points and to the scene.
+  double flat_radius_rel = 1.5;
+  double flat_deg = 10.0;
   std::string Check() const;
 };
 
@@ -69,6 +84,9 @@ PpfModel LoadPpfModel(const std::string& path);
 // (clusters more than `normal_cluster_deg` apart stay separate), each cluster becomes its mean point
 // and normal. Points without a finite normal are dropped.
 PointCloud NormalAwareDownsample(const PointCloud& cloud, double voxel_mm, double normal_cluster_deg);
+// Drops the points that a kept point within `radius_mm` already describes (normal within `max_deg`),
+// in the cloud's order (Vidal 2018: non-discriminative points of flat regions).
+PointCloud ThinFlatRegions(const PointCloud& cloud, double radius_mm, double max_deg);
 
 struct PpfMatchOptions {
   double reference_fraction = 0.2;   // every 5th sampled scene point is a reference point (Drost)
@@ -77,8 +95,17 @@ struct PpfMatchOptions {
   bool spread_votes = true;          // Vidal's border-aware neighbour bins (<= 16 cells)
   double cluster_translation_rel = 0.1;  // pose clustering thresholds (Drost: diameter / 10, 12 deg)
   double cluster_rotation_deg = 12.0;
-  int max_hypotheses = 5;            // clusters refined and returned
-  int icp_iterations = 30;
+  int max_hypotheses = 5;            // hypotheses returned
+  // Verification in three stages (MatchPpf): the best `max_clusters` clusters are scored with the
+  // voting points, the best `coarse_refine` of them get a short ICP (coarse_icp_iterations with up to
+  // coarse_icp_points voting points), the best `refine_top` of those the full ICP and dense score.
+  int max_clusters = 32;
+  int coarse_refine = 16;
+  int coarse_icp_iterations = 8;
+  int coarse_icp_points = 300;
+  int refine_top = 3;
+  int icp_iterations = 20;
+  int icp_max_points = 500;          // visible refinement points used by the full ICP
   double icp_max_distance_rel = 0.1;  // initial ICP inlier distance, x diameter (shrinks to a third)
   double icp_scene_sampling_rel = 0.01;  // the scene is voxel-averaged at this size for ICP and verification
   double verify_distance_rel = 0.03;  // a model point is supported by a scene point this close
@@ -88,7 +115,11 @@ struct PpfMatchOptions {
 struct PoseHypothesis {
   Pose T_cam_obj = Pose::Identity();
   double votes = 0.0;        // cluster votes
-  double score = 0.0;        // fraction of the camera-facing model points supported by the scene
+  // View-dependent score: the fraction of the model points visible under the pose (facing the camera,
+  // not self-occluded) that the scene supports, minus the fraction that violate free space. Refined
+  // hypotheses score in [0, 1], the unrefined rest in [-1, 0).
+  double score = 0.0;
+  double free_space_violation = 0.0;  // fraction of the visible model points
   double icp_rms_mm = 0.0;
 };
 
@@ -111,6 +142,10 @@ PpfResult MatchPpf(const PpfModel& model, const PointCloud& scene, const PpfMatc
 // T_cam_obj.
 Pose RefinePointToPlane(const PpfModel& model, const PointCloud& scene_cam, const Pose& T_cam_obj, int iterations,
                         double max_distance_mm, double* rms_mm = nullptr);
+// The same with the model points given (model frame) and the scene's kd-tree already built.
+Pose RefinePointToPlane(const std::vector<Eigen::Vector3f>& model_points, const PointCloud& scene_cam,
+                        const KdTree3& scene_tree, const Pose& T_cam_obj, int iterations, double max_distance_mm,
+                        double* rms_mm = nullptr);
 
 }  // namespace dlppf
 

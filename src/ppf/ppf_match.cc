@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "src/core/error.h"
 #include "src/core/kdtree.h"
@@ -17,6 +18,9 @@ std::string PpfMatchOptions::Check() const {
   if (!(pair_radius_rel > 0 && pair_radius_rel <= 2)) return "pair_radius_rel must be in (0, 2]";
   if (!(cluster_translation_rel > 0) || !(cluster_rotation_deg > 0)) return "clustering thresholds must be positive";
   if (max_hypotheses < 1) return "max_hypotheses must be >= 1";
+  if (max_clusters < 1 || coarse_refine < 1 || refine_top < 1) return "max_clusters, coarse_refine and refine_top must be >= 1";
+  if (icp_max_points < 10 || coarse_icp_points < 10) return "icp_max_points and coarse_icp_points must be >= 10";
+  if (coarse_icp_iterations < 0) return "coarse_icp_iterations must be >= 0";
   if (icp_iterations < 0) return "icp_iterations must be >= 0";
   if (!(icp_max_distance_rel > 0) || !(verify_distance_rel > 0)) return "ICP and verification distances must be positive";
   if (!(icp_scene_sampling_rel > 0)) return "icp_scene_sampling_rel must be positive";
@@ -59,20 +63,174 @@ struct Candidate {
   double votes;
 };
 
-// Fraction of the model points that face the camera under T and have a scene point within `dist`.
-double Verify(const PpfModel& m, const KdTree3& scene_tree, const Pose& T, double dist) {
+// The model seen from the camera at the origin under T: its points are projected onto a grid in
+// normalised image coordinates whose cells are 2 x `spacing` wide at the object's depth, and a
+// per-cell z-buffer of the model itself says which points are visible (facing the camera and not
+// behind the model's own front surface). View-dependent scoring and ICP use the visible points only
+// (Vidal 2018): hidden parts (a drill's handle under its body) would otherwise be pulled onto
+// whatever scene surface is nearest.
+struct ModelView {
+  float u_min = 0, v_min = 0, cell = 1;
+  int W = 0, H = 0;
+  std::vector<uint32_t> visible;          // indices into the model point set
+  std::vector<Eigen::Vector3f> visible_cam;  // those points in the camera frame
+  std::vector<int> visible_cell;
+
+  int CellOf(const Eigen::Vector3f& p) const {
+    const int x = static_cast<int>((p.x() / p.z() - u_min) / cell), y = static_cast<int>((p.y() / p.z() - v_min) / cell);
+    return (x < 0 || y < 0 || x >= W || y >= H) ? -1 : y * W + x;
+  }
+};
+
+ModelView ViewModel(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
+                    double spacing, const Pose& T) {
+  ModelView v;
   const Eigen::Matrix3f R = T.linear().cast<float>();
   const Eigen::Vector3f t = T.translation().cast<float>();
-  size_t facing = 0, supported = 0;
-  const float d2 = static_cast<float>(dist * dist);
-  for (size_t i = 0; i < m.refine_points.size(); ++i) {
-    const Eigen::Vector3f p = R * m.refine_points[i] + t;
-    const Eigen::Vector3f n = R * m.refine_normals[i];
-    if (n.dot(p) >= 0) continue;  // faces away from the camera at the origin
-    ++facing;
-    if (scene_tree.Nearest(p).squared_distance <= d2) ++supported;
+  if (!(t.z() > 1e-3f)) return v;
+  v.cell = static_cast<float>(2.0 * spacing / t.z());
+  float u_max = -1e30f, v_max = -1e30f;
+  v.u_min = v.v_min = 1e30f;
+  std::vector<uint32_t> facing;
+  std::vector<Eigen::Vector3f> cam;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3f p = R * points[i] + t;
+    if ((R * normals[i]).dot(p) >= 0 || p.z() <= 1e-3f) continue;  // faces away from the camera
+    facing.push_back(static_cast<uint32_t>(i));
+    cam.push_back(p);
+    const float u = p.x() / p.z(), w = p.y() / p.z();
+    v.u_min = std::min(v.u_min, u), u_max = std::max(u_max, u);
+    v.v_min = std::min(v.v_min, w), v_max = std::max(v_max, w);
   }
-  return facing ? static_cast<double>(supported) / facing : 0.0;
+  if (facing.empty()) return v;
+  v.W = std::min(4096, static_cast<int>((u_max - v.u_min) / v.cell) + 1);
+  v.H = std::min(4096, static_cast<int>((v_max - v.v_min) / v.cell) + 1);
+  std::vector<float> model_z(static_cast<size_t>(v.W) * v.H, std::numeric_limits<float>::infinity());
+  std::vector<int> cells(cam.size());
+  for (size_t k = 0; k < cam.size(); ++k) {
+    cells[k] = v.CellOf(cam[k]);
+    if (cells[k] >= 0) model_z[cells[k]] = std::min(model_z[cells[k]], cam[k].z());
+  }
+  const float self_tol = static_cast<float>(2.0 * spacing);
+  for (size_t k = 0; k < cam.size(); ++k) {
+    if (cells[k] < 0 || cam[k].z() > model_z[cells[k]] + self_tol) continue;  // self-occluded
+    v.visible.push_back(facing[k]);
+    v.visible_cam.push_back(cam[k]);
+    v.visible_cell.push_back(cells[k]);
+  }
+  return v;
+}
+
+// View-dependent score with a free-space check. The scene points are projected onto the view's grid:
+// a visible model point is supported when a scene point lies within `dist`; it violates free space
+// when, along its ray, the scene surface lies more than `dist` behind it (the camera saw through
+// where the hypothesis puts the object).
+struct ViewScore {
+  double supported = 0.0;   // fraction of the visible model points
+  double violating = 0.0;   // fraction of the visible model points
+  size_t visible = 0;
+  double Score() const { return std::max(0.0, supported - violating); }
+};
+
+ViewScore ScoreView(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
+                    double spacing, const PointCloud& scene, const KdTree3& scene_tree, const Pose& T, double dist) {
+  ViewScore out;
+  const ModelView v = ViewModel(points, normals, spacing, T);
+  if (v.visible.empty()) return out;
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> scene_z(static_cast<size_t>(v.W) * v.H, inf);
+  for (const Eigen::Vector3f& q : scene.points) {
+    if (!(q.z() > 1e-3f)) continue;
+    const int c = v.CellOf(q);
+    if (c >= 0) scene_z[c] = std::min(scene_z[c], q.z());
+  }
+  size_t supported = 0, violating = 0;
+  for (size_t k = 0; k < v.visible.size(); ++k) {
+    const Eigen::Vector3f& p = v.visible_cam[k];
+    if (scene_tree.NearestWithin(p, static_cast<float>(dist)).index >= 0) ++supported;
+    else if (scene_z[v.visible_cell[k]] < inf && scene_z[v.visible_cell[k]] > p.z() + dist) ++violating;
+  }
+  out.visible = v.visible.size();
+  out.supported = static_cast<double>(supported) / out.visible;
+  out.violating = static_cast<double>(violating) / out.visible;
+  return out;
+}
+
+// Point-to-plane ICP of the model points visible under the current pose, with a free-space term
+// (view-dependent refinement). Each iteration re-renders the model's visibility (ModelView) and
+// pairs every visible point (at most `max_points`, evenly spaced) with the nearest scene point within
+// the inlier distance; a visible point without one that lies in front of the observed surface along
+// its ray (free space: the camera saw past it) is paired with that surface point instead. The second
+// kind pushes parts that the pose wrongly shows back behind the scene: a drill seen from above is a
+// capsule that ICP alone can turn about its axis, but only one turn hides the handle under the body.
+Pose RefineVisible(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
+                   double spacing, const PointCloud& scene, const KdTree3& tree, const Pose& T0, int iterations,
+                   double max_dist, int max_points, double* rms_out) {
+  Pose T = T0;
+  double rms = 0.0;
+  const int shrink = std::max(1, iterations / 2);
+  std::vector<int> scene_cell_point;
+  ModelView v;
+  Pose T_view = T;
+  for (int it = 0; it < iterations; ++it) {
+    const double d = max_dist * (1.0 - 2.0 / 3.0 * std::min(1.0, static_cast<double>(it) / shrink));
+    // The view (visibility and the scene's grid) is rendered again every few iterations: between two
+    // renderings the pose moves little, and the visible set hardly changes.
+    if (it % 4 == 0) {
+      v = ViewModel(points, normals, spacing, T);
+      T_view = T;
+      if (v.visible.size() < 6) break;
+      // The nearest scene point along each cell's rays.
+      scene_cell_point.assign(static_cast<size_t>(v.W) * v.H, -1);
+      for (size_t q = 0; q < scene.points.size(); ++q) {
+        const Eigen::Vector3f& p = scene.points[q];
+        if (!(p.z() > 1e-3f)) continue;
+        const int c = v.CellOf(p);
+        if (c >= 0 && (scene_cell_point[c] < 0 || p.z() < scene.points[scene_cell_point[c]].z()))
+          scene_cell_point[c] = static_cast<int>(q);
+      }
+    }
+    const Eigen::Isometry3f dT = (T * T_view.inverse()).cast<float>();  // view pose -> current pose
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    double sum2 = 0.0;
+    int n = 0;
+    const size_t total = v.visible.size(), used = std::min(total, static_cast<size_t>(max_points));
+    for (size_t k = 0; k < used; ++k) {
+      const size_t j = k * total / used;
+      const Eigen::Vector3f pf = dT * v.visible_cam[j];
+      const Eigen::Vector3d p = pf.cast<double>();
+      int match = tree.NearestWithin(pf, static_cast<float>(d)).index;
+      bool free_space = false;
+      if (match < 0) {
+        const int q = scene_cell_point[v.visible_cell[j]];
+        if (q < 0 || !(scene.points[q].z() > p.z() + d)) continue;
+        match = q;
+        free_space = true;
+      }
+      const Eigen::Vector3d q = scene.points[match].cast<double>();
+      const Eigen::Vector3d nq = scene.normals[match].cast<double>();
+      if (!nq.allFinite()) continue;
+      Eigen::Matrix<double, 6, 1> J;
+      J << p.cross(nq), nq;
+      double r = (p - q).dot(nq);
+      // A free-space pair pushes by at most the inlier distance per iteration: the surface behind may
+      // be far (the support plane), and a few such points must not drag the whole object onto it.
+      if (free_space) r = std::max(-d, std::min(d, r));
+      A += J * J.transpose();
+      b -= J * r;
+      sum2 += r * r;
+      ++n;
+    }
+    if (n < 6) break;
+    rms = std::sqrt(sum2 / n);
+    const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+    if (!x.allFinite()) break;
+    T = MakePose(AxisAngleToRotation(x.head<3>()), x.tail<3>()) * T;
+    if (it >= shrink && x.norm() < 1e-6) break;
+  }
+  if (rms_out) *rms_out = rms;
+  return T;
 }
 
 }  // namespace
@@ -81,19 +239,26 @@ Pose RefinePointToPlane(const PpfModel& m, const PointCloud& scene, const Pose& 
                         double* rms_out) {
   if (!scene.HasNormals()) ThrowError("", "RefinePointToPlane", "the scene needs normals");
   const KdTree3 tree(scene.points);
+  return RefinePointToPlane(m.refine_points, scene, tree, T0, iterations, max_dist, rms_out);
+}
+
+Pose RefinePointToPlane(const std::vector<Eigen::Vector3f>& model_points, const PointCloud& scene,
+                        const KdTree3& tree, const Pose& T0, int iterations, double max_dist, double* rms_out) {
   Pose T = T0;
   double rms = 0.0;
+  const int shrink = std::max(1, iterations / 2);
   for (int it = 0; it < iterations; ++it) {
-    // Inlier distance shrinks from max_dist to a third of it over the iterations.
-    const double d = max_dist * (1.0 - 2.0 / 3.0 * it / std::max(1, iterations - 1));
+    // The inlier distance shrinks from max_dist to a third of it over the first half of the
+    // iterations, then stays there until the update is below a micrometre / microradian.
+    const double d = max_dist * (1.0 - 2.0 / 3.0 * std::min(1.0, static_cast<double>(it) / shrink));
     Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     double sum2 = 0.0;
     int n = 0;
-    for (size_t i = 0; i < m.refine_points.size(); ++i) {
-      const Eigen::Vector3d p = T * m.refine_points[i].cast<double>();
-      const Neighbour nb = tree.Nearest(p.cast<float>());
-      if (nb.index < 0 || nb.squared_distance > d * d) continue;
+    for (size_t i = 0; i < model_points.size(); ++i) {
+      const Eigen::Vector3d p = T * model_points[i].cast<double>();
+      const Neighbour nb = tree.NearestWithin(p.cast<float>(), static_cast<float>(d));
+      if (nb.index < 0) continue;
       const Eigen::Vector3d q = scene.points[nb.index].cast<double>();
       const Eigen::Vector3d nq = scene.normals[nb.index].cast<double>();
       if (!nq.allFinite()) continue;
@@ -112,7 +277,7 @@ Pose RefinePointToPlane(const PpfModel& m, const PointCloud& scene, const Pose& 
     if (!x.allFinite()) break;
     const Pose dT = MakePose(AxisAngleToRotation(x.head<3>()), x.tail<3>());
     T = dT * T;
-    if (x.norm() < 1e-5) break;  // converged: below 10 micrometres / microradians
+    if (it >= shrink && x.norm() < 1e-6) break;
   }
   if (rms_out) *rms_out = rms;
   return T;
@@ -125,7 +290,8 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   using namespace ppf_internal;
   PpfResult result;
   auto t0 = Clock::now();
-  const PointCloud scene = NormalAwareDownsample(scene_in, opt.scene_sampling_rel * m.diameter, m.options.normal_cluster_deg);
+  PointCloud scene = NormalAwareDownsample(scene_in, opt.scene_sampling_rel * m.diameter, m.options.normal_cluster_deg);
+  if (m.options.flat_radius_rel > 0) scene = ThinFlatRegions(scene, m.options.flat_radius_rel * m.step, m.options.flat_deg);
   result.scene_points = scene.size();
   auto t1 = Clock::now();
   result.timing.sampling_ms = Ms(t0, t1);
@@ -163,7 +329,7 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
       const Eigen::Vector3f& si = scene.points[nb.index];
       const Eigen::Vector4f f = Feature(sr, nr, si, scene.normals[nb.index]);
       if (f[0] >= m.step * (m.distance_bins - 1)) continue;
-      if (f[0] < filter_d && f[3] < filter_a) continue;  // short, coplanar: not in the model either
+      if (IsFilteredPair(f, filter_d, filter_a, m.options.filter_coplanar_pairs)) continue;  // not in the model either
       ++result.pairs;
       const float alpha_s = Alpha(R_s, sr, si);
       const int alpha_s_bin = std::min(n_alpha - 1, static_cast<int>((alpha_s + M_PI) / alpha_step));
@@ -239,23 +405,66 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
     if (!joined) clusters.push_back({c.T, c.votes});
   }
   std::stable_sort(clusters.begin(), clusters.end(), [](const ClusterAcc& a, const ClusterAcc& b) { return a.votes > b.votes; });
-  if (static_cast<int>(clusters.size()) > opt.max_hypotheses) clusters.resize(opt.max_hypotheses);
+  if (static_cast<int>(clusters.size()) > opt.max_clusters) clusters.resize(opt.max_clusters);
   auto t3 = Clock::now();
   result.timing.clustering_ms = Ms(t2, t3);
 
-  // Refinement and verification against the scene voxel-averaged at a fine step (keeps ICP's cost
-  // independent of the camera resolution).
+  // Refinement and verification, against the scene voxel-averaged at a fine step (which keeps their
+  // cost independent of the camera resolution), in three stages of growing cost and shrinking numbers:
+  // every cluster is scored with the sparse voting points; the best `coarse_refine` get a short ICP
+  // with few points and are scored again; the best `refine_top` of those get the full ICP (the
+  // camera-facing refinement points, up to icp_max_points) and the dense view-dependent score.
   const PointCloud full = NormalAwareDownsample(scene_in, opt.icp_scene_sampling_rel * m.diameter, m.options.normal_cluster_deg);
   const KdTree3 full_tree(full.points);
-  for (const ClusterAcc& cl : clusters) {
+  const double verify_d = opt.verify_distance_rel * m.diameter;
+  const double icp_d = opt.icp_max_distance_rel * m.diameter;
+  const bool icp = full.HasNormals() && opt.icp_iterations > 0 && full.size() >= 6;
+  struct Stage {
     PoseHypothesis h;
-    h.votes = cl.votes;
-    h.T_cam_obj = full.HasNormals() && opt.icp_iterations > 0
-                      ? RefinePointToPlane(m, full, cl.best, opt.icp_iterations, opt.icp_max_distance_rel * m.diameter,
-                                           &h.icp_rms_mm)
-                      : cl.best;
-    h.score = Verify(m, full_tree, h.T_cam_obj, opt.verify_distance_rel * m.diameter);
-    result.poses.push_back(h);
+    int level = 0;  // 0 scored, 1 short ICP, 2 full ICP
+  };
+  std::vector<Stage> hyps;
+  for (const ClusterAcc& cl : clusters) {
+    Stage st;
+    st.h.votes = cl.votes;
+    st.h.T_cam_obj = cl.best;
+    const ViewScore v = ScoreView(m.points, m.normals, m.step, full, full_tree, cl.best, 2 * verify_d);
+    st.h.score = v.Score();
+    st.h.free_space_violation = v.violating;
+    hyps.push_back(st);
+  }
+  auto by_level_then_score = [](const Stage& a, const Stage& b) {
+    if (a.level != b.level) return a.level > b.level;
+    return a.h.score > b.h.score;
+  };
+  std::stable_sort(hyps.begin(), hyps.end(), by_level_then_score);
+  if (icp) {
+    for (size_t k = 0; k < hyps.size() && static_cast<int>(k) < opt.coarse_refine; ++k) {
+      PoseHypothesis& h = hyps[k].h;
+      h.T_cam_obj = RefineVisible(m.points, m.normals, m.step, full, full_tree, h.T_cam_obj, opt.coarse_icp_iterations,
+                                  icp_d, opt.coarse_icp_points, &h.icp_rms_mm);
+      const ViewScore v = ScoreView(m.points, m.normals, m.step, full, full_tree, h.T_cam_obj, verify_d);
+      h.score = v.Score();
+      h.free_space_violation = v.violating;
+      hyps[k].level = 1;
+    }
+    std::stable_sort(hyps.begin(), hyps.end(), by_level_then_score);
+    for (size_t k = 0; k < hyps.size() && static_cast<int>(k) < opt.refine_top; ++k) {
+      PoseHypothesis& h = hyps[k].h;
+      h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, full_tree, h.T_cam_obj,
+                                  opt.icp_iterations, icp_d / 2, opt.icp_max_points, &h.icp_rms_mm);
+      const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, full_tree, h.T_cam_obj, verify_d);
+      h.score = v.Score();
+      h.free_space_violation = v.violating;
+      hyps[k].level = 2;
+    }
+  }
+  // Less refined hypotheses rank after more refined ones: their scores are shifted down by a whole
+  // unit per missing stage (scores stay comparable within a stage).
+  const int top_level = icp ? 2 : 0;
+  for (Stage& st : hyps) {
+    st.h.score -= top_level - st.level;
+    result.poses.push_back(st.h);
   }
   // Best first: the verification score in steps of half a percent (it saturates on clean data), then the
   // lower ICP residual.
@@ -264,6 +473,7 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
     if (bucket(a.score) != bucket(b.score)) return bucket(a.score) > bucket(b.score);
     return a.icp_rms_mm < b.icp_rms_mm;
   });
+  if (static_cast<int>(result.poses.size()) > opt.max_hypotheses) result.poses.resize(opt.max_hypotheses);
   result.timing.refinement_ms = Ms(t3, Clock::now());
   return result;
 }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <unordered_map>
 #include <tuple>
 
 #include "src/core/error.h"
@@ -20,6 +21,9 @@ std::string PpfModelOptions::Check() const {
   if (surface_samples < 100) return "surface_samples must be >= 100";
   if (!(pair_filter_distance_rel >= 0 && pair_filter_distance_rel < 1)) return "pair_filter_distance_rel must be in [0, 1)";
   if (!(pair_filter_deg >= 0 && pair_filter_deg < 90)) return "pair_filter_deg must be in [0, 90)";
+  if (max_key_entries < 0) return "max_key_entries must be >= 0 (0: no limit)";
+  if (!(flat_radius_rel >= 0 && flat_radius_rel <= 10)) return "flat_radius_rel must be in [0, 10] (0: off)";
+  if (!(flat_deg > 0 && flat_deg < 90)) return "flat_deg must be in (0, 90)";
   return "";
 }
 
@@ -33,15 +37,18 @@ PointCloud NormalAwareDownsample(const PointCloud& cloud, double voxel, double c
     Eigen::Vector3f first_n;
     int count = 0;
   };
-  // Ordered map: the output order (and so the model) does not depend on hashing.
-  std::map<std::tuple<int, int, int>, std::vector<Cluster>> voxels;
+  // Voxel keys pack (x, y, z) biased to unsigned 21-bit fields, so that sorting the keys orders the
+  // voxels lexicographically: the output order (and so the model) does not depend on hashing.
+  std::unordered_map<uint64_t, std::vector<Cluster>> voxels;
+  voxels.reserve(cloud.size() / 4 + 16);
   for (size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f& p = cloud.points[i];
     const Eigen::Vector3f& n = cloud.normals[i];
     if (!p.allFinite() || !n.allFinite() || n.norm() < 0.5f) continue;
-    const auto key = std::make_tuple(static_cast<int>(std::floor(p.x() / voxel)),
-                                     static_cast<int>(std::floor(p.y() / voxel)),
-                                     static_cast<int>(std::floor(p.z() / voxel)));
+    auto field = [&](float c) {
+      return static_cast<uint64_t>(std::clamp<int64_t>(static_cast<int64_t>(std::floor(c / voxel)) + (1 << 20), 0, (1 << 21) - 1));
+    };
+    const uint64_t key = (field(p.x()) << 42) | (field(p.y()) << 21) | field(p.z());
     std::vector<Cluster>& cs = voxels[key];
     Cluster* target = nullptr;
     for (Cluster& c : cs) {
@@ -60,13 +67,56 @@ PointCloud NormalAwareDownsample(const PointCloud& cloud, double voxel, double c
     ++target->count;
   }
   PointCloud out;
-  for (const auto& kv : voxels) {
-    for (const Cluster& c : kv.second) {
+  std::vector<uint64_t> keys;
+  keys.reserve(voxels.size());
+  for (const auto& kv : voxels) keys.push_back(kv.first);
+  std::sort(keys.begin(), keys.end());
+  for (uint64_t key : keys) {
+    for (const Cluster& c : voxels.at(key)) {
       const float len = c.sum_n.norm();
       if (len < 1e-6f) continue;
       out.points.push_back(c.sum_p / static_cast<float>(c.count));
       out.normals.push_back(c.sum_n / len);
     }
+  }
+  return out;
+}
+
+PointCloud ThinFlatRegions(const PointCloud& cloud, double radius, double max_deg) {
+  if (!(radius > 0)) ThrowError("", "ThinFlatRegions", "radius must be positive");
+  if (!cloud.HasNormals()) ThrowError("", "ThinFlatRegions", "the cloud needs normals");
+  const float cos_th = static_cast<float>(std::cos(max_deg * M_PI / 180.0));
+  const float r2 = static_cast<float>(radius * radius);
+  // Kept points in a hash grid of cell `radius`: a query looks at the 27 cells around its own.
+  std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
+  auto cell = [&](const Eigen::Vector3f& p, int dx, int dy, int dz) {
+    const int64_t x = static_cast<int64_t>(std::floor(p.x() / radius)) + dx;
+    const int64_t y = static_cast<int64_t>(std::floor(p.y() / radius)) + dy;
+    const int64_t z = static_cast<int64_t>(std::floor(p.z() / radius)) + dz;
+    return (static_cast<uint64_t>(x & 0x1fffff) << 42) | (static_cast<uint64_t>(y & 0x1fffff) << 21) |
+           static_cast<uint64_t>(z & 0x1fffff);
+  };
+  PointCloud out;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f& p = cloud.points[i];
+    const Eigen::Vector3f& n = cloud.normals[i];
+    bool described = false;
+    for (int dx = -1; dx <= 1 && !described; ++dx)
+      for (int dy = -1; dy <= 1 && !described; ++dy)
+        for (int dz = -1; dz <= 1 && !described; ++dz) {
+          const auto it = grid.find(cell(p, dx, dy, dz));
+          if (it == grid.end()) continue;
+          for (uint32_t k : it->second) {
+            if ((out.points[k] - p).squaredNorm() <= r2 && out.normals[k].dot(n) >= cos_th) {
+              described = true;
+              break;
+            }
+          }
+        }
+    if (described) continue;
+    grid[cell(p, 0, 0, 0)].push_back(static_cast<uint32_t>(out.points.size()));
+    out.points.push_back(p);
+    out.normals.push_back(n);
   }
   return out;
 }
@@ -81,7 +131,8 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
   m.diameter = ComputeDiameter(mesh.vertices);
   m.step = opt.sampling_rel * m.diameter;
   const PointCloud dense = SampleSurfaceUniform(mesh, opt.surface_samples, opt.seed);
-  const PointCloud sampled = NormalAwareDownsample(dense, m.step, opt.normal_cluster_deg);
+  PointCloud sampled = NormalAwareDownsample(dense, m.step, opt.normal_cluster_deg);
+  if (opt.flat_radius_rel > 0) sampled = ThinFlatRegions(sampled, opt.flat_radius_rel * m.step, opt.flat_deg);
   m.points = sampled.points;
   m.normals = sampled.normals;
   const PointCloud fine = NormalAwareDownsample(dense, m.step / 3.0, opt.normal_cluster_deg);
@@ -102,7 +153,7 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
   for (size_t i = 0; i < n; ++i) R_g[i] = AlignToX(m.normals[i]);
   const float filter_d = static_cast<float>(opt.pair_filter_distance_rel * m.diameter);
   const float filter_a = static_cast<float>(opt.pair_filter_deg * M_PI / 180.0);
-  auto kept = [&](const Eigen::Vector4f& f) { return !(f[0] < filter_d && f[3] < filter_a); };
+  auto kept = [&](const Eigen::Vector4f& f) { return !IsFilteredPair(f, filter_d, filter_a, opt.filter_coplanar_pairs); };
   for (size_t i = 0; i < n; ++i)
     for (size_t j = 0; j < n; ++j) {
       if (i == j) continue;
@@ -127,6 +178,25 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
       ++fill[k];
     }
   }
+  if (opt.max_key_entries > 0) {
+    // Keep `max_key_entries` evenly spaced entries of each over-full key (the entries are ordered by
+    // reference point, so the kept ones spread over the model), compacting the CSR arrays in place.
+    const uint32_t cap = static_cast<uint32_t>(opt.max_key_entries);
+    uint32_t write = 0;
+    for (size_t k = 0; k < m.KeyCount(); ++k) {
+      const uint32_t begin = m.offsets[k], count = m.offsets[k + 1] - begin;
+      m.offsets[k] = write;
+      if (count <= cap) {
+        for (uint32_t e = 0; e < count; ++e) m.entries[write++] = m.entries[begin + e];
+      } else {
+        for (uint32_t e = 0; e < cap; ++e)
+          m.entries[write++] = m.entries[begin + static_cast<uint32_t>(static_cast<uint64_t>(e) * count / cap)];
+      }
+    }
+    m.offsets[m.KeyCount()] = write;
+    m.entries.resize(write);
+    m.entries.shrink_to_fit();
+  }
   return m;
 }
 
@@ -135,7 +205,7 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
 
 namespace {
 constexpr char kMagic[8] = {'D', 'L', 'P', 'P', 'F', 'M', 'D', 'L'};
-constexpr uint32_t kVersion = 3;  // 3: alpha_m in 256 levels
+constexpr uint32_t kVersion = 4;  // 3: alpha_m in 256 levels; 4: coplanar pair filter, key cap
 
 template <typename T>
 void Put(std::string* out, const T& v) {
@@ -187,6 +257,10 @@ void SavePpfModel(const std::string& path, const PpfModel& m) {
   Put<uint64_t>(&out, m.options.seed);
   Put(&out, m.options.pair_filter_distance_rel);
   Put(&out, m.options.pair_filter_deg);
+  Put<uint8_t>(&out, m.options.filter_coplanar_pairs ? 1 : 0);
+  Put<int32_t>(&out, m.options.max_key_entries);
+  Put(&out, m.options.flat_radius_rel);
+  Put(&out, m.options.flat_deg);
   Put(&out, m.diameter);
   Put(&out, m.step);
   Put<int32_t>(&out, m.distance_bins);
@@ -218,6 +292,10 @@ PpfModel LoadPpfModel(const std::string& path) {
   m.options.seed = r.Get<uint64_t>("seed");
   m.options.pair_filter_distance_rel = r.Get<double>("pair_filter_distance_rel");
   m.options.pair_filter_deg = r.Get<double>("pair_filter_deg");
+  m.options.filter_coplanar_pairs = r.Get<uint8_t>("filter_coplanar_pairs") != 0;
+  m.options.max_key_entries = r.Get<int32_t>("max_key_entries");
+  m.options.flat_radius_rel = r.Get<double>("flat_radius_rel");
+  m.options.flat_deg = r.Get<double>("flat_deg");
   const std::string problem = m.options.Check();
   if (!problem.empty()) ThrowError(path, "options", problem);
   m.diameter = r.Get<double>("diameter");

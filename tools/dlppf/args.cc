@@ -1,11 +1,13 @@
 #include "tools/dlppf/args.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
 #include "src/core/error.h"
+#include "src/ppf/estimator.h"
 
 namespace dlppf {
 
@@ -89,6 +91,14 @@ std::vector<int> Args::IntList(const std::string& name) const {
     out.push_back(static_cast<int>(v));
   }
   return out;
+}
+
+void CheckMethod(const std::string& method) {
+  const std::vector<std::string> known = PoseEstimatorMethods();
+  if (std::find(known.begin(), known.end(), method) != known.end()) return;
+  std::string list;
+  for (const std::string& m : known) list += (list.empty() ? "" : ", ") + m;
+  ThrowError("", "--method", "unknown method '" + method + "', expected one of " + list);
 }
 
 }  // namespace dlppf

@@ -32,6 +32,9 @@ class Args {
   std::map<std::string, std::string> values_;
 };
 
+// Throws dlppf::Error("--method: ...") unless `method` names a pose estimator (MakePoseEstimator).
+void CheckMethod(const std::string& method);
+
 }  // namespace dlppf
 
 #endif  // DLPPF_TOOLS_DLPPF_ARGS_H_

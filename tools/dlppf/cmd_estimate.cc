@@ -12,7 +12,6 @@
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/ppf/estimator.h"
-#include "src/ppf/opencv_ppf.h"
 #include "tools/dlppf/args.h"
 #include "tools/dlppf/commands.h"
 
@@ -20,7 +19,7 @@ namespace dlppf {
 namespace {
 
 constexpr const char* kHelp =
-    "usage: dlppf estimate --dataset DIR --split S --method ppf|opencv-ppf --out results.csv\n"
+    "usage: dlppf estimate --dataset DIR --split S --method ppf|opencv-ppf|pcl-ppf --out results.csv\n"
     "                      [--targets FILE] [--crop none|gt-mask|gt-sphere] [--threads N]\n\n"
     "Runs a pose estimator on every target of a BOP split and writes a BOP19 results CSV (the time of each\n"
     "image filled in). The scene cloud comes from the depth image with organized normals; --crop gt-mask\n"
@@ -38,9 +37,7 @@ int RunEstimate(const std::vector<std::string>& argv) {
   const std::string split = a.RequiredString("split");
   const std::string out = a.RequiredString("out");
   const std::string method = a.String("method", "ppf");
-  if (method != "ppf" && method != "opencv-ppf") {
-    ThrowError("", "--method", "unknown method '" + method + "', expected ppf or opencv-ppf");
-  }
+  CheckMethod(method);
   if (!DirectoryExists(dataset)) ThrowError(dataset, "--dataset", "not a directory");
   EstimateSplitOptions o;
   o.targets_file = a.String("targets", "");
@@ -52,9 +49,7 @@ int RunEstimate(const std::vector<std::string>& argv) {
   const double threads = a.Double("threads", 0);
   if (threads < 0 || threads > 256 || threads != std::floor(threads)) ThrowError("", "--threads", "expected an integer in [0, 256]");
   o.threads = static_cast<int>(threads);
-  std::unique_ptr<PoseEstimator> estimator;
-  if (method == "ppf") estimator = std::make_unique<PpfEstimator>(BopPaths(dataset).ModelsDir());
-  else estimator = std::make_unique<OpencvPpfEstimator>(BopPaths(dataset).ModelsDir());
+  const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator(method, BopPaths(dataset).ModelsDir());
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<PoseEstimate> results = EstimateSplit(dataset, split, *estimator, o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -22,6 +22,7 @@ int RunEval(const std::vector<std::string>& args);
 int RunResults(const std::vector<std::string>& args);
 int RunPpf(const std::vector<std::string>& args);
 int RunEstimate(const std::vector<std::string>& args);
+int RunBench(const std::vector<std::string>& args);
 
 }  // namespace dlppf
 

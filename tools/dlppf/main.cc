@@ -19,6 +19,7 @@ const dlppf::Command kCommands[] = {
     {"render", "render a mesh to a PNG for a quick look", dlppf::RunRender},
     {"eval", "score pose results (BOP CSV): 5cm5deg, 3cm3deg, ADD(-S), VSD, MSSD, MSPD, AR", dlppf::RunEval},
     {"estimate", "run a pose estimator on a BOP split, write BOP results (CSV)", dlppf::RunEstimate},
+    {"bench", "pose estimators side by side on a BOP split: time per target and recall", dlppf::RunBench},
     {"ppf", "point pair feature models: train one from a mesh", dlppf::RunPpf},
     {"results", "results files: the GT as results, optionally perturbed (checks dlppf eval)", dlppf::RunResults},
 };

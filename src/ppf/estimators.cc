@@ -1,0 +1,18 @@
+// The estimator factory: one place that knows every PoseEstimator implementation.
+#include "src/core/error.h"
+#include "src/ppf/estimator.h"
+#include "src/ppf/opencv_ppf.h"
+
+namespace dlppf {
+
+std::vector<std::string> PoseEstimatorMethods() { return {"ppf", "opencv-ppf"}; }
+
+std::unique_ptr<PoseEstimator> MakePoseEstimator(const std::string& method, const std::string& models_dir) {
+  if (method == "ppf") return std::make_unique<PpfEstimator>(models_dir);
+  if (method == "opencv-ppf") return std::make_unique<OpencvPpfEstimator>(models_dir);
+  std::string known;
+  for (const std::string& m : PoseEstimatorMethods()) known += (known.empty() ? "" : ", ") + m;
+  ThrowError("", "method", "unknown pose estimator '" + method + "', expected one of " + known);
+}
+
+}  // namespace dlppf
