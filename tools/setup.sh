@@ -10,7 +10,7 @@ PACKAGES=(
   libeigen3-dev libpcl-dev libopencv-dev libopencv-contrib-dev libceres-dev libopenexr-dev
   nlohmann-json3-dev libgtest-dev libbenchmark-dev libembree-dev libxmlrpc-c++8-dev libnanoflann-dev
   libbullet-dev
-  python3 python3-numpy python3-matplotlib python3-opencv python3-torch python3-torchvision
+  opencv-doc python3 python3-numpy python3-matplotlib python3-opencv python3-torch python3-torchvision
   python3-pytest
 )
 

@@ -8,7 +8,9 @@
 
 #include "datasets/bop_dataset.h"
 #include "src/core/error.h"
+#include "src/core/mesh.h"
 #include "src/core/ply.h"
+#include "src/ppf/ppf.h"
 
 namespace dlppf {
 namespace fs = std::filesystem;
@@ -69,7 +71,16 @@ EstimateOutput OpencvPpfEstimator::Estimate(const PointCloud& scene, int obj_id)
       TriangleMesh mesh = ReadPly((fs::path(models_dir_) / ("obj_" + Id6(obj_id) + ".ply")).string());
       if (!mesh.HasNormals()) ComputeVertexNormals(&mesh);
       auto d = std::make_unique<Detector>(options_);
-      d->model = ToCvCloud(mesh.vertices, mesh.normals);
+      // A uniform surface sampling, as for dlppf's and PCL's models (mesh vertices are unevenly
+      // spread), voxel-averaged at half the sampling step: PPF3DDetector samples it down to
+      // relative_sampling_step itself, but its training slows down badly with the input size.
+      const PointCloud dense = SampleSurfaceUniform(mesh, 40000, 1);
+      const double diameter = ComputeDiameter(mesh.vertices);
+      const PointCloud input = NormalAwareDownsample(dense, 0.5 * options_.relative_sampling_step * diameter, 180.0 - 1e-3);
+      d->model = ToCvCloud(input.points, input.normals);
+      // Without setSearchParams the clustering thresholds are 0.05 scene units and ~30 rad, i.e. no
+      // clustering at all (../shared/reference/ppf-method-and-peers.md, pitfall d): set Drost's.
+      d->ppf.setSearchParams(options_.cluster_translation_rel * diameter, options_.cluster_rotation_deg * M_PI / 180.0);
       d->ppf.trainModel(d->model);
       it = detectors_.emplace(obj_id, std::move(d)).first;
     }

@@ -20,6 +20,8 @@ struct OpencvPpfOptions {
   double relative_scene_distance = 0.05;
   int icp_iterations = 100;               // cv::ppf_match_3d::ICP(100, 0.005, 2.5, 8) as in the sample
   int refine_top = 5;                     // poses refined by ICP
+  double cluster_translation_rel = 0.1;   // setSearchParams: x diameter (Drost)
+  double cluster_rotation_deg = 12.0;
   std::string Check() const;
 };
 

@@ -1,0 +1,186 @@
+// PPF on sensor-like data: catalogue objects and the LM-O meshes rendered at 0.2 m through the
+// simulated D435 (disparity noise, quantisation, dropouts, flying pixels), and OpenCV's real UWA range
+// scan of the parasaurolophus (opencv-doc), matched by dlppf's PPF and OpenCV's PPF3DDetector.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <unistd.h>
+
+#include "datasets/bop.h"
+#include "datasets/objects/catalogue.h"
+#include "src/core/mesh.h"
+#include "src/core/normals.h"
+#include "src/core/ply.h"
+#include "src/core/point_cloud.h"
+#include "src/ppf/opencv_ppf.h"
+#include "src/ppf/ppf.h"
+#include "src/sim/render_scene.h"
+#include "src/sim/renderer.h"
+#include "src/sim/sensors.h"
+
+namespace dlppf {
+namespace {
+
+Eigen::Matrix3d RandomRotation(std::mt19937_64* rng) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::Quaterniond q(g(*rng), g(*rng), g(*rng), g(*rng));
+  return q.normalized().toRotationMatrix();
+}
+
+// The smallest rotation error (deg) over the identity and the object's discrete symmetries.
+double SymmetricRotationErrorDeg(const std::vector<Eigen::Matrix4d>& symmetries, const Pose& est, const Pose& gt) {
+  double best = RotationAngleBetween(est.linear(), gt.linear());
+  for (const Eigen::Matrix4d& S : symmetries) {
+    best = std::min(best, RotationAngleBetween(est.linear(), (gt * Pose(S)).linear()));
+  }
+  return best * 180 / M_PI;
+}
+double SymmetricTranslationErrorMm(const std::vector<Eigen::Matrix4d>& symmetries, const Pose& est, const Pose& gt) {
+  double best = (est.translation() - gt.translation()).norm();
+  for (const Eigen::Matrix4d& S : symmetries) best = std::min(best, (est.translation() - (gt * Pose(S)).translation()).norm());
+  return best;
+}
+
+// The object alone in front of the D435 (320 x 240, the paper's mode) at T_cam_obj: the measured
+// depth as a point cloud with organized normals, invalid pixels removed.
+PointCloud SenseObject(const TriangleMesh& mesh, const Pose& T_cam_obj, uint64_t seed) {
+  RenderScene scene(/*high_quality_bvh=*/false);
+  scene.AddInstance(scene.AddMesh(mesh), T_cam_obj, 1);
+  scene.Commit();
+  const StereoDepthModel d435 = D435Depth();
+  RenderOptions ro;
+  ro.render_rgb = false;
+  const RenderedFrame ideal = Render(scene, d435.intrinsics, Pose::Identity(), ro);
+  const SensorDepth sensed = ApplyStereoModel(ideal, scene, d435, seed);
+  PointCloud cloud = DepthToPointCloud(sensed.depth, d435.intrinsics, /*organized=*/true);
+  EstimateNormalsOrganized(&cloud);
+  return RemoveInvalidPoints(cloud);
+}
+
+// The object's centre at 0.2 m plus a quarter of its diameter (its front surface about 0.2 m from
+// the camera), turned at random.
+Pose RandomCloseView(std::mt19937_64* rng, double diameter) {
+  return MakePose(RandomRotation(rng), {0, 0, 200 + 0.25 * diameter});
+}
+
+class PpfD435Test : public ::testing::TestWithParam<int> {};
+
+// Each catalogue object seen by the D435 at 0.2 m is recovered within 5 mm / 3 deg (modulo its
+// symmetries) from random views.
+TEST_P(PpfD435Test, RecoversCatalogueObjectsAtTwentyCentimetres) {
+  const ObjectModel obj = BuildCatalogueObject(GetParam(), 3.0);
+  const PpfModel model = BuildPpfModel(obj.mesh);
+  std::mt19937_64 rng(100 + GetParam());
+  int recovered = 0;
+  const int trials = 4;
+  for (int trial = 0; trial < trials; ++trial) {
+    const Pose T_gt = RandomCloseView(&rng, obj.info.diameter);
+    const PointCloud scene = SenseObject(obj.mesh, T_gt, 7 + trial);
+    ASSERT_GT(scene.size(), 500u);
+    const PpfResult r = MatchPpf(model, scene);
+    ASSERT_FALSE(r.poses.empty());
+    const double te = SymmetricTranslationErrorMm(obj.info.symmetries_discrete, r.poses[0].T_cam_obj, T_gt);
+    const double re = SymmetricRotationErrorDeg(obj.info.symmetries_discrete, r.poses[0].T_cam_obj, T_gt);
+    recovered += te < 5.0 && re < 3.0;
+    std::printf("%s trial %d: %zu points, te %.2f mm, re %.2f deg, %.1f ms\n", obj.entry.name.c_str(), trial,
+                scene.size(), te, re, r.timing.Total());
+  }
+  EXPECT_EQ(recovered, trials) << obj.entry.name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Catalogue, PpfD435Test, ::testing::Range(1, 10),
+                         [](const ::testing::TestParamInfo<int>& info) { return CatalogueLookup(info.param).name; });
+
+class PpfLmoTest : public ::testing::TestWithParam<int> {};
+
+// The real LineMOD meshes of LM-O (driller 8, duck 9, holepuncher 12) rendered at 0.2 m with D435
+// noise: within 5 cm / 5 deg in at least 95 % of 50 random poses each.
+TEST_P(PpfLmoTest, RecoversLmoMeshesAtTwentyCentimetres) {
+  const std::string dir = std::string(DLPPF_SHARED_DIR) + "/data/lmo/models";
+  char name[32];
+  std::snprintf(name, sizeof(name), "/obj_%06d.ply", GetParam());
+  if (!std::filesystem::exists(dir + name)) GTEST_SKIP() << "no LM-O meshes at " << dir;
+  const TriangleMesh mesh = ReadPly(dir + name);
+  const ModelsInfo info = ReadModelsInfo(dir + "/models_info.json");
+  const PpfModel model = BuildPpfModel(mesh);
+  std::mt19937_64 rng(GetParam());
+  const int poses = 50;
+  int correct = 0;
+  double ms = 0;
+  for (int k = 0; k < poses; ++k) {
+    const Pose T_gt = RandomCloseView(&rng, info.at(GetParam()).diameter);
+    const PpfResult r = MatchPpf(model, SenseObject(mesh, T_gt, 1000 + k));
+    ms += r.timing.Total();
+    if (r.poses.empty()) continue;
+    const Pose& est = r.poses[0].T_cam_obj;
+    correct += (est.translation() - T_gt.translation()).norm() < 50 &&
+               RotationAngleBetween(est.linear(), T_gt.linear()) * 180 / M_PI < 5;
+  }
+  std::printf("LM-O obj %d: %d / %d within 5cm5deg, %.1f ms per pose\n", GetParam(), correct, poses, ms / poses);
+  EXPECT_GE(correct, 48) << "obj " << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(Lmo, PpfLmoTest, ::testing::Values(8, 9, 12),
+                         [](const ::testing::TestParamInfo<int>& info) {
+                           return std::string(info.param == 8 ? "driller" : info.param == 9 ? "duck" : "holepuncher");
+                         });
+
+// OpenCV's UWA scan rs1 and the parasaurolophus model (opencv-doc): dlppf's PPF and OpenCV's
+// PPF3DDetector + ICP find the model at the same pose (within 5 mm / 3 deg of each other).
+TEST(PpfRealScanTest, AgreesWithOpencvOnTheParasaurolophusInRs1) {
+  const std::string dir = "/usr/share/doc/opencv-doc/examples/surface_matching/data";
+  if (!std::filesystem::exists(dir + "/rs1_normals.ply")) GTEST_SKIP() << "opencv-doc is not installed";
+  // The scans look down -z; turned half a turn about x they are in the camera frame (z forward).
+  const Pose T_cam_scan = MakePose(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix(), {0, 0, 0});
+  TriangleMesh model_mesh = ReadPly(dir + "/parasaurolophus_6700.ply");
+  for (Eigen::Vector3f& n : model_mesh.normals) n.normalize();
+  // The model's vertices lie 0.7 m from its origin; centred (as BOP models are), the pose clustering
+  // thresholds of both methods apply to the object's centre and not to a point far away from it.
+  const Aabb box = ComputeAabb(model_mesh.vertices);
+  const Eigen::Vector3f centre = box.Center().cast<float>();
+  for (Eigen::Vector3f& v : model_mesh.vertices) v -= centre;
+  const TriangleMesh scan = ReadPly(dir + "/rs1_normals.ply");
+  PointCloud scene;
+  for (size_t i = 0; i < scan.vertices.size(); ++i) {
+    const Eigen::Vector3f p = (T_cam_scan * scan.vertices[i].cast<double>()).cast<float>();
+    Eigen::Vector3f n = (T_cam_scan.linear() * scan.normals[i].cast<double>()).cast<float>().normalized();
+    if (n.dot(p) > 0) n = -n;  // towards the camera
+    scene.points.push_back(p);
+    scene.normals.push_back(n);
+  }
+  // A models/ folder for the OpenCV peer (it reads obj_000001.ply).
+  const std::string models = testing::TempDir() + "/dlppf_uwa_models_" + std::to_string(::getpid());
+  std::filesystem::create_directories(models);
+  WritePly(models + "/obj_000001.ply", model_mesh);
+
+  const PpfModel model = BuildPpfModel(model_mesh);
+  const auto t0 = std::chrono::steady_clock::now();
+  const PpfResult ours = MatchPpf(model, scene);
+  const double ours_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_FALSE(ours.poses.empty());
+  // OpenCV's own sample for this data (ppf_load_match.cpp) trains at 0.025 and takes every 40th scene
+  // point as a reference point; at our 0.05 / every 5th it misses the parasaurolophus in this scan.
+  OpencvPpfOptions oo;
+  oo.relative_sampling_step = 0.025;
+  oo.relative_scene_sample_step = 1.0 / 40;
+  const OpencvPpfEstimator opencv(models, oo);
+  const EstimateOutput theirs = opencv.Estimate(scene, 1);
+
+  ASSERT_FALSE(theirs.poses.empty());
+  const Pose& a = ours.poses[0].T_cam_obj;
+  const Pose& b = theirs.poses[0].T_cam_obj;
+  const double te = (a.translation() - b.translation()).norm();
+  const double re = RotationAngleBetween(a.linear(), b.linear()) * 180 / M_PI;
+  std::printf("rs1: %zu scene points; ppf %.1f ms (score %.3f), opencv-ppf %.1f ms; apart by %.2f mm, %.2f deg\n",
+              scene.size(), ours_ms, ours.poses[0].score, theirs.total_ms, te, re);
+  EXPECT_LT(te, 5.0);
+  EXPECT_LT(re, 3.0);
+  std::filesystem::remove_all(models);
+}
+
+}  // namespace
+}  // namespace dlppf
