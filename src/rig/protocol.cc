@@ -13,6 +13,9 @@
 #include "datasets/bop_images.h"
 #include "datasets/json_util.h"
 #include "datasets/visibility.h"
+#include "calibration/calibration.h"
+#include "calibration/io.h"
+#include "src/core/mesh.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 
@@ -47,6 +50,7 @@ Json PoseJson(const Pose& T) {
 
 struct SplitState {
   std::string name;
+  double distance_mm = 0.0;  // 0: the top view
   PinholeIntrinsics K;
   std::map<int, SceneAnnotations> scenes;
   std::vector<TestTarget> targets;
@@ -58,6 +62,7 @@ struct SplitState {
 
 std::string TurntableProtocolOptions::Check() const {
   if (objects.empty()) return "objects: at least one object is needed";
+  if (!(placement_sigma_mm >= 0) || !(placement_sigma_deg >= 0)) return "placement noise must be >= 0";
   std::set<int> seen;
   for (int id : objects) {
     if (id < 1 || id > 9) return "objects: ids must be in 1..9, got " + std::to_string(id);
@@ -142,6 +147,7 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
   splits[0].K = top.RgbIntrinsics();
   for (size_t i = 0; i < opt.distances_mm.size(); ++i) {
     splits[i + 1].name = HandSplitName(opt.distances_mm[i]);
+    splits[i + 1].distance_mm = opt.distances_mm[i];
     splits[i + 1].K = hand.RgbIntrinsics();
   }
   for (size_t i = 0; i < splits.size(); ++i) {
@@ -149,6 +155,19 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
       if (splits[i].name == splits[j].name) ThrowError("", "distances", "two distances give split " + splits[i].name);
     }
   }
+
+  // The calibrated rig, when the GT is to come from calibration.
+  const bool calibrated = !opt.calibration_dir.empty();
+  Pose cal_T_flange_cam, cal_T_base_table, cal_T_base_cam_top;
+  double cal_offset = 0.0;
+  if (calibrated) {
+    const fs::path d(opt.calibration_dir);
+    cal_T_flange_cam = ReadHandEyeCalibration((d / "hand_eye_result.json").string());
+    ReadTurntableCalibration((d / "turntable_result.json").string(), &cal_T_base_table, &cal_offset);
+    cal_T_base_cam_top = ReadTopCameraCalibration((d / "top_camera_result.json").string());
+    if (splits.size() < 2) ThrowError("", "calibration_dir", "the calibrated GT needs an eye-in-hand split (a distance)");
+  }
+  Json calibration_json = Json::object();
 
   // Objects used: the targets and, per target, its occluders (other catalogue ids, chosen per seed).
   std::map<int, std::vector<int>> occluders_of;
@@ -168,14 +187,31 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
   ExportCatalogue(out_dir, cat, std::vector<int>(used.begin(), used.end()));
 
   const size_t total = opt.objects.size() * opt.steps * opt.repeats * splits.size();
+  std::map<std::string, std::pair<TurntableDatasetSummary::GtError, int>> summary_gt_error;
   size_t done = 0;
   const double disc_r = opt.layout.turntable_radius_mm;
 
   for (int obj : opt.objects) {
     world.RemoveObjects();
     const CatalogueEntry& entry = CatalogueLookup(obj);
-    // The target stands upright at the turntable's centre: its box bottom on the disc.
-    world.AddObject(obj, MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()}), true, 0);
+    // The target stands upright at the turntable's centre (its box bottom on the disc), as well as the
+    // person placing it manages.
+    const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
+    std::mt19937_64 noise_rng(SampleSeed(opt.seed, 7, obj, 0, 0, 0));
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    const double yaw = opt.placement_sigma_deg * M_PI / 180.0 * gauss(noise_rng);
+    const double dx = opt.placement_sigma_mm * gauss(noise_rng), dy = opt.placement_sigma_mm * gauss(noise_rng);
+    world.AddObject(obj, T_table_target_nominal * MakePose(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(), {dx, dy, 0}),
+                    true, 0);
+    // Per image of this object: what the calibrated GT chain needs, and the placement views.
+    struct ImageRecord {
+      size_t split;
+      int im_id;
+      Pose T_base_flange_commanded;
+      double reading;
+    };
+    std::vector<ImageRecord> image_records;
+    std::vector<PlacementView> placement_views;
     const double r_target = 0.5 * std::hypot(entry.size_mm.x(), entry.size_mm.y());
     std::mt19937_64 place_rng(SampleSeed(opt.seed, 2, obj, 0, 0, 0));
     std::uniform_real_distribution<double> uni(0.0, 1.0);
@@ -279,6 +315,23 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
               tp.second += 1;
             }
           }
+          if (calibrated) {
+            image_records.push_back({si, im_id, si > 0 ? robot.CurrentPose() : Pose::Identity(), turntable.Angle()});
+            if (si > 0 && rep == 0) {
+              // The measured points near the turntable, for the placement calibration.
+              PlacementView pv;
+              pv.T_base_flange = robot.CurrentPose();
+              pv.reading_rad = turntable.Angle();
+              const PointCloud cloud = DepthToPointCloud(frame.depth, frame.K, /*organized=*/false);
+              const Pose T_table_cam = TableToBase(cal_T_base_table, pv.reading_rad, cal_offset).inverse() *
+                                       pv.T_base_flange * cal_T_flange_cam;
+              for (const Eigen::Vector3f& p : cloud.points) {
+                const Eigen::Vector3d q = T_table_cam * p.cast<double>();
+                if (q.head<2>().norm() < opt.layout.turntable_radius_mm && q.z() > 1.0) pv.cloud_cam.points.push_back(p);
+              }
+              placement_views.push_back(std::move(pv));
+            }
+          }
           record["T_base_cam_true"] = PoseJson(T_base_cam);
           record["turntable_reading_deg"] = turntable.Angle() * 180.0 / M_PI;
           record["turntable_true_deg"] = world.turntable_angle() * 180.0 / M_PI;
@@ -293,9 +346,60 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
         }
       }
     }
+    // The calibrated GT: the target's placement from its eye-in-hand views, then every instance's GT
+    // from the calibrated chain (objects other than the target keep their true placement: only the
+    // target is calibrated), the true GT and the error kept beside it.
+    std::map<size_t, SceneGt> true_gt;
+    std::map<size_t, Json> gt_errors;
+    if (calibrated) {
+      const PointCloud model = SampleSurfaceUniform(world.Model(obj).mesh, 20000, SampleSeed(opt.seed, 8, obj, 0, 0, 0));
+      const PlacementResult pl =
+          CalibratePlacement(placement_views, model, T_table_target_nominal, cal_T_flange_cam, cal_T_base_table, cal_offset);
+      const PoseError pe = ComparePoses(pl.T_table_obj, placed[0].T_placement);
+      calibration_json[std::to_string(obj)] = {{"T_table_obj_calibrated", PoseJson(pl.T_table_obj)},
+                                               {"T_table_obj_true", PoseJson(placed[0].T_placement)},
+                                               {"placement_error_mm", pe.translation_mm},
+                                               {"placement_error_deg", pe.rotation_deg},
+                                               {"placement_rms_mm", pl.stats.rms}};
+      for (const ImageRecord& r : image_records) {
+        SplitState& split = splits[r.split];
+        std::vector<GtInstance>& gts = split.scenes[obj].gt[r.im_id];
+        true_gt[r.split][r.im_id] = gts;
+        Json errs = Json::array();
+        for (size_t k = 0; k < placed.size(); ++k) {
+          const SimWorld::PlacedObject& o = placed[k];
+          const Pose T_base_cam = r.split == 0 ? cal_T_base_cam_top : r.T_base_flange_commanded * cal_T_flange_cam;
+          Pose T_base_obj;
+          if (o.on_turntable) {
+            T_base_obj = TableToBase(cal_T_base_table, r.reading, cal_offset) * (o.gt_index == 0 ? pl.T_table_obj : o.T_placement);
+          } else {
+            T_base_obj = o.T_placement;
+          }
+          const Pose T_cam_obj = T_base_cam.inverse() * T_base_obj;
+          const PoseError e = ComparePoses(T_cam_obj, gts[k].T_cam_obj());
+          errs.push_back({{"te_mm", e.translation_mm}, {"re_deg", e.rotation_deg}});
+          if (o.gt_index == 0) {
+            auto& ge = summary_gt_error[split.name];
+            ge.first.mean_te_mm += e.translation_mm;
+            ge.first.mean_re_deg += e.rotation_deg;
+            ge.first.max_te_mm = std::max(ge.first.max_te_mm, e.translation_mm);
+            ge.first.max_re_deg = std::max(ge.first.max_re_deg, e.rotation_deg);
+            ++ge.second;
+          }
+          gts[k] = GtInstance::FromPose(o.obj_id, T_cam_obj);
+        }
+        gt_errors[r.split][std::to_string(r.im_id)] = errs;
+      }
+    }
     // The object's scene is complete in every split: write its annotations.
-    for (SplitState& split : splits) {
+    for (size_t si = 0; si < splits.size(); ++si) {
+      SplitState& split = splits[si];
       WriteScene(paths, split.name, obj, split.scenes[obj]);
+      if (calibrated) {
+        const fs::path scene_dir = fs::path(paths.SceneGtJson(split.name, obj)).parent_path();
+        WriteSceneGt((scene_dir / "scene_gt_true.json").string(), true_gt[si]);
+        WriteFileAtomic((scene_dir / "scene_gt_error.json").string(), gt_errors[si].dump(1) + "\n");
+      }
       const std::vector<TestTarget> t = EnumerateTestTargets(obj, split.scenes[obj].gt, split.scenes[obj].gt_info);
       split.targets.insert(split.targets.end(), t.begin(), t.end());
       split.scenes.erase(obj);
@@ -314,6 +418,7 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
                   {"robot_rotation_sigma_deg", opt.noise.robot_rotation_sigma_deg},
                   {"turntable_offset_deg", opt.noise.turntable_offset_deg},
                   {"turntable_sigma_deg", opt.noise.turntable_sigma_deg}};
+  rig["placement_noise"] = {{"sigma_mm", opt.placement_sigma_mm}, {"sigma_deg", opt.placement_sigma_deg}};
   rig["protocol"] = {{"objects", opt.objects}, {"steps", opt.steps}, {"step_deg", opt.step_deg},
                      {"repeats", opt.repeats}, {"distances_mm", opt.distances_mm}, {"occluders", opt.occluders},
                      {"seed", opt.seed}};
@@ -341,6 +446,20 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
     for (const auto& [obj, tp] : split.target_points) summary.target_points[split.name][obj] = tp.first / tp.second;
   }
   rig["splits"] = split_json;
+  if (calibrated) {
+    rig["calibration"] = {{"dir", opt.calibration_dir},
+                          {"T_flange_cam_hand", PoseJson(cal_T_flange_cam)},
+                          {"T_base_table", PoseJson(cal_T_base_table)},
+                          {"encoder_offset_deg", cal_offset * 180.0 / M_PI},
+                          {"T_base_cam_top", PoseJson(cal_T_base_cam_top)},
+                          {"placements", calibration_json}};
+    for (auto& [name, acc] : summary_gt_error) {
+      TurntableDatasetSummary::GtError e = acc.first;
+      e.mean_te_mm /= std::max(1, acc.second);
+      e.mean_re_deg /= std::max(1, acc.second);
+      summary.gt_error[name] = e;
+    }
+  }
   WriteFileAtomic((fs::path(out_dir) / "rig.json").string(), rig.dump(1) + "\n");
   summary.samples_per_split = opt.objects.size() * opt.steps * opt.repeats;
   return summary;

@@ -34,6 +34,18 @@ struct TurntableProtocolOptions {
   bool randomize_light = true;
   bool sgbm_stereo = false;             // depth from a rendered IR pair + SGBM instead of the analytic model
   double mesh_cell_mm = 2.0;
+  // How far the target really stands from where it was meant to be (upright at the disc's centre):
+  // a person places it. Normal noise on x, y (mm) and on the turn about the axis (deg).
+  double placement_sigma_mm = 0.0;
+  double placement_sigma_deg = 0.0;
+  // The calibrated ground truth (issue: calibration): a folder of `dlppf calibrate all` results
+  // (hand_eye_result.json, turntable_result.json, top_camera_result.json). When set, scene_gt.json
+  // holds the GT chain of the calibrated transforms, the commanded robot poses and the encoder
+  // readings, with each target's placement calibrated from its eye-in-hand clouds (first repeat of
+  // every step at every distance: the oblique far views see what the close top-down ones hide, e.g.
+  // a drill's handle); scene_gt_true.json holds the simulator's true GT and
+  // scene_gt_error.json the error between them per instance (te_mm, re_deg).
+  std::string calibration_dir;
   RigLayout layout;
   SimNoiseOptions noise;
   std::string Check() const;
@@ -51,6 +63,11 @@ struct TurntableDatasetSummary {
   // Mean number of measured depth points on the visible target, per split and object (native depth
   // resolution): what the pose estimator gets to work with.
   std::map<std::string, std::map<int, double>> target_points;
+  // With calibration_dir: the GT error of the turntable's target (calibrated vs true), per split.
+  struct GtError {
+    double mean_te_mm = 0, max_te_mm = 0, mean_re_deg = 0, max_re_deg = 0;
+  };
+  std::map<std::string, GtError> gt_error;
 };
 
 // Split name of the eye-in-hand captures at `distance_mm` ("test_hand_1000").

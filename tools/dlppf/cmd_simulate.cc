@@ -1,11 +1,14 @@
 // dlppf simulate turntable
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "src/core/error.h"
+#include "src/core/file_io.h"
+#include "src/rig/calibration_sim.h"
 #include "src/rig/protocol.h"
 #include "tools/dlppf/args.h"
 #include "tools/dlppf/commands.h"
@@ -16,6 +19,7 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: dlppf simulate turntable --out DIR [--objects 1-9] [--steps 12] [--repeats 25]\n"
+    "       dlppf simulate calibration --out DIR [--seed S]\n"
     "                                [--distances 1.0,0.85,0.2] [--occluders N] [--seed S] [--quiet]\n\n"
     "The paper's turntable protocol (Section 4.2) on the simulated rig: for each object, each rotation step\n"
     "and each repeat, one top-view rc_visard capture and one eye-in-hand D435 capture per working distance\n"
@@ -31,7 +35,29 @@ constexpr const char* kHelp =
     "  --stereo MODEL     depth model: analytic (default; disparity-domain noise, shadows, dropouts) or\n"
     "                     sgbm (render the IR pair with a random-dot projector, match with OpenCV SGBM)\n"
     "  --no-masks         skip mask/ and mask_visib/ images (scene_gt_info is still computed)\n"
-    "  --quiet            no progress bar\n";
+    "  --calibration DIR  GT from the calibrated rig: DIR holds `dlppf calibrate all` results; scene_gt.json\n"
+    "                     gets the calibrated GT chain, scene_gt_true.json the true one, scene_gt_error.json\n"
+    "                     their difference (each target's placement is calibrated from its eye-in-hand views)\n"
+    "  --placement-noise MM,DEG  how far the target stands from the disc's centre and upright turn\n"
+    "                     (normal noise; default 0,0)\n"
+    "  --quiet            no progress bar\n\n"
+    "simulate calibration writes the measurements a lab records to calibrate the rig (dlppf calibrate):\n"
+    "pivot.json (tool-tip pivot), turntable.json (tip touches of the disc's marks), hand_eye.json and\n"
+    "top_camera.json (ChArUco board images with robot poses), placement.json (eye-in-hand clouds of an\n"
+    "object on the turntable), with robot repeatability, touch (0.1 mm) and image noise; and truth.json,\n"
+    "the simulator's true geometry.\n";
+
+std::vector<double> ParseNumbers(const std::string& s) {
+  std::vector<double> out;
+  std::stringstream ss(s);
+  for (std::string tok; std::getline(ss, tok, ',');) {
+    char* end = nullptr;
+    const double v = std::strtod(tok.c_str(), &end);
+    if (tok.empty() || *end != '\0' || !std::isfinite(v)) ThrowError("", "list", "not a number: '" + tok + "'");
+    out.push_back(v);
+  }
+  return out;
+}
 
 std::vector<int> ParseObjects(const std::string& s) {
   std::vector<int> out;
@@ -79,8 +105,20 @@ int RunSimulate(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
-  if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable");
-  const Args a(rest, {"out", "objects", "steps", "step-deg", "repeats", "distances", "occluders", "seed", "stereo"},
+  if (argv[0] == "calibration") {
+    const Args a(rest, {"out", "seed"}, {});
+    CalibrationSimOptions o;
+    const double seed = a.Double("seed", 1);
+    if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
+    o.seed = static_cast<uint64_t>(seed);
+    const std::string out = a.RequiredString("out");
+    SimulateCalibration(out, o);
+    std::printf("wrote calibration measurements to %s (pivot, turntable, hand_eye, top_camera, placement, truth)\n", out.c_str());
+    return 0;
+  }
+  if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable or calibration");
+  const Args a(rest, {"out", "objects", "steps", "step-deg", "repeats", "distances", "occluders", "seed", "stereo",
+                      "calibration", "placement-noise"},
                {"quiet", "no-masks"});
   TurntableProtocolOptions o;
   const std::string out = a.RequiredString("out");
@@ -97,6 +135,14 @@ int RunSimulate(const std::vector<std::string>& argv) {
   const std::string stereo = a.String("stereo", "analytic");
   if (stereo != "analytic" && stereo != "sgbm") ThrowError("", "--stereo", "expected analytic or sgbm, got '" + stereo + "'");
   o.sgbm_stereo = stereo == "sgbm";
+  o.calibration_dir = a.String("calibration", "");
+  if (!o.calibration_dir.empty() && !DirectoryExists(o.calibration_dir)) ThrowError(o.calibration_dir, "--calibration", "not a directory");
+  if (a.Has("placement-noise")) {
+    const std::vector<double> v = ParseNumbers(a.String("placement-noise", ""));
+    if (v.size() != 2 || !(v[0] >= 0) || !(v[1] >= 0)) ThrowError("", "--placement-noise", "expected MM,DEG (two numbers >= 0)");
+    o.placement_sigma_mm = v[0];
+    o.placement_sigma_deg = v[1];
+  }
   const std::string problem = o.Check();
   if (!problem.empty()) ThrowError("", "options", problem);
   ProgressBar bar("simulate", a.Flag("quiet"));
@@ -113,6 +159,11 @@ int RunSimulate(const std::vector<std::string>& argv) {
     std::printf("| %s |", split.c_str());
     for (int obj : o.objects) std::printf(" %.0f |", s.target_points.at(split).at(obj));
     std::printf("\n");
+  }
+  if (!s.gt_error.empty()) {
+    std::printf("calibrated GT of the target vs the true GT:\n| split | mean te mm | max te mm | mean re deg | max re deg |\n");
+    for (const auto& [split, e] : s.gt_error)
+      std::printf("| %s | %.3f | %.3f | %.4f | %.4f |\n", split.c_str(), e.mean_te_mm, e.max_te_mm, e.mean_re_deg, e.max_re_deg);
   }
   return 0;
 }

@@ -23,6 +23,7 @@ int RunResults(const std::vector<std::string>& args);
 int RunPpf(const std::vector<std::string>& args);
 int RunEstimate(const std::vector<std::string>& args);
 int RunBench(const std::vector<std::string>& args);
+int RunCalibrate(const std::vector<std::string>& args);
 
 }  // namespace dlppf
 

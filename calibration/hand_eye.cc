@@ -1,0 +1,259 @@
+// Hand-eye (eye-in-hand) and camera-to-robot (eye-to-hand) calibration: OpenCV's closed forms as
+// initialisation and as peers, Ceres reprojection refinement (reference section 3.2 (b)).
+#include <Eigen/Dense>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "calibration/calibration.h"
+#include "calibration/ceres_util.h"
+#include "calibration/costs.h"
+#include "src/core/error.h"
+
+namespace dlppf {
+using namespace calib_internal;
+
+namespace {
+
+cv::Mat CvK(const PinholeIntrinsics& K) { return (cv::Mat_<double>(3, 3) << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1); }
+
+// The board pose in the camera (solvePnP on the undistorted corners); false with fewer than 6 corners.
+bool BoardPose(const ChessboardCorners& c, const CharucoBoardSpec& board, const PinholeIntrinsics& K, Pose* T_cam_board) {
+  if (c.ids.size() < 6) return false;
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  for (size_t i = 0; i < c.ids.size(); ++i) {
+    const Eigen::Vector3d P = board.Corner(c.ids[i]);
+    obj.emplace_back(P.x(), P.y(), P.z());
+    img.emplace_back(c.pixels[i].x(), c.pixels[i].y());
+  }
+  cv::Mat rvec, tvec;
+  if (!cv::solvePnP(obj, img, CvK(K), cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_IPPE)) return false;
+  cv::solvePnPRefineLM(obj, img, CvK(K), cv::noArray(), rvec, tvec);
+  cv::Mat R;
+  cv::Rodrigues(rvec, R);
+  Eigen::Matrix3d Re;
+  Eigen::Vector3d te;
+  cv::cv2eigen(R, Re);
+  cv::cv2eigen(tvec, te);
+  *T_cam_board = MakePose(Re, te);
+  return true;
+}
+
+// Fresh matrices every call: eigen2cv writes into an existing cv::Mat's (shared) buffer.
+void Split(const Pose& T, cv::Mat* R, cv::Mat* t) {
+  cv::Mat r, v;
+  cv::eigen2cv(Eigen::Matrix3d(T.linear()), r);
+  cv::eigen2cv(Eigen::Vector3d(T.translation()), v);
+  *R = r;
+  *t = v;
+}
+Pose Join(const cv::Mat& R, const cv::Mat& t) {
+  Eigen::Matrix3d Re;
+  Eigen::Vector3d te;
+  cv::cv2eigen(R, Re);
+  cv::cv2eigen(t, te);
+  return MakePose(ProjectToRotation(Re), te);
+}
+
+// The mean of rigid transforms (chordal mean of the rotations, mean of the translations).
+Pose MeanPose(const std::vector<Pose>& poses) {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  for (const Pose& T : poses) R += T.linear(), t += T.translation();
+  return MakePose(ProjectToRotation(R), t / poses.size());
+}
+
+// Throws unless the relative rotations between views turn about at least two directions.
+void CheckRotationAxes(const std::vector<Pose>& T_base_flange, const std::string& what) {
+  std::vector<Eigen::Vector3d> axes;
+  for (size_t i = 0; i < T_base_flange.size(); ++i)
+    for (size_t j = i + 1; j < T_base_flange.size(); ++j) {
+      const Eigen::AngleAxisd aa(T_base_flange[i].linear().transpose() * T_base_flange[j].linear());
+      if (aa.angle() > 2.0 * M_PI / 180.0) axes.push_back(aa.axis());
+    }
+  if (axes.empty()) ThrowError("", what, "degenerate measurements: the flange never turns (by more than 2 degrees) between views");
+  for (const Eigen::Vector3d& a : axes)
+    if (std::abs(a.dot(axes[0])) < std::cos(5.0 * M_PI / 180.0)) return;
+  ThrowError("", what, "degenerate measurements: all flange rotations are about one axis (the translation along it is unobservable); rotate about at least two axes");
+}
+
+struct UsableViews {
+  std::vector<Pose> T_base_flange, T_cam_board;
+  std::vector<const ChessboardCorners*> corners;
+};
+
+UsableViews PnpViews(const std::vector<BoardView>& views, const CharucoBoardSpec& board, const PinholeIntrinsics& K,
+                     const std::string& what) {
+  UsableViews u;
+  for (const BoardView& v : views) {
+    Pose T;
+    if (!BoardPose(v.corners, board, K, &T)) continue;
+    u.T_base_flange.push_back(v.T_base_flange);
+    u.T_cam_board.push_back(T);
+    u.corners.push_back(&v.corners);
+  }
+  if (u.T_base_flange.size() < 3)
+    ThrowError("", what, "need at least 3 views with 6 or more board corners, got " + std::to_string(u.T_base_flange.size()));
+  CheckRotationAxes(u.T_base_flange, what);
+  return u;
+}
+
+}  // namespace
+
+HandEyeResult CalibrateHandEye(const std::vector<BoardView>& views, const CharucoBoardSpec& board, const PinholeIntrinsics& K) {
+  const UsableViews u = PnpViews(views, board, K, "hand-eye");
+  std::vector<cv::Mat> Rg, tg, Rc, tc;
+  for (size_t i = 0; i < u.T_base_flange.size(); ++i) {
+    cv::Mat R, t;
+    Split(u.T_base_flange[i], &R, &t);
+    Rg.push_back(R), tg.push_back(t);
+    Split(u.T_cam_board[i], &R, &t);
+    Rc.push_back(R), tc.push_back(t);
+  }
+  // The reprojection RMS of a hand-eye estimate with the board pose that fits it best (their mean).
+  auto reprojection = [&](const Pose& T_flange_cam, Pose* T_base_board) {
+    std::vector<Pose> boards;
+    for (size_t i = 0; i < u.T_base_flange.size(); ++i) boards.push_back(u.T_base_flange[i] * T_flange_cam * u.T_cam_board[i]);
+    *T_base_board = MeanPose(boards);
+    double s = 0;
+    int n = 0;
+    for (size_t i = 0; i < u.T_base_flange.size(); ++i) {
+      const Pose T_cam_board = (u.T_base_flange[i] * T_flange_cam).inverse() * *T_base_board;
+      for (size_t k = 0; k < u.corners[i]->ids.size(); ++k) {
+        const Eigen::Vector3d X = T_cam_board * board.Corner(u.corners[i]->ids[k]);
+        s += (K.Project(X) - u.corners[i]->pixels[k]).squaredNorm();
+        ++n;
+      }
+    }
+    return std::sqrt(s / std::max(1, n));
+  };
+  HandEyeResult r;
+  const std::pair<cv::HandEyeCalibrationMethod, const char*> methods[] = {
+      {cv::CALIB_HAND_EYE_TSAI, "Tsai"}, {cv::CALIB_HAND_EYE_PARK, "Park"}, {cv::CALIB_HAND_EYE_HORAUD, "Horaud"},
+      {cv::CALIB_HAND_EYE_ANDREFF, "Andreff"}, {cv::CALIB_HAND_EYE_DANIILIDIS, "Daniilidis"}};
+  Pose init = Pose::Identity(), init_board = Pose::Identity();
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [method, name] : methods) {
+    cv::Mat R, t;
+    cv::calibrateHandEye(Rg, tg, Rc, tc, R, t, method);
+    OpencvHandEye o;
+    o.method = name;
+    o.T = Join(R, t);
+    Pose board_pose;
+    o.reprojection_rms_px = reprojection(o.T, &board_pose);
+    if (o.reprojection_rms_px < best) best = o.reprojection_rms_px, init = o.T, init_board = board_pose;
+    r.opencv.push_back(o);
+  }
+  PoseBlock fc(init), bb(init_board);
+  ceres::Problem problem;
+  fc.AddTo(&problem);
+  bb.AddTo(&problem);
+  int n = 0;
+  for (size_t i = 0; i < u.T_base_flange.size(); ++i)
+    for (size_t k = 0; k < u.corners[i]->ids.size(); ++k, ++n)
+      problem.AddResidualBlock(HandEyeReprojectionCost::Create(K, board.Corner(u.corners[i]->ids[k]), u.corners[i]->pixels[k],
+                                                               u.T_base_flange[i]),
+                               new ceres::HuberLoss(1.0), fc.q, fc.t, bb.q, bb.t);
+  r.stats.solver_summary = Solve(&problem);
+  r.stats.condition_number = JacobianCondition(&problem);
+  CheckConditioning(r.stats.condition_number, 1e7, "hand-eye", "the views do not constrain the hand-eye transform");
+  r.stats.rms = ResidualRms(&problem);
+  r.stats.units = "px (per image axis)";
+  r.stats.observations = n;
+  r.T_flange_cam = fc.ToPose();
+  r.T_base_board = bb.ToPose();
+  std::vector<Eigen::MatrixXd> cov;
+  if (TangentCovariance(&problem, {fc.q, fc.t}, &cov)) {
+    r.sigma_rotation_deg = RotationSigmaDeg(cov[0]);
+    r.sigma_translation_mm = TranslationSigma(cov[1]);
+  }
+  return r;
+}
+
+TopCameraResult CalibrateTopCamera(const std::vector<BoardView>& views, const CharucoBoardSpec& board, const PinholeIntrinsics& K) {
+  const UsableViews u = PnpViews(views, board, K, "top-camera");
+  TopCameraResult r;
+  auto reprojection = [&](const Pose& T_base_cam, Pose* T_flange_board) {
+    std::vector<Pose> boards;
+    for (size_t i = 0; i < u.T_base_flange.size(); ++i) boards.push_back(u.T_base_flange[i].inverse() * T_base_cam * u.T_cam_board[i]);
+    *T_flange_board = MeanPose(boards);
+    double s = 0;
+    int n = 0;
+    for (size_t i = 0; i < u.T_base_flange.size(); ++i) {
+      const Pose T_cam_board = T_base_cam.inverse() * u.T_base_flange[i] * *T_flange_board;
+      for (size_t k = 0; k < u.corners[i]->ids.size(); ++k) {
+        s += (K.Project(T_cam_board * board.Corner(u.corners[i]->ids[k])) - u.corners[i]->pixels[k]).squaredNorm();
+        ++n;
+      }
+    }
+    return std::sqrt(s / std::max(1, n));
+  };
+  Pose init = Pose::Identity(), init_board = Pose::Identity();
+  double best = std::numeric_limits<double>::infinity();
+  auto consider = [&](const std::string& name, const Pose& T_base_cam) {
+    OpencvHandEye o;
+    o.method = name;
+    o.T = T_base_cam;
+    Pose fb;
+    o.reprojection_rms_px = reprojection(o.T, &fb);
+    if (o.reprojection_rms_px < best) best = o.reprojection_rms_px, init = o.T, init_board = fb;
+    r.opencv.push_back(o);
+  };
+  // Robot-world (AX = ZB) with A = T_board_cam, B = T_flange_base: X = T_cam_base, Z = T_board_flange.
+  std::vector<cv::Mat> Rw, tw, Rb, tb;
+  for (size_t i = 0; i < u.T_base_flange.size(); ++i) {
+    cv::Mat R, t;
+    Split(u.T_cam_board[i].inverse(), &R, &t);
+    Rw.push_back(R), tw.push_back(t);
+    Split(u.T_base_flange[i].inverse(), &R, &t);
+    Rb.push_back(R), tb.push_back(t);
+  }
+  const std::pair<cv::RobotWorldHandEyeCalibrationMethod, const char*> rw[] = {
+      {cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH, "Shah"}, {cv::CALIB_ROBOT_WORLD_HAND_EYE_LI, "Li"}};
+  for (const auto& [method, name] : rw) {
+    cv::Mat R1, t1, R2, t2;
+    cv::calibrateRobotWorldHandEye(Rw, tw, Rb, tb, R1, t1, R2, t2, method);
+    consider(name, Join(R1, t1).inverse());
+  }
+  // Eye-to-hand through calibrateHandEye: base2gripper in the gripper2base slot gives cam2base.
+  std::vector<cv::Mat> Rc, tc;
+  for (size_t i = 0; i < u.T_base_flange.size(); ++i) {
+    cv::Mat R, t;
+    Split(u.T_cam_board[i], &R, &t);
+    Rc.push_back(R), tc.push_back(t);
+  }
+  const std::pair<cv::HandEyeCalibrationMethod, const char*> he[] = {{cv::CALIB_HAND_EYE_TSAI, "Tsai (eye-to-hand)"},
+                                                                      {cv::CALIB_HAND_EYE_PARK, "Park (eye-to-hand)"},
+                                                                      {cv::CALIB_HAND_EYE_DANIILIDIS, "Daniilidis (eye-to-hand)"}};
+  for (const auto& [method, name] : he) {
+    cv::Mat R, t;
+    cv::calibrateHandEye(Rb, tb, Rc, tc, R, t, method);
+    consider(name, Join(R, t));
+  }
+  PoseBlock bc(init), fb(init_board);
+  ceres::Problem problem;
+  bc.AddTo(&problem);
+  fb.AddTo(&problem);
+  int n = 0;
+  for (size_t i = 0; i < u.T_base_flange.size(); ++i)
+    for (size_t k = 0; k < u.corners[i]->ids.size(); ++k, ++n)
+      problem.AddResidualBlock(TopCameraReprojectionCost::Create(K, board.Corner(u.corners[i]->ids[k]), u.corners[i]->pixels[k],
+                                                                 u.T_base_flange[i]),
+                               new ceres::HuberLoss(1.0), bc.q, bc.t, fb.q, fb.t);
+  r.stats.solver_summary = Solve(&problem);
+  r.stats.condition_number = JacobianCondition(&problem);
+  CheckConditioning(r.stats.condition_number, 1e7, "top-camera", "the views do not constrain the camera-to-robot transform");
+  r.stats.rms = ResidualRms(&problem);
+  r.stats.units = "px (per image axis)";
+  r.stats.observations = n;
+  r.T_base_cam = bc.ToPose();
+  r.T_flange_board = fb.ToPose();
+  std::vector<Eigen::MatrixXd> cov;
+  if (TangentCovariance(&problem, {bc.q, bc.t}, &cov)) {
+    r.sigma_rotation_deg = RotationSigmaDeg(cov[0]);
+    r.sigma_translation_mm = TranslationSigma(cov[1]);
+  }
+  return r;
+}
+
+}  // namespace dlppf
