@@ -1,0 +1,2 @@
+find_package(Ceres 2.1 REQUIRED)
+dlppf_test(calibration_test SOURCES calibration_test.cc DEPS dlppf_rig dlppf_calibration Ceres::ceres)
