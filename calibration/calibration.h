@@ -42,6 +42,28 @@ struct PivotResult {
 // poses or rotations about (nearly) one axis.
 PivotResult CalibratePivot(const std::vector<Pose>& T_base_flange);
 
+// ---- ChArUco board observations.
+struct ChessboardCorners {
+  std::vector<int> ids;                    // ChArUco corner ids
+  std::vector<Eigen::Vector2d> pixels;     // undistorted pixel positions
+};
+struct CharucoBoardSpec {
+  int squares_x = 7, squares_y = 5;
+  double square_mm = 30.0, marker_mm = 22.0;
+  int dictionary = 10;                     // cv::aruco::DICT_6X6_250
+  std::string Check() const;
+  // Corner `id` in the board frame (z = 0 plane, origin at the board's first inner corner's square
+  // origin as in OpenCV: corner (i, j) at ((i + 1) s, (j + 1) s)).
+  Eigen::Vector3d Corner(int id) const;
+  int NumCorners() const { return (squares_x - 1) * (squares_y - 1); }
+};
+// The board's image (8-bit grey, `px_per_mm` resolution, white margin of one square) as OpenCV draws it.
+std::vector<uint8_t> DrawCharucoBoard(const CharucoBoardSpec& board, double px_per_mm, int* width, int* height);
+// Detects the board's ChArUco corners in an 8-bit grey image (OpenCV aruco + interpolateCornersCharuco;
+// K with fx <= 0: without intrinsics, by local homographies).
+ChessboardCorners DetectCharucoCorners(const CharucoBoardSpec& board, const std::vector<uint8_t>& gray, int width,
+                                       int height, const PinholeIntrinsics& K);
+
 // ---- Turntable axis, centre and encoder offset from tool-tip touches of marks on the disc.
 struct TurntableTouch {
   int mark = 0;                // index into the mark positions
@@ -67,30 +89,22 @@ struct TurntableResult {
 TurntableResult CalibrateTurntable(const std::vector<TurntableTouch>& touches,
                                    const std::vector<Eigen::Vector3d>& marks_table);
 
+// The alternative without touches: a ChArUco board lying flat on the disc (printed side up), seen by a
+// calibrated camera (T_base_cam) at several table readings. PnP per view, the axis from the relative
+// rotations (the eigenvector of the smallest eigenvalue of sum (R_k - I)^T (R_k - I)) and the centre
+// from (I - R_k) c = t_k, then Ceres over the axis, the centre and the board's place on the disc
+// (x, y and turn) minimising the reprojection error of every corner. The encoder offset is not
+// observable without marks at known places (the board lies anywhere): it is reported as 0 and the
+// board's (and later the object's) turn on the disc absorbs it.
+struct TurntableBoardView {
+  double reading_rad = 0.0;
+  ChessboardCorners corners;
+};
+TurntableResult CalibrateTurntableFromBoard(const std::vector<TurntableBoardView>& views, const CharucoBoardSpec& board,
+                                            const PinholeIntrinsics& K, const Pose& T_base_cam);
+
 // The axis frame convention of TurntableResult: z = a, x = base x projected onto the plane ⟂ a.
 Eigen::Matrix3d TableAxisFrame(const Eigen::Vector3d& axis);
-
-// ---- ChArUco board observations.
-struct ChessboardCorners {
-  std::vector<int> ids;                    // ChArUco corner ids
-  std::vector<Eigen::Vector2d> pixels;     // undistorted pixel positions
-};
-struct CharucoBoardSpec {
-  int squares_x = 7, squares_y = 5;
-  double square_mm = 30.0, marker_mm = 22.0;
-  int dictionary = 10;                     // cv::aruco::DICT_6X6_250
-  std::string Check() const;
-  // Corner `id` in the board frame (z = 0 plane, origin at the board's first inner corner's square
-  // origin as in OpenCV: corner (i, j) at ((i + 1) s, (j + 1) s)).
-  Eigen::Vector3d Corner(int id) const;
-  int NumCorners() const { return (squares_x - 1) * (squares_y - 1); }
-};
-// The board's image (8-bit grey, `px_per_mm` resolution, white margin of one square) as OpenCV draws it.
-std::vector<uint8_t> DrawCharucoBoard(const CharucoBoardSpec& board, double px_per_mm, int* width, int* height);
-// Detects the board's ChArUco corners in an 8-bit grey image (OpenCV aruco + interpolateCornersCharuco;
-// K with fx <= 0: without intrinsics, by local homographies).
-ChessboardCorners DetectCharucoCorners(const CharucoBoardSpec& board, const std::vector<uint8_t>& gray, int width,
-                                       int height, const PinholeIntrinsics& K);
 
 // ---- Hand-eye (eye-in-hand camera on the flange, static board).
 struct BoardView {

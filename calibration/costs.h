@@ -72,6 +72,44 @@ struct TurntableTouchCost {
 
 // Pinhole projection residual (px) of a camera-frame point.
 template <typename T>
+void ProjectResidual(const PinholeIntrinsics& K, const T* X, const Eigen::Vector2d& u, T* r);
+
+// Turntable from a board on the disc: X_cam = T_cam_base (c + B(a) Rz(reading) (Rz(yaw) Rx(pi) P + (x, y, 0))).
+struct TurntableBoardCost {
+  PinholeIntrinsics K;
+  Eigen::Vector3d P;
+  Eigen::Vector2d u;
+  Eigen::Matrix3d R_cam_base;
+  Eigen::Vector3d t_cam_base;
+  double reading;
+  template <typename T>
+  bool operator()(const T* a, const T* c, const T* b, T* r) const {
+    // The board on the disc: flat, printed side up (its z into the disc), at (x, y) turned by yaw.
+    const T cy = ceres::cos(b[2]), sy = ceres::sin(b[2]);
+    const T px = T(P.x()), py = -T(P.y());  // Rx(pi): (x, y, 0) -> (x, -y, 0)
+    const T xt = cy * px - sy * py + b[0], yt = sy * px + cy * py + b[1];
+    const T cr = ceres::cos(T(reading)), sr = ceres::sin(T(reading));
+    const T xr = cr * xt - sr * yt, yr = sr * xt + cr * yt;
+    T ex[3];
+    TableX(a, ex);
+    const T ey[3] = {a[1] * ex[2] - a[2] * ex[1], a[2] * ex[0] - a[0] * ex[2], a[0] * ex[1] - a[1] * ex[0]};
+    T Xb[3], Xc[3];
+    for (int i = 0; i < 3; ++i) Xb[i] = c[i] + ex[i] * xr + ey[i] * yr;
+    for (int i = 0; i < 3; ++i)
+      Xc[i] = T(R_cam_base(i, 0)) * Xb[0] + T(R_cam_base(i, 1)) * Xb[1] + T(R_cam_base(i, 2)) * Xb[2] + T(t_cam_base[i]);
+    ProjectResidual(K, Xc, u, r);
+    return true;
+  }
+  static ceres::CostFunction* Create(const PinholeIntrinsics& K, const Eigen::Vector3d& P, const Eigen::Vector2d& u,
+                                     const Pose& T_base_cam, double reading) {
+    const Pose inv = T_base_cam.inverse();
+    return new ceres::AutoDiffCostFunction<TurntableBoardCost, 2, 3, 3, 3>(
+        new TurntableBoardCost{K, P, u, inv.linear(), inv.translation(), reading});
+  }
+};
+
+// Pinhole projection residual (px) of a camera-frame point.
+template <typename T>
 void ProjectResidual(const PinholeIntrinsics& K, const T* X, const Eigen::Vector2d& u, T* r) {
   r[0] = T(K.fx) * X[0] / X[2] + T(K.cx) - T(u.x());
   r[1] = T(K.fy) * X[1] / X[2] + T(K.cy) - T(u.y());

@@ -256,4 +256,70 @@ TopCameraResult CalibrateTopCamera(const std::vector<BoardView>& views, const Ch
   return r;
 }
 
+TurntableResult CalibrateTurntableFromBoard(const std::vector<TurntableBoardView>& views, const CharucoBoardSpec& board,
+                                            const PinholeIntrinsics& K, const Pose& T_base_cam) {
+  std::vector<Pose> T_base_board;
+  std::vector<const TurntableBoardView*> used;
+  for (const TurntableBoardView& v : views) {
+    Pose T;
+    if (!BoardPose(v.corners, board, K, &T)) continue;
+    T_base_board.push_back(T_base_cam * T);
+    used.push_back(&v);
+  }
+  if (used.size() < 3) ThrowError("", "turntable", "need at least 3 board views with 6 or more corners, got " + std::to_string(used.size()));
+  double lo = 1e9, hi = -1e9;
+  for (const TurntableBoardView* v : used) lo = std::min(lo, v->reading_rad), hi = std::max(hi, v->reading_rad);
+  if (hi - lo < 30.0 * M_PI / 180.0)
+    ThrowError("", "turntable", "the table angles span less than 30 degrees: the axis is ill-defined");
+  // Axis: the common rotation axis of the relative motions M_k = T_k T_0^-1 (IGSIO spin calibration).
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  std::vector<Pose> M;
+  for (size_t k = 1; k < T_base_board.size(); ++k) {
+    M.push_back(T_base_board[k] * T_base_board[0].inverse());
+    const Eigen::Matrix3d D = M.back().linear() - Eigen::Matrix3d::Identity();
+    S += D.transpose() * D;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(S);
+  Eigen::Vector3d a = eig.eigenvectors().col(0);
+  if (a.z() < 0) a = -a;
+  // Centre: (I - R_k) c = t_k, plus a^T c = a^T (board origin) to fix the point along the axis.
+  Eigen::MatrixXd A(3 * M.size() + 1, 3);
+  Eigen::VectorXd b(3 * M.size() + 1);
+  for (size_t k = 0; k < M.size(); ++k) {
+    A.block<3, 3>(3 * k, 0) = Eigen::Matrix3d::Identity() - M[k].linear();
+    b.segment<3>(3 * k) = M[k].translation();
+  }
+  A.row(3 * M.size()) = a.transpose();
+  b(3 * M.size()) = a.dot(T_base_board[0].translation());
+  Eigen::Vector3d centre = A.colPivHouseholderQr().solve(b);
+  TurntableResult r;
+  r.linear_T_base_table = MakePose(TableAxisFrame(a), centre);
+  // The board's place on the disc at reading 0: x, y and turn in the table frame.
+  const Pose T_table_board = (TableToBase(r.linear_T_base_table, used[0]->reading_rad, 0.0)).inverse() * T_base_board[0];
+  const Eigen::Matrix3d Rb = T_table_board.linear() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix().transpose();
+  double a_p[3] = {a.x(), a.y(), a.z()}, c_p[3] = {centre.x(), centre.y(), centre.z()};
+  double b_p[3] = {T_table_board.translation().x(), T_table_board.translation().y(), std::atan2(Rb(1, 0), Rb(0, 0))};
+  ceres::Problem problem;
+  int n = 0;
+  for (const TurntableBoardView* v : used)
+    for (size_t k = 0; k < v->corners.ids.size(); ++k, ++n)
+      problem.AddResidualBlock(TurntableBoardCost::Create(K, board.Corner(v->corners.ids[k]), v->corners.pixels[k], T_base_cam, v->reading_rad),
+                               new ceres::HuberLoss(1.0), a_p, c_p, b_p);
+  problem.SetManifold(a_p, new ceres::SphereManifold<3>);
+  r.stats.solver_summary = Solve(&problem);
+  r.stats.condition_number = JacobianCondition(&problem);
+  CheckConditioning(r.stats.condition_number, 1e7, "turntable", "the board views do not pin down the axis and centre");
+  r.stats.rms = ResidualRms(&problem);
+  r.stats.units = "px (per image axis)";
+  r.stats.observations = n;
+  r.T_base_table = MakePose(TableAxisFrame(Eigen::Vector3d(a_p[0], a_p[1], a_p[2]).normalized()), Eigen::Vector3d(c_p[0], c_p[1], c_p[2]));
+  r.encoder_offset_rad = 0.0;
+  std::vector<Eigen::MatrixXd> cov;
+  if (TangentCovariance(&problem, {a_p, c_p}, &cov)) {
+    r.sigma_axis_rad = std::sqrt(std::max(0.0, cov[0].diagonal().maxCoeff()));
+    r.sigma_centre_mm = TranslationSigma(cov[1]);
+  }
+  return r;
+}
+
 }  // namespace dlppf

@@ -186,9 +186,20 @@ BoardMeasurements ReadBoardMeasurements(const std::string& path) {
       if (!im.is_string() || im.get<std::string>().empty()) ThrowError(path, wv + "image", "expected a path (or corners)");
       v.image = im.get<std::string>();
     }
+    if (views[i].contains("reading_deg")) v.reading_rad = Number(path, views[i], "reading_deg", wv) * M_PI / 180.0;
     m.views.push_back(v);
   }
   return m;
+}
+
+std::string MeasurementFormat(const std::string& path) {
+  Json j;
+  try {
+    j = Json::parse(ReadFileToString(path));
+  } catch (const Json::exception& e) {
+    ThrowError(path, "", std::string("not valid JSON: ") + e.what());
+  }
+  return j.is_object() && j.contains("format") && j["format"].is_string() ? j["format"].get<std::string>() : "";
 }
 
 void WriteBoardMeasurements(const std::string& path, const BoardMeasurements& m) {
@@ -202,6 +213,7 @@ void WriteBoardMeasurements(const std::string& path, const BoardMeasurements& m)
     } else {
       jv["image"] = v.image;
     }
+    if (v.reading_rad) jv["reading_deg"] = *v.reading_rad * 180.0 / M_PI;
     views.push_back(jv);
   }
   const Eigen::Matrix3d K = m.K.K();

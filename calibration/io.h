@@ -11,6 +11,7 @@
 //                "cam_K": [9], "width": 640, "height": 480,
 //                "views": [{"T_base_flange": [16], "image": "hand_eye/000000.png"}
 //                          or {"T_base_flange": [16], "corners": {"ids": [...], "pixels": [[u, v], ...]}}, ...]}
+//               (a board lying on the turntable, seen by the top camera: each view has "reading_deg" too)
 //   placement:  {"format": "dlppf-placement-1", "model": "models/obj_000001.ply", "T_table_obj_nominal": [16],
 //                "views": [{"T_base_flange": [16], "reading_deg": 0.0, "cloud": "placement/000000.ply"}, ...]}
 // Paths are relative to the measurement file's folder. Every reader validates every field and names
@@ -49,6 +50,7 @@ struct BoardMeasurements {
     Pose T_base_flange = Pose::Identity();
     std::string image;                        // relative path, or empty when corners are given
     std::optional<ChessboardCorners> corners;
+    std::optional<double> reading_rad;        // "reading_deg": the turntable's reading (board on the disc)
   };
   std::vector<View> views;
 };
@@ -67,6 +69,9 @@ struct PlacementMeasurements {
 };
 PlacementMeasurements ReadPlacementMeasurements(const std::string& path);
 void WritePlacementMeasurements(const std::string& path, const PlacementMeasurements& m);
+
+// The "format" field of a measurement file ("" if it has none).
+std::string MeasurementFormat(const std::string& path);
 
 // Result files ({"format": "dlppf-calibration-1", "kind": ..., transforms, sigmas, stats}).
 void WritePivotResult(const std::string& path, const PivotResult& r);

@@ -125,7 +125,11 @@ CalibrationTruth SimulateInto(const std::string& dir, const CalibrationSimOption
   truth.T_base_cam_top = o.layout.T_base_cam_top;
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> g(0.0, 1.0);
-  auto touch = [&]() { return Eigen::Vector3d(g(rng), g(rng), g(rng)) * o.touch_sigma_mm; };
+  auto touch = [&]() {
+    Eigen::Vector3d v;
+    for (int k = 0; k < 3; ++k) v[k] = o.touch_sigma_mm * g(rng);
+    return v;
+  };
 
   // Pivot: the tip rests on one point, the flange tilts about random axes.
   std::vector<Pose> pivot;
@@ -200,7 +204,7 @@ CalibrationTruth SimulateInto(const std::string& dir, const CalibrationSimOption
     char name[64];
     std::snprintf(name, sizeof(name), "hand_eye/%06d.png", i);
     WriteGray(dir + "/" + name, img, K_hand.width, K_hand.height);
-    he.views.push_back({commanded, name, std::nullopt});
+    he.views.push_back({commanded, name, std::nullopt, std::nullopt});
   }
   WriteBoardMeasurements(dir + "/hand_eye.json", he);
 
@@ -225,9 +229,33 @@ CalibrationTruth SimulateInto(const std::string& dir, const CalibrationSimOption
     char name[64];
     std::snprintf(name, sizeof(name), "top_camera/%06d.png", i);
     WriteGray(dir + "/" + name, img, K_top.width, K_top.height);
-    top.views.push_back({commanded, name, std::nullopt});
+    top.views.push_back({commanded, name, std::nullopt, std::nullopt});
   }
   WriteBoardMeasurements(dir + "/top_camera.json", top);
+
+  // The turntable again, without touches: the board lies on the disc (printed side up) and the top
+  // camera sees it at every step.
+  BoardMeasurements tb = top;
+  tb.views.clear();
+  fs::create_directories(dir + "/turntable_board");
+  const Eigen::Matrix3d R_tb = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                               Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Pose T_table_board = MakePose(R_tb, Eigen::Vector3d(12, -8, 0) - R_tb * board_centre);
+  for (int k = 0; k < o.turntable_steps; ++k) {
+    const double reading = 2 * M_PI * k / o.turntable_steps;
+    const double angle = reading + truth.encoder_offset_rad + o.noise.turntable_sigma_deg * M_PI / 180.0 * g(rng);
+    const Pose T_cam_board = truth.T_base_cam_top.inverse() * TableToBase(truth.T_base_table, angle, 0.0) * T_table_board;
+    const std::vector<uint8_t> img =
+        RenderBoardView(board_img, bw, bh, A, K_top, T_cam_board, 0.8 + 0.3 * u(rng), o.image_noise_sigma, o.seed * 5000 + k);
+    char name[64];
+    std::snprintf(name, sizeof(name), "turntable_board/%06d.png", k);
+    WriteGray(dir + "/" + name, img, K_top.width, K_top.height);
+    BoardMeasurements::View v;
+    v.image = name;
+    v.reading_rad = reading;
+    tb.views.push_back(v);
+  }
+  WriteBoardMeasurements(dir + "/turntable_board.json", tb);
 
   // Placement: the object stands near the disc's centre, turned a little; the eye-in-hand D435 sees
   // it obliquely at every step.

@@ -46,7 +46,7 @@ struct CalibrationTruth {
 };
 
 // Writes pivot.json, turntable.json, hand_eye.json (+ hand_eye/*.png), top_camera.json (+ top_camera/
-// *.png), placement.json (+ placement/*.ply, models/obj_<id>.ply) and truth.json under `out_dir`
+// *.png), turntable_board.json (+ turntable_board/*.png: a board on the disc seen by the top camera), placement.json (+ placement/*.ply, models/obj_<id>.ply) and truth.json under `out_dir`
 // (built in `out_dir`.partial, then renamed). Deterministic for a seed.
 CalibrationTruth SimulateCalibration(const std::string& out_dir, const CalibrationSimOptions& options);
 void WriteCalibrationTruth(const std::string& path, const CalibrationTruth& truth);

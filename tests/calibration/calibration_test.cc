@@ -232,6 +232,25 @@ TEST_F(SimulatedRigCalibrationTest, PivotAndTurntableMeetTheirTargets) {
   EXPECT_GT(tt.sigma_offset_rad, 0.0);
 }
 
+// The alternative: a board lying on the disc, seen by the top camera at every step.
+TEST_F(SimulatedRigCalibrationTest, TurntableFromABoardOnTheDisc) {
+  BoardMeasurements m;
+  const std::vector<BoardView> bv = LoadViews(*dir_, "turntable_board.json", &m);
+  std::vector<TurntableBoardView> views;
+  for (size_t i = 0; i < bv.size(); ++i) {
+    ASSERT_TRUE(m.views[i].reading_rad.has_value());
+    views.push_back({*m.views[i].reading_rad, bv[i].corners});
+  }
+  const TurntableResult r = CalibrateTurntableFromBoard(views, m.board, m.K, truth_->T_base_cam_top);
+  EXPECT_LT((r.T_base_table.translation() - truth_->T_base_table.translation()).norm(), 0.5);
+  const double axis_deg =
+      std::acos(std::min(1.0, r.T_base_table.linear().col(2).dot(truth_->T_base_table.linear().col(2)))) * 180 / M_PI;
+  EXPECT_LT(axis_deg, 0.05);
+  EXPECT_LT(r.stats.rms, 0.5);
+  views.resize(2);
+  EXPECT_THROW(CalibrateTurntableFromBoard(views, m.board, m.K, truth_->T_base_cam_top), Error);
+}
+
 TEST_F(SimulatedRigCalibrationTest, HandEyeBeatsEveryOpencvMethod) {
   BoardMeasurements m;
   const HandEyeResult r = CalibrateHandEye(LoadViews(*dir_, "hand_eye.json", &m), m.board, m.K);

@@ -14,13 +14,14 @@ def calibrated(dlppf, tmp_path_factory):
 
 def test_calibrate_all_meets_the_targets(calibrated):
     root, stdout = calibrated
-    for kind, name in [("pivot", "pivot"), ("turntable", "turntable"), ("hand-eye", "hand_eye"),
+    for kind, name in [("pivot", "pivot"), ("turntable", "turntable"), ("turntable", "turntable_board"), ("hand-eye", "hand_eye"),
                        ("top-camera", "top_camera"), ("placement", "placement")]:
         res = json.loads((root / "res" / f"{name}_result.json").read_text())
         assert res["format"] == "dlppf-calibration-1" and res["kind"] == kind
         assert res["stats"]["observations"] > 0 and res["stats"]["rms"] > 0
     report = (root / "res" / "report.md").read_text()
     assert "| hand-eye T_flange_cam |" in report and "Tsai" in report and "Shah" in report
+    assert "board on the disc" in report
     truth = json.loads((root / "meas" / "truth.json").read_text())
     pivot = json.loads((root / "res" / "pivot_result.json").read_text())
     err = sum((a - b) ** 2 for a, b in zip(pivot["t_flange_tip_mm"], truth["t_flange_tip_mm"])) ** 0.5

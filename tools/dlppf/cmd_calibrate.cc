@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -24,6 +25,7 @@ namespace {
 constexpr const char* kHelp =
     "usage: dlppf calibrate pivot      --input pivot.json --out RESULT.json\n"
     "       dlppf calibrate turntable  --input turntable.json --pivot PIVOT_RESULT.json --out RESULT.json\n"
+    "       dlppf calibrate turntable  --input turntable_board.json --top-camera TOP_RESULT.json --out RESULT.json\n"
     "       dlppf calibrate hand-eye   --input hand_eye.json --out RESULT.json\n"
     "       dlppf calibrate top-camera --input top_camera.json --out RESULT.json\n"
     "       dlppf calibrate placement  --input placement.json --hand-eye RESULT.json --turntable RESULT.json\n"
@@ -31,7 +33,8 @@ constexpr const char* kHelp =
     "       dlppf calibrate all        --input DIR --out DIR\n\n"
     "Ground-truth calibration of the turntable rig with Ceres (closed-form initialisation, robust\n"
     "refinement, covariance): the tool-tip pivot, the turntable axis, centre and encoder offset (tip\n"
-    "touches), the eye-in-hand camera (hand-eye, from ChArUco images; OpenCV's five calibrateHandEye\n"
+    "touches; or a ChArUco board on the disc seen by the calibrated top camera at every step, the axis from\n"
+    "the relative rotations, then reprojection), the eye-in-hand camera (hand-eye, from ChArUco images; OpenCV's five calibrateHandEye\n"
     "methods reported too), the top-view camera (camera-to-robot; OpenCV's robot-world methods), and an\n"
     "object's placement on the disc (point-to-plane over every view). Measurement formats: calibration/io.h;\n"
     "`dlppf simulate calibration` writes them from the simulated rig. Results are JSON: transforms T_a_b\n"
@@ -71,6 +74,22 @@ PivotResult DoPivot(const std::string& in, const std::string& out) {
   WritePivotResult(out, r);
   std::printf("pivot: tip (%.3f, %.3f, %.3f) mm in the flange, rms %.3f mm over %d poses -> %s\n", r.t_flange_tip.x(),
               r.t_flange_tip.y(), r.t_flange_tip.z(), r.stats.rms, r.stats.observations, out.c_str());
+  return r;
+}
+
+TurntableResult DoTurntableBoard(const std::string& in, const std::string& top_camera, const std::string& out) {
+  const BoardMeasurements m = ReadBoardMeasurements(in);
+  const std::vector<BoardView> bv = LoadBoardViews(in, m);
+  std::vector<TurntableBoardView> views;
+  for (size_t i = 0; i < bv.size(); ++i) {
+    if (!m.views[i].reading_rad) ThrowError(in, "views[" + std::to_string(i) + "].reading_deg", "missing (the turntable's reading)");
+    views.push_back({*m.views[i].reading_rad, bv[i].corners});
+  }
+  const TurntableResult r = CalibrateTurntableFromBoard(views, m.board, m.K, ReadTopCameraCalibration(top_camera));
+  WriteTurntableResult(out, r);
+  const Eigen::Vector3d c = r.T_base_table.translation();
+  std::printf("turntable (board): centre (%.3f, %.3f, %.3f) mm, rms %.3f px over %d corners -> %s\n", c.x(), c.y(), c.z(),
+              r.stats.rms, r.stats.observations, out.c_str());
   return r;
 }
 
@@ -140,7 +159,7 @@ std::string V3(const Eigen::Vector3d& v, int prec = 3) {
 
 // report.md: each quantity against the simulator's truth.
 std::string Report(const CalibrationTruth& t, const PivotResult& pv, const TurntableResult& tt, const HandEyeResult& he,
-                   const TopCameraResult& tc, const PlacementResult& pl) {
+                   const TopCameraResult& tc, const PlacementResult& pl, const std::optional<TurntableResult>& tb) {
   std::ostringstream md;
   md << "| quantity | true | estimate | error | 1-sigma | OpenCV's estimate (error) |\n|---|---|---|---|---|---|\n";
   md << "| TCP t_flange_tip (mm) | " << V3(t.t_flange_tip) << " | " << V3(pv.t_flange_tip) << " | "
@@ -160,6 +179,18 @@ std::string Report(const CalibrationTruth& t, const PivotResult& pv, const Turnt
      << Fmt("%.4f deg", std::abs(tt.encoder_offset_rad - t.encoder_offset_rad) * 180 / M_PI) << " | "
      << Fmt("%.4f deg", tt.sigma_offset_rad * 180 / M_PI) << " | circular mean "
      << Fmt("(%.4f deg)", std::abs(tt.linear_encoder_offset_rad - t.encoder_offset_rad) * 180 / M_PI) << " |\n";
+  if (tb) {
+    const Eigen::Vector3d a_b = tb->T_base_table.linear().col(2);
+    md << "| turntable centre, board on the disc (mm) | " << V3(t.T_base_table.translation()) << " | "
+       << V3(tb->T_base_table.translation()) << " | "
+       << Fmt("%.3f mm", (tb->T_base_table.translation() - t.T_base_table.translation()).norm()) << " | "
+       << V3(tb->sigma_centre_mm) << " | relative rotations "
+       << Fmt("(%.3f mm)", (tb->linear_T_base_table.translation() - t.T_base_table.translation()).norm()) << " |\n";
+    md << "| turntable axis, board on the disc | " << V3(a_true, 5) << " | " << V3(a_b, 5) << " | "
+       << Fmt("%.4f deg", std::acos(std::min(1.0, a_true.dot(a_b))) * 180 / M_PI) << " | "
+       << Fmt("%.4f deg", tb->sigma_axis_rad * 180 / M_PI) << " | relative rotations "
+       << Fmt("(%.4f deg)", std::acos(std::min(1.0, a_true.dot(tb->linear_T_base_table.linear().col(2)))) * 180 / M_PI) << " |\n";
+  }
   auto pose_row = [&](const std::string& name, const Pose& truth, const Pose& est, const Eigen::Vector3d& sr,
                       const Eigen::Vector3d& st, const std::vector<OpencvHandEye>& opencv) {
     const PoseError e = ComparePoses(est, truth);
@@ -185,12 +216,13 @@ int RunCalibrate(const std::vector<std::string>& argv) {
   if (HelpRequested(argv, kHelp, &code)) return code;
   const std::string action = argv[0];
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
-  const Args a(rest, {"input", "out", "pivot", "hand-eye", "turntable"}, {});
+  const Args a(rest, {"input", "out", "pivot", "hand-eye", "turntable", "top-camera"}, {});
   const std::string in = a.RequiredString("input"), out = a.RequiredString("out");
   if (action == "pivot") {
     DoPivot(in, out);
   } else if (action == "turntable") {
-    DoTurntable(in, a.RequiredString("pivot"), out);
+    if (MeasurementFormat(in) == "dlppf-board-views-1") DoTurntableBoard(in, a.RequiredString("top-camera"), out);
+    else DoTurntable(in, a.RequiredString("pivot"), out);
   } else if (action == "hand-eye") {
     DoHandEye(in, out);
   } else if (action == "top-camera") {
@@ -205,12 +237,15 @@ int RunCalibrate(const std::vector<std::string>& argv) {
     const TurntableResult tt = DoTurntable(f(in, "turntable.json"), f(out, "pivot_result.json"), f(out, "turntable_result.json"));
     const HandEyeResult he = DoHandEye(f(in, "hand_eye.json"), f(out, "hand_eye_result.json"));
     const TopCameraResult tc = DoTopCamera(f(in, "top_camera.json"), f(out, "top_camera_result.json"));
+    std::optional<TurntableResult> tb;
+    if (fs::exists(f(in, "turntable_board.json")))
+      tb = DoTurntableBoard(f(in, "turntable_board.json"), f(out, "top_camera_result.json"), f(out, "turntable_board_result.json"));
     const PlacementResult pl = DoPlacement(f(in, "placement.json"), f(out, "hand_eye_result.json"),
                                            f(out, "turntable_result.json"), f(out, "placement_result.json"));
     if (fs::exists(f(in, "truth.json"))) {
       const std::string md = "Calibration of the simulated rig (`dlppf calibrate all --input " + in + " --out " + out +
                              "`), against the simulator's truth.\n\n" +
-                             Report(ReadCalibrationTruth(f(in, "truth.json")), pv, tt, he, tc, pl);
+                             Report(ReadCalibrationTruth(f(in, "truth.json")), pv, tt, he, tc, pl, tb);
       WriteFileAtomic(f(out, "report.md"), md);
       std::printf("%s", md.c_str());
     }
