@@ -12,6 +12,9 @@ std::string RigLayout::Check() const {
   if (!(turntable_radius_mm > 0 && turntable_height_mm > 0)) return "turntable size must be positive";
   if (!(table_size_mm.minCoeff() > 0)) return "table size must be positive";
   if (clutter_objects < 0 || clutter_objects > 50) return "clutter_objects must be in [0, 50]";
+  if (!(table_checker_mm > 0) || table_color.minCoeff() < 0 || table_color.maxCoeff() > 1 || table_color2.minCoeff() < 0 ||
+      table_color2.maxCoeff() > 1)
+    return "table colours must be in [0, 1] and the checker size positive";
   return "";
 }
 
@@ -28,9 +31,9 @@ SimWorld::SimWorld(const RigLayout& layout, double mesh_cell_mm) : layout_(layou
   // Table: a light wooden two-tone checker (texture for RGB), top face at z = 0.
   Material wood;
   wood.kind = Material::Kind::kChecker;
-  wood.color = {0.72, 0.60, 0.45};
-  wood.color2 = {0.66, 0.54, 0.40};
-  wood.checker_mm = 60.0;
+  wood.color = layout.table_color;
+  wood.color2 = layout.table_color2;
+  wood.checker_mm = layout.table_checker_mm;
   const Eigen::Vector3d half = 0.5 * layout.table_size_mm;
   const int table = scene_.AddMesh(BoxMesh(half), wood);
   scene_.AddInstance(table, MakePose(Eigen::Matrix3d::Identity(), layout.table_center_mm - Eigen::Vector3d(0, 0, half.z())), -1);

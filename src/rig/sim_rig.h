@@ -36,6 +36,10 @@ struct RigLayout {
   Pose T_flange_cam_hand = MakePose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 60, 40));
   int clutter_objects = 6;        // boxes and cylinders on the table around the turntable
   uint64_t clutter_seed = 7;
+  // The table top's two-tone checker (RGB in [0, 1], square size): varied for domain randomisation.
+  Eigen::Vector3d table_color = Eigen::Vector3d(0.72, 0.60, 0.45);
+  Eigen::Vector3d table_color2 = Eigen::Vector3d(0.66, 0.54, 0.40);
+  double table_checker_mm = 60.0;
   std::string Check() const;
 };
 

@@ -9,6 +9,7 @@
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/rig/calibration_sim.h"
+#include "src/rig/detector_data.h"
 #include "src/rig/protocol.h"
 #include "tools/dlppf/args.h"
 #include "tools/dlppf/commands.h"
@@ -20,6 +21,7 @@ namespace {
 constexpr const char* kHelp =
     "usage: dlppf simulate turntable --out DIR [--objects 1-9] [--steps 12] [--repeats 25]\n"
     "       dlppf simulate calibration --out DIR [--seed S]\n"
+    "       dlppf simulate detector-train --out DIR [--images 1000] [--seed S] [--heldout-occluders 3] [--quiet]\n"
     "                                [--distances 1.0,0.85,0.2] [--occluders N] [--seed S] [--quiet]\n\n"
     "The paper's turntable protocol (Section 4.2) on the simulated rig: for each object, each rotation step\n"
     "and each repeat, one top-view rc_visard capture and one eye-in-hand D435 capture per working distance\n"
@@ -45,7 +47,11 @@ constexpr const char* kHelp =
     "pivot.json (tool-tip pivot), turntable.json (tip touches of the disc's marks), hand_eye.json and\n"
     "top_camera.json (ChArUco board images with robot poses), placement.json (eye-in-hand clouds of an\n"
     "object on the turntable), with robot repeatability, touch (0.1 mm) and image noise; and truth.json,\n"
-    "the simulator's true geometry.\n";
+    "the simulator's true geometry.\n\n"
+    "simulate detector-train writes the 2D detector's training data: BOP split train_pbr of top-view\n"
+    "rc_visard colour images (640x480) of random subsets of the nine objects on the turntable and the\n"
+    "table, randomised lighting, table texture, clutter and turntable angle, with amodal and visible\n"
+    "masks and GT info; and heldout/, the turntable protocol's top view (1280x960) with occluders.\n";
 
 std::vector<double> ParseNumbers(const std::string& s) {
   std::vector<double> out;
@@ -116,7 +122,24 @@ int RunSimulate(const std::vector<std::string>& argv) {
     std::printf("wrote calibration measurements to %s (pivot, turntable, hand_eye, top_camera, placement, truth)\n", out.c_str());
     return 0;
   }
-  if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable or calibration");
+  if (argv[0] == "detector-train") {
+    const Args a(rest, {"out", "images", "seed", "heldout-occluders"}, {"quiet"});
+    DetectorDataOptions o;
+    o.images = IntOption(a, "images", o.images);
+    o.heldout_occluders = IntOption(a, "heldout-occluders", o.heldout_occluders);
+    const double seed = a.Double("seed", 1);
+    if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
+    o.seed = static_cast<uint64_t>(seed);
+    const std::string problem = o.Check();
+    if (!problem.empty()) ThrowError("", "options", problem);
+    const std::string out = a.RequiredString("out");
+    ProgressBar bar("detector-train", a.Flag("quiet"));
+    WriteDetectorTrainingSet(out, o, [&](const ProtocolProgress& p) { bar.Update(p.done, p.total); });
+    bar.Finish();
+    std::printf("wrote %s: train_pbr with %d images%s\n", out.c_str(), o.images, o.heldout_occluders >= 0 ? " and heldout/" : "");
+    return 0;
+  }
+  if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable, calibration or detector-train");
   const Args a(rest, {"out", "objects", "steps", "step-deg", "repeats", "distances", "occluders", "seed", "stereo",
                       "calibration", "placement-noise"},
                {"quiet", "no-masks"});

@@ -1,0 +1,35 @@
+// Training data for the 2D detector (Le et al., Sections 3.1 and 4.1): top-view rc_visard colour images
+// of random subsets of the nine objects on the turntable and the table, with domain randomisation
+// (lighting, table texture, clutter, turntable angle), written as a BOP train_pbr-style split with
+// amodal and visible masks and GT info.
+#ifndef DLPPF_SRC_RIG_DETECTOR_DATA_H_
+#define DLPPF_SRC_RIG_DETECTOR_DATA_H_
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "src/rig/protocol.h"
+
+namespace dlppf {
+
+struct DetectorDataOptions {
+  int images = 1000;
+  int images_per_world = 25;   // a new world (clutter, table texture) every this many images
+  int min_objects = 1, max_objects = 6;
+  double scale = 0.5;          // of the rc_visard's 1280 x 960 colour image (0.5: 640 x 480)
+  int heldout_steps = 12;      // the held-out split: the turntable protocol's top view, one repeat ...
+  int heldout_occluders = 3;   // ... with up to this many occluders (0: no held-out split)
+  uint64_t seed = 1;
+  std::string Check() const;
+};
+
+// Writes `out_dir`/train_pbr/000000..., models/ (the nine objects) and, unless heldout_occluders < 0,
+// `out_dir`/heldout (a turntable dataset: test_top with its targets). Built in `out_dir`.partial, then
+// renamed. Deterministic for a seed.
+void WriteDetectorTrainingSet(const std::string& out_dir, const DetectorDataOptions& options,
+                              const std::function<void(const ProtocolProgress&)>& progress = {});
+
+}  // namespace dlppf
+
+#endif  // DLPPF_SRC_RIG_DETECTOR_DATA_H_
