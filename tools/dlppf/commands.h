@@ -24,6 +24,7 @@ int RunPpf(const std::vector<std::string>& args);
 int RunEstimate(const std::vector<std::string>& args);
 int RunBench(const std::vector<std::string>& args);
 int RunCalibrate(const std::vector<std::string>& args);
+int RunDetect(const std::vector<std::string>& args);
 
 }  // namespace dlppf
 

@@ -1,0 +1,126 @@
+"""The compact detector: a bottom-up network (Panoptic-DeepLab / CenterNet style) that predicts, at a
+quarter of the input resolution, a class per pixel (background + 9 objects), an instance-centre heatmap
+and each pixel's offset to its instance's centre. Instances are the heatmap's peaks; each foreground
+pixel joins the peak its offset points to. Only ops OpenCV 4.6's DNN runs (Conv, Relu, Resize, Sigmoid,
+Add), so the C++ pipeline runs the exported ONNX model."""
+import numpy as np
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+from .data import NUM_CLASSES
+
+STRIDE = 4
+MEAN = (0.485, 0.456, 0.406)
+STD = (0.229, 0.224, 0.225)
+
+
+def _block(cin, cout, stride):
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1), nn.ReLU(inplace=True),
+                         nn.Conv2d(cout, cout, 3, 1, 1), nn.ReLU(inplace=True))
+
+
+class CompactDetector(nn.Module):
+    def __init__(self, width=32):
+        super().__init__()
+        w = width
+        self.e1 = _block(3, w // 2, 2)        # 1/2
+        self.e2 = _block(w // 2, w, 2)        # 1/4
+        self.e3 = _block(w, 2 * w, 2)         # 1/8
+        self.e4 = _block(2 * w, 3 * w, 2)     # 1/16
+        self.l4 = nn.Conv2d(3 * w, w, 1)
+        self.l3 = nn.Conv2d(2 * w, w, 1)
+        self.l2 = nn.Conv2d(w, w, 1)
+        self.fuse = _block(w, w, 1)
+        self.sem = nn.Conv2d(w, NUM_CLASSES + 1, 1)
+        self.center = nn.Conv2d(w, 1, 1)
+        self.offset = nn.Conv2d(w, 2, 1)
+
+    def forward(self, x):
+        c1 = self.e1(x)
+        c2 = self.e2(c1)
+        c3 = self.e3(c2)
+        c4 = self.e4(c3)
+        p = self.l3(c3) + F.interpolate(self.l4(c4), scale_factor=2.0, mode="bilinear", align_corners=False)
+        p = self.l2(c2) + F.interpolate(p, scale_factor=2.0, mode="bilinear", align_corners=False)
+        p = self.fuse(p)
+        # Outputs at 1/4: class logits, centre heatmap (sigmoid), offsets in output pixels (x, y).
+        return self.sem(p), torch.sigmoid(self.center(p)), self.offset(p)
+
+
+def normalise(images_uint8):
+    """N x H x W x 3 RGB uint8 -> N x 3 x H x W float, ImageNet normalisation."""
+    x = torch.from_numpy(images_uint8).float().permute(0, 3, 1, 2) / 255.0
+    mean = torch.tensor(MEAN).view(1, 3, 1, 1)
+    std = torch.tensor(STD).view(1, 3, 1, 1)
+    return (x - mean) / std
+
+
+def targets(inst_maps, obj_ids):
+    """Training targets at 1/4 resolution from instance maps (N x H x W, 0 = background)."""
+    n, h, w = inst_maps.shape
+    ho, wo = h // STRIDE, w // STRIDE
+    sem = np.zeros((n, ho, wo), np.int64)
+    heat = np.zeros((n, 1, ho, wo), np.float32)
+    off = np.zeros((n, 2, ho, wo), np.float32)
+    fg = np.zeros((n, 1, ho, wo), np.float32)
+    ys, xs = np.mgrid[0:ho, 0:wo].astype(np.float32)
+    for i in range(n):
+        small = inst_maps[i, STRIDE // 2::STRIDE, STRIDE // 2::STRIDE][:ho, :wo]
+        for k, oid in enumerate(obj_ids[i]):
+            m = small == k + 1
+            if m.sum() < 2:
+                continue
+            cy, cx = ys[m].mean(), xs[m].mean()
+            sem[i][m] = oid
+            sigma = max(1.0, 0.25 * np.sqrt(m.sum()))
+            heat[i, 0] = np.maximum(heat[i, 0], np.exp(-((xs - cx) ** 2 + (ys - cy) ** 2) / (2 * sigma ** 2)))
+            off[i, 0][m] = cx - xs[m]
+            off[i, 1][m] = cy - ys[m]
+            fg[i, 0][m] = 1.0
+    return torch.from_numpy(sem), torch.from_numpy(heat), torch.from_numpy(off), torch.from_numpy(fg)
+
+
+def loss(outputs, tgt):
+    sem_logits, heat, off = outputs
+    sem_t, heat_t, off_t, fg = tgt
+    weights = torch.ones(NUM_CLASSES + 1)
+    weights[0] = 0.2  # background dominates the image
+    l_sem = F.cross_entropy(sem_logits, sem_t, weight=weights)
+    # Penalty-reduced focal loss on the heatmap (CenterNet).
+    pos = heat_t.ge(0.99).float()
+    p = heat.clamp(1e-4, 1 - 1e-4)
+    l_pos = -(torch.log(p) * (1 - p) ** 2 * pos).sum()
+    l_neg = -(torch.log(1 - p) * p ** 2 * (1 - heat_t) ** 4 * (1 - pos)).sum()
+    l_heat = (l_pos + l_neg) / pos.sum().clamp(min=1.0)
+    l_off = (F.l1_loss(off, off_t, reduction="none") * fg).sum() / fg.sum().clamp(min=1.0)
+    return l_sem + l_heat + 0.1 * l_off, {"sem": l_sem.item(), "heat": l_heat.item(), "off": l_off.item()}
+
+
+def decode(sem_logits, heat, off, threshold=0.3, min_pixels=3):
+    """One image's outputs (numpy, C x h x w) -> list of (class id, score, mask h x w bool). The same rule
+    as the C++ decoder (src/detect): peaks are 3 x 3 maxima above `threshold`; each foreground pixel
+    joins the nearest peak to where its offset points; an instance's class is its pixels' majority."""
+    c = heat[0]
+    h, w = c.shape
+    pad = np.pad(c, 1, constant_values=0)
+    neigh = np.max(np.stack([pad[dy:dy + h, dx:dx + w] for dy in range(3) for dx in range(3)]), axis=0)
+    peaks = np.argwhere((c >= neigh) & (c > threshold))
+    cls = sem_logits.argmax(0)
+    dets = []
+    if len(peaks) == 0:
+        return dets
+    ys, xs = np.nonzero(cls > 0)
+    tx = xs + off[0, ys, xs]
+    ty = ys + off[1, ys, xs]
+    d2 = (tx[:, None] - peaks[None, :, 1]) ** 2 + (ty[:, None] - peaks[None, :, 0]) ** 2
+    owner = d2.argmin(1)
+    for k, (py, px) in enumerate(peaks):
+        sel = owner == k
+        if sel.sum() < min_pixels:
+            continue
+        mask = np.zeros((h, w), bool)
+        mask[ys[sel], xs[sel]] = True
+        votes = np.bincount(cls[ys[sel], xs[sel]], minlength=NUM_CLASSES + 1)
+        dets.append((int(votes.argmax()), float(c[py, px]), mask))
+    return dets
