@@ -1,0 +1,109 @@
+"""The detector's Python side: COCO AP on hand-built cases, RLE, a tiny training run that resumes, the
+ONNX export against torch (OpenCV DNN), and the C++ `dlppf detect` on the same model."""
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools" / "python"))
+
+from dlppf.detect import coco_eval, compact  # noqa: E402
+
+
+def test_average_precision_on_hand_built_cases():
+    g = {("a", 1): [[0, 0, 10, 10], [20, 20, 10, 10]]}
+    perfect = {("a", 1): [(0.9, [0, 0, 10, 10]), (0.8, [20, 20, 10, 10])]}
+    ap, ap50, ap75, rec = coco_eval.average_precision(g, perfect, coco_eval.box_iou)
+    assert ap == pytest.approx(1.0) and ap50 == pytest.approx(1.0) and rec == pytest.approx(1.0)
+    half = {("a", 1): [(0.9, [0, 0, 10, 10])]}
+    ap, ap50, _, rec = coco_eval.average_precision(g, half, coco_eval.box_iou)
+    assert ap50 == pytest.approx(51 / 101) and rec == pytest.approx(0.5)
+    # A confident false positive first halves the precision at every recall.
+    fp_first = {("a", 1): [(0.95, [50, 50, 10, 10]), (0.9, [0, 0, 10, 10]), (0.8, [20, 20, 10, 10])]}
+    _, ap50, _, _ = coco_eval.average_precision(g, fp_first, coco_eval.box_iou)
+    assert ap50 == pytest.approx(2 / 3, abs=1e-9)
+    # A box shifted to IoU 0.6 counts at 0.5, 0.55 and 0.6 (IoU >= threshold, as COCOeval).
+    shifted = {("a", 1): [(0.9, [0, 2.5, 10, 10]), (0.8, [20, 22.5, 10, 10])]}
+    ap, ap50, ap75, _ = coco_eval.average_precision(g, shifted, coco_eval.box_iou)
+    assert ap50 == pytest.approx(1.0) and ap75 == 0.0 and ap == pytest.approx(0.3)
+    # The wrong class finds nothing.
+    wrong = {("a", 2): [(0.9, [0, 0, 10, 10])]}
+    assert coco_eval.average_precision(g, wrong, coco_eval.box_iou)[1] == 0.0
+
+
+def test_rle_round_trip_and_coco_order():
+    m = np.zeros((3, 4), bool)
+    m[0, 1] = m[1, 1] = m[2, 3] = True
+    rle = coco_eval.rle_encode(m)
+    # Column-major, starting with a run of zeros: column 0 (3 zeros), column 1 (1 zero? no: rows 0,1 set).
+    assert rle == {"counts": [3, 2, 6, 1], "size": [3, 4]}
+    assert (coco_eval.rle_decode(rle) == m).all()
+    with pytest.raises(ValueError):
+        coco_eval.rle_decode({"counts": [1, 2], "size": [3, 4]})
+
+
+@pytest.fixture(scope="module")
+def tiny_data(dlppf, tmp_path_factory):
+    out = tmp_path_factory.mktemp("det") / "data"
+    dlppf("simulate", "detector-train", "--out", out, "--images", "12", "--heldout-occluders", "-1", "--quiet")
+    return out
+
+
+def _run_detect(*args):
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "tools" / "python"))
+    return subprocess.run(["/usr/bin/python3", "-m", "dlppf.detect", *map(str, args)], capture_output=True, text=True,
+                          env=env, timeout=600)
+
+
+def test_tiny_training_lowers_the_loss_and_resumes(tiny_data, tmp_path):
+    model = tmp_path / "m"
+    p = _run_detect("train", "--data", tiny_data, "--out", model, "--max-iterations", "8", "--quiet", "--threads", "1")
+    assert p.returncode == 0, p.stderr
+    hist = json.loads(p.stdout.splitlines()[-1])["history"]
+    assert hist[-1]["val_loss"] < hist[0]["val_loss"]
+    p = _run_detect("train", "--data", tiny_data, "--out", model, "--max-iterations", "12", "--resume", "--quiet",
+                    "--threads", "1")
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout.splitlines()[-1])
+    assert res["iterations"] >= 12 and res["history"][0]["iterations"] == hist[0]["iterations"]
+    sidecar = json.loads((model / "compact.json").read_text())
+    assert sidecar["format"] == "dlppf-detector-1" and sidecar["version"] == 1 and sidecar["classes"] == list(range(1, 10))
+    p = _run_detect("train", "--data", tmp_path / "nothing", "--out", tmp_path / "x", "--quiet")
+    assert p.returncode == 2 and "no such split" in p.stderr
+
+
+def test_onnx_export_matches_torch_and_cpp_writes_bop_detections(dlppf, tiny_data, tmp_path):
+    import torch
+    model = tmp_path / "m"
+    p = _run_detect("train", "--data", tiny_data, "--out", model, "--max-iterations", "4", "--quiet", "--threads", "1")
+    assert p.returncode == 0, p.stderr
+    net = compact.CompactDetector()
+    net.load_state_dict(torch.load(model / "best.pt"))
+    net.eval()
+    rgb = cv2.cvtColor(cv2.imread(str(tiny_data / "train_pbr" / "000000" / "rgb" / "000000.png")), cv2.COLOR_BGR2RGB)
+    x = compact.normalise(cv2.resize(rgb, (320, 240), interpolation=cv2.INTER_AREA)[None])
+    with torch.no_grad():
+        ref = [t.numpy() for t in net(x)]
+    dnn = cv2.dnn.readNetFromONNX(str(model / "compact.onnx"))
+    dnn.setInput(x.numpy())
+    out = dnn.forward(["semantic", "center", "offset"])
+    for a, b in zip(ref, out):
+        assert np.abs(a - b).max() < 1e-4
+    dets = tmp_path / "d.json"
+    dlppf("detect", "--model", model, "--dataset", tiny_data, "--split", "train_pbr", "--out", dets, "--min-score", "0.01",
+          "--queries", tmp_path / "q.json")
+    for d in json.loads(dets.read_text()):
+        assert {"scene_id", "image_id", "category_id", "score", "bbox", "segmentation", "time"} <= d.keys()
+        assert 1 <= d["category_id"] <= 9 and len(d["bbox"]) == 4
+        h, w = d["segmentation"]["size"]
+        assert sum(d["segmentation"]["counts"]) == h * w
+    assert len(json.loads((tmp_path / "q.json").read_text())) == 12
+    bad = dlppf("detect", "--model", tmp_path / "none", "--dataset", tiny_data, "--split", "train_pbr",
+                "--out", tmp_path / "x.json", check=False)
+    assert bad.returncode == 2 and "compact.json" in bad.stderr and not (tmp_path / "x.json").exists()

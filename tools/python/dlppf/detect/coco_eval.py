@@ -1,0 +1,96 @@
+"""COCO-style detection AP (Debian 12 has no pycocotools): 101-point interpolated precision, IoU
+thresholds 0.50:0.05:0.95, greedy matching by descending score per image and class, maxDets 100 —
+the rules of pycocotools' COCOeval (crowd annotations and area ranges left out)."""
+import numpy as np
+
+IOU_THRESHOLDS = np.linspace(0.5, 0.95, 10)
+RECALL_POINTS = np.linspace(0.0, 1.0, 101)
+
+
+def rle_decode(rle):
+    """COCO uncompressed RLE (column-major, starting with zeros) -> bool mask H x W."""
+    h, w = rle["size"]
+    flat = np.zeros(h * w, bool)
+    pos, val = 0, False
+    for c in rle["counts"]:
+        flat[pos:pos + c] = val
+        pos += c
+        val = not val
+    if pos != h * w:
+        raise ValueError(f"RLE counts sum to {pos}, expected {h * w}")
+    return flat.reshape(w, h).T
+
+
+def rle_encode(mask):
+    """bool mask H x W -> COCO uncompressed RLE."""
+    flat = np.asarray(mask, bool).T.reshape(-1)
+    counts, val, run = [], False, 0
+    for x in flat:
+        if x == val:
+            run += 1
+        else:
+            counts.append(run)
+            val, run = x, 1
+    counts.append(run)
+    return {"counts": counts, "size": [int(mask.shape[0]), int(mask.shape[1])]}
+
+
+def box_iou(a, b):
+    """[x, y, w, h] boxes."""
+    ax1, ay1, bx1, by1 = a[0] + a[2], a[1] + a[3], b[0] + b[2], b[1] + b[3]
+    iw = max(0.0, min(ax1, bx1) - max(a[0], b[0]))
+    ih = max(0.0, min(ay1, by1) - max(a[1], b[1]))
+    inter = iw * ih
+    union = a[2] * a[3] + b[2] * b[3] - inter
+    return inter / union if union > 0 else 0.0
+
+
+def mask_iou(a, b):
+    inter = np.logical_and(a, b).sum()
+    union = np.logical_or(a, b).sum()
+    return inter / union if union else 0.0
+
+
+def average_precision(gts, dets, iou_fn, max_dets=100):
+    """gts: {(image, class): [gt, ...]}, dets: {(image, class): [(score, det), ...]}. Returns
+    (AP over IoU 0.5:0.95, AP50, AP75, recall at IoU 0.5) averaged over the classes that have GT."""
+    classes = sorted({k[1] for k in gts})
+    ap = np.zeros((len(IOU_THRESHOLDS), len(classes)))
+    recall50 = []
+    for ci, c in enumerate(classes):
+        keys = {k for k in list(gts) + list(dets) if k[1] == c}
+        n_gt = sum(len(gts.get(k, [])) for k in keys)
+        for ti, th in enumerate(IOU_THRESHOLDS):
+            scored = []  # (score, is_true_positive)
+            for k in keys:
+                g = gts.get(k, [])
+                ds = sorted(dets.get(k, []), key=lambda sd: -sd[0])[:max_dets]
+                used = [False] * len(g)
+                for s, d in ds:
+                    best, best_j = th, -1
+                    for j, gg in enumerate(g):
+                        if used[j]:
+                            continue
+                        iou = iou_fn(d, gg)
+                        if iou >= best:
+                            best, best_j = iou, j
+                    if best_j >= 0:
+                        used[best_j] = True
+                    scored.append((s, best_j >= 0))
+            scored.sort(key=lambda x: -x[0])
+            tp = np.cumsum([t for _, t in scored]) if scored else np.zeros(0)
+            fp = np.cumsum([not t for _, t in scored]) if scored else np.zeros(0)
+            rec = tp / max(1, n_gt)
+            prec = tp / np.maximum(1, tp + fp)
+            # Precision made monotone, sampled at 101 recall points (COCOeval).
+            for i in range(len(prec) - 2, -1, -1):
+                prec[i] = max(prec[i], prec[i + 1])
+            q = np.zeros(len(RECALL_POINTS))
+            idx = np.searchsorted(rec, RECALL_POINTS, side="left")
+            for ri, pi in enumerate(idx):
+                if pi < len(prec):
+                    q[ri] = prec[pi]
+            ap[ti, ci] = q.mean()
+            if ti == 0:
+                recall50.append(rec[-1] if len(rec) else 0.0)
+    return float(ap.mean()), float(ap[0].mean()), float(ap[5].mean()), float(np.mean(recall50))
