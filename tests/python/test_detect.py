@@ -87,7 +87,7 @@ def test_onnx_export_matches_torch_and_cpp_writes_bop_detections(dlppf, tiny_dat
     net.load_state_dict(torch.load(model / "best.pt"))
     net.eval()
     rgb = cv2.cvtColor(cv2.imread(str(tiny_data / "train_pbr" / "000000" / "rgb" / "000000.png")), cv2.COLOR_BGR2RGB)
-    x = compact.normalise(cv2.resize(rgb, (320, 240), interpolation=cv2.INTER_AREA)[None])
+    x = compact.normalise(cv2.resize(rgb, (640, 480), interpolation=cv2.INTER_AREA)[None])
     with torch.no_grad():
         ref = [t.numpy() for t in net(x)]
     dnn = cv2.dnn.readNetFromONNX(str(model / "compact.onnx"))

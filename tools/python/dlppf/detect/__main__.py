@@ -23,7 +23,7 @@ import torch
 from . import compact
 from .data import FORMAT_VERSION, NUM_CLASSES, DataError, augment, load_split
 
-INPUT_SIZE = (320, 240)  # width, height of the network input (the top view, resized)
+INPUT_SIZE = (640, 480)  # width, height of the network input (the top view, resized; objects are small in it)
 
 
 def _bar(done, total, start, extra):

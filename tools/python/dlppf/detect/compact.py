@@ -71,7 +71,11 @@ def targets(inst_maps, obj_ids):
             m = small == k + 1
             if m.sum() < 2:
                 continue
-            cy, cx = ys[m].mean(), xs[m].mean()
+            # The centre on the output grid (integer, so that the heatmap's peak is exactly 1 there:
+            # the focal loss's positives, CenterNet), the pixel of the mask nearest its mean.
+            my, mx = ys[m].mean(), xs[m].mean()
+            k_near = np.argmin((ys[m] - my) ** 2 + (xs[m] - mx) ** 2)
+            cy, cx = ys[m][k_near], xs[m][k_near]
             sem[i][m] = oid
             sigma = max(1.0, 0.25 * np.sqrt(m.sum()))
             heat[i, 0] = np.maximum(heat[i, 0], np.exp(-((xs - cx) ** 2 + (ys - cy) ** 2) / (2 * sigma ** 2)))
