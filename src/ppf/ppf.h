@@ -116,8 +116,9 @@ struct PoseHypothesis {
   Pose T_cam_obj = Pose::Identity();
   double votes = 0.0;        // cluster votes
   // View-dependent score: the fraction of the model points visible under the pose (facing the camera,
-  // not self-occluded) that the scene supports, minus the fraction that violate free space. Refined
-  // hypotheses score in [0, 1], the unrefined rest in [-1, 0).
+  // not self-occluded) that the scene supports, minus the fraction that violate free space. Fully
+  // refined hypotheses score in [0, 1]; those that got only the short ICP in [-1, 0), the unrefined
+  // ones in [-2, -1) (each missing stage costs a whole unit, so the ranking follows refinement first).
   double score = 0.0;
   double free_space_violation = 0.0;  // fraction of the visible model points
   double icp_rms_mm = 0.0;
