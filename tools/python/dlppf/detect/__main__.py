@@ -2,7 +2,7 @@
 
   train  --data DIR --out MODEL_DIR [--minutes M] [--threads T] [--seed S] [--max-images N] [--resume]
          trains on DIR/train_pbr (dlppf simulate detector-train), validates on a held-out tenth of it
-         every epoch (early stopping when the validation loss has not improved for 3 epochs), keeps
+         every epoch (early stopping when the validation loss has not improved for --patience epochs), keeps
          MODEL_DIR/checkpoint.pt (resumable) and writes MODEL_DIR/compact.onnx + compact.json.
   export --checkpoint FILE --out MODEL_DIR   the ONNX model and its sidecar from a checkpoint.
   infer  --model MODEL_DIR --dataset DIR --split S --out detections.json   the compact model in torch
@@ -111,7 +111,7 @@ def train(args):
         tmp = out / "checkpoint.pt.tmp"
         torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "state": state}, tmp)
         tmp.replace(ckpt)
-        done = state["seconds"] > budget or state["stale"] >= 3 or (
+        done = state["seconds"] > budget or state["stale"] >= args.patience or (
             args.max_iterations and state["iterations"] >= args.max_iterations)
         if done:
             break
@@ -245,6 +245,7 @@ def main(argv=None):
     t.add_argument("--max-images", type=int, default=None)
     t.add_argument("--max-iterations", type=int, default=None)
     t.add_argument("--resume", action="store_true")
+    t.add_argument("--patience", type=int, default=3, help="epochs without a better validation loss before stopping")
     t.add_argument("--quiet", action="store_true")
     e = sub.add_parser("export")
     e.add_argument("--checkpoint", required=True)

@@ -35,6 +35,8 @@ class CompactDetector(nn.Module):
         self.sem = nn.Conv2d(w, NUM_CLASSES + 1, 1)
         self.center = nn.Conv2d(w, 1, 1)
         self.offset = nn.Conv2d(w, 2, 1)
+        # CenterNet's prior: the heatmap starts at ~0.1 everywhere (a stable focal loss from the start).
+        nn.init.constant_(self.center.bias, -2.19)
 
     def forward(self, x):
         c1 = self.e1(x)
@@ -88,9 +90,11 @@ def targets(inst_maps, obj_ids):
 def loss(outputs, tgt):
     sem_logits, heat, off = outputs
     sem_t, heat_t, off_t, fg = tgt
-    weights = torch.ones(NUM_CLASSES + 1)
-    weights[0] = 0.2  # background dominates the image
-    l_sem = F.cross_entropy(sem_logits, sem_t, weight=weights)
+    # Bootstrapped cross-entropy (Panoptic-DeepLab): the hardest quarter of the pixels. Objects cover a
+    # few percent of a top view; over all pixels the background wins and the class head collapses.
+    per_pixel = F.cross_entropy(sem_logits, sem_t, reduction="none").flatten()
+    k = max(1, per_pixel.numel() // 4)
+    l_sem = per_pixel.topk(k).values.mean()
     # Penalty-reduced focal loss on the heatmap (CenterNet).
     pos = heat_t.ge(0.99).float()
     p = heat.clamp(1e-4, 1 - 1e-4)
@@ -98,7 +102,7 @@ def loss(outputs, tgt):
     l_neg = -(torch.log(1 - p) * p ** 2 * (1 - heat_t) ** 4 * (1 - pos)).sum()
     l_heat = (l_pos + l_neg) / pos.sum().clamp(min=1.0)
     l_off = (F.l1_loss(off, off_t, reduction="none") * fg).sum() / fg.sum().clamp(min=1.0)
-    return l_sem + l_heat + 0.1 * l_off, {"sem": l_sem.item(), "heat": l_heat.item(), "off": l_off.item()}
+    return l_sem + l_heat + 0.5 * l_off, {"sem": l_sem.item(), "heat": l_heat.item(), "off": l_off.item()}
 
 
 def decode(sem_logits, heat, off, threshold=0.3, min_pixels=3):
