@@ -63,11 +63,12 @@ def _run_detect(*args):
 
 def test_tiny_training_lowers_the_loss_and_resumes(tiny_data, tmp_path):
     model = tmp_path / "m"
-    p = _run_detect("train", "--data", tiny_data, "--out", model, "--max-iterations", "8", "--quiet", "--threads", "1")
+    p = _run_detect("train", "--data", tiny_data, "--out", model, "--max-iterations", "8", "--quiet", "--threads", "1",
+                    "--patience", "100")
     assert p.returncode == 0, p.stderr
     hist = json.loads(p.stdout.splitlines()[-1])["history"]
     assert hist[-1]["val_loss"] < hist[0]["val_loss"]
-    p = _run_detect("train", "--data", tiny_data, "--out", model, "--max-iterations", "12", "--resume", "--quiet",
+    p = _run_detect("train", "--data", tiny_data, "--out", model, "--max-iterations", "12", "--resume", "--quiet", "--patience", "100",
                     "--threads", "1")
     assert p.returncode == 0, p.stderr
     res = json.loads(p.stdout.splitlines()[-1])
