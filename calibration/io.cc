@@ -56,13 +56,7 @@ Pose PoseFrom(const std::string& path, const Json& v, const std::string& field) 
   return MakePose(ProjectToRotation(R), M.topRightCorner<3, 1>());
 }
 
-Json PoseJson(const Pose& T) {
-  Json a = Json::array();
-  const Eigen::Matrix4d M = T.matrix();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) a.push_back(M(r, c));
-  return a;
-}
+Json PoseJson(const Pose& T) { return Json(PoseToRowMajor(T)); }
 Json VecJson(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
 Eigen::Vector3d Vec3(const std::string& path, const Json& v, const std::string& field) {

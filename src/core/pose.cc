@@ -79,4 +79,12 @@ Pose LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
   return MakePose(R, eye);
 }
 
+std::array<double, 16> PoseToRowMajor(const Pose& T) {
+  std::array<double, 16> a;
+  const Eigen::Matrix4d M = T.matrix();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) a[4 * r + c] = M(r, c);
+  return a;
+}
+
 }  // namespace dlppf

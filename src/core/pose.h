@@ -6,6 +6,7 @@
 #define DLPPF_SRC_CORE_POSE_H_
 
 #include <Eigen/Core>
+#include <array>
 #include <Eigen/Geometry>
 
 namespace dlppf {
@@ -33,6 +34,10 @@ bool IsRotation(const Eigen::Matrix3d& R, double tolerance = 1e-6);
 
 // The rotation closest to M in the Frobenius norm (SVD projection onto SO(3)).
 Eigen::Matrix3d ProjectToRotation(const Eigen::Matrix3d& M);
+
+// The 4x4 matrix of T, row-major: the 16 numbers by which the JSON files (rig.json, calibration files)
+// store a pose.
+std::array<double, 16> PoseToRowMajor(const Pose& T);
 
 // The camera pose T_world_cam of an OpenCV camera (x right, y down, z forward) at `eye` looking at
 // `target`; `up_world` is the direction that appears upwards in the image (the camera's -y).

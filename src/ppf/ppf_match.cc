@@ -63,6 +63,35 @@ struct Candidate {
   double votes;
 };
 
+// The normal equations of one point-to-plane ICP step (Chen and Medioni 1992): the residual
+// r = ((I + [w]x) p + v - q) . n, linearised, has J = [p x n, n].
+struct PointToPlaneStep {
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  double sum2 = 0.0;
+  int n = 0;
+
+  void Add(const Eigen::Vector3d& p, const Eigen::Vector3d& normal, double r) {
+    Eigen::Matrix<double, 6, 1> J;
+    J << p.cross(normal), normal;
+    A += J * J.transpose();
+    b -= J * r;
+    sum2 += r * r;
+    ++n;
+  }
+  // Solves and applies the update to *T (rms of the residuals, norm of the update); false with fewer
+  // than 6 pairs or a singular system, *T unchanged.
+  bool Apply(Pose* T, double* rms, double* update_norm) const {
+    if (n < 6) return false;
+    *rms = std::sqrt(sum2 / n);
+    const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+    if (!x.allFinite()) return false;
+    *T = MakePose(AxisAngleToRotation(x.head<3>()), x.tail<3>()) * *T;
+    *update_norm = x.norm();
+    return true;
+  }
+};
+
 // The model seen from the camera at the origin under T: its points are projected onto a grid in
 // normalised image coordinates whose cells are 2 x `spacing` wide at the object's depth, and a
 // per-cell z-buffer of the model itself says which points are visible (facing the camera and not
@@ -191,10 +220,7 @@ Pose RefineVisible(const std::vector<Eigen::Vector3f>& points, const std::vector
       }
     }
     const Eigen::Isometry3f dT = (T * T_view.inverse()).cast<float>();  // view pose -> current pose
-    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    double sum2 = 0.0;
-    int n = 0;
+    PointToPlaneStep step;
     const size_t total = v.visible.size(), used = std::min(total, static_cast<size_t>(max_points));
     for (size_t k = 0; k < used; ++k) {
       const size_t j = k * total / used;
@@ -211,23 +237,15 @@ Pose RefineVisible(const std::vector<Eigen::Vector3f>& points, const std::vector
       const Eigen::Vector3d q = scene.points[match].cast<double>();
       const Eigen::Vector3d nq = scene.normals[match].cast<double>();
       if (!nq.allFinite()) continue;
-      Eigen::Matrix<double, 6, 1> J;
-      J << p.cross(nq), nq;
       double r = (p - q).dot(nq);
       // A free-space pair pushes by at most the inlier distance per iteration: the surface behind may
       // be far (the support plane), and a few such points must not drag the whole object onto it.
       if (free_space) r = std::max(-d, std::min(d, r));
-      A += J * J.transpose();
-      b -= J * r;
-      sum2 += r * r;
-      ++n;
+      step.Add(p, nq, r);
     }
-    if (n < 6) break;
-    rms = std::sqrt(sum2 / n);
-    const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
-    if (!x.allFinite()) break;
-    T = MakePose(AxisAngleToRotation(x.head<3>()), x.tail<3>()) * T;
-    if (it >= shrink && x.norm() < 1e-6) break;
+    double update = 0.0;
+    if (!step.Apply(&T, &rms, &update)) break;
+    if (it >= shrink && update < 1e-6) break;
   }
   if (rms_out) *rms_out = rms;
   return T;
@@ -251,10 +269,7 @@ Pose RefinePointToPlane(const std::vector<Eigen::Vector3f>& model_points, const 
     // The inlier distance shrinks from max_dist to a third of it over the first half of the
     // iterations, then stays there until the update is below a micrometre / microradian.
     const double d = max_dist * (1.0 - 2.0 / 3.0 * std::min(1.0, static_cast<double>(it) / shrink));
-    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    double sum2 = 0.0;
-    int n = 0;
+    PointToPlaneStep step;
     for (size_t i = 0; i < model_points.size(); ++i) {
       const Eigen::Vector3d p = T * model_points[i].cast<double>();
       const Neighbour nb = tree.NearestWithin(p.cast<float>(), static_cast<float>(d));
@@ -262,22 +277,11 @@ Pose RefinePointToPlane(const std::vector<Eigen::Vector3f>& model_points, const 
       const Eigen::Vector3d q = scene.points[nb.index].cast<double>();
       const Eigen::Vector3d nq = scene.normals[nb.index].cast<double>();
       if (!nq.allFinite()) continue;
-      // Linearised residual r = ((I + [w]x) p + v - q) . nq  ->  J = [p x nq, nq].
-      Eigen::Matrix<double, 6, 1> J;
-      J << p.cross(nq), nq;
-      const double r = (p - q).dot(nq);
-      A += J * J.transpose();
-      b -= J * r;
-      sum2 += r * r;
-      ++n;
+      step.Add(p, nq, (p - q).dot(nq));
     }
-    if (n < 6) break;
-    rms = std::sqrt(sum2 / n);
-    const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
-    if (!x.allFinite()) break;
-    const Pose dT = MakePose(AxisAngleToRotation(x.head<3>()), x.tail<3>());
-    T = dT * T;
-    if (it >= shrink && x.norm() < 1e-6) break;
+    double update = 0.0;
+    if (!step.Apply(&T, &rms, &update)) break;
+    if (it >= shrink && update < 1e-6) break;
   }
   if (rms_out) *rms_out = rms;
   return T;

@@ -75,13 +75,7 @@ std::vector<uint8_t> RenderBoardView(const std::vector<uint8_t>& board, int bw, 
 
 namespace {
 
-Json PoseJson(const Pose& T) {
-  Json a = Json::array();
-  const Eigen::Matrix4d M = T.matrix();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) a.push_back(M(r, c));
-  return a;
-}
+Json PoseJson(const Pose& T) { return Json(PoseToRowMajor(T)); }
 Pose PoseFromJson(const std::string& path, const Json& j, const std::string& key) {
   if (!j.contains(key) || !j[key].is_array() || j[key].size() != 16) ThrowError(path, key, "expected 16 numbers");
   Eigen::Matrix4d M;

@@ -40,13 +40,7 @@ uint64_t SampleSeed(uint64_t seed, int what, int obj, int step, int repeat, int 
   return s;
 }
 
-Json PoseJson(const Pose& T) {
-  Json a = Json::array();
-  const Eigen::Matrix4d M = T.matrix();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) a.push_back(M(r, c));
-  return a;
-}
+Json PoseJson(const Pose& T) { return Json(PoseToRowMajor(T)); }
 
 struct SplitState {
   std::string name;
