@@ -36,6 +36,8 @@ add_subdirectory(src/ppf)
 add_subdirectory(calibration)
 add_subdirectory(src/detect)
 add_subdirectory(src/rig)
+add_subdirectory(src/pipeline)
+add_subdirectory(src/server)
 add_subdirectory(eval)
 add_subdirectory(tools/dlppf)
 

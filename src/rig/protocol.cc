@@ -78,6 +78,57 @@ std::string TurntableProtocolOptions::Check() const {
   return noise.Check();
 }
 
+std::vector<int> ProtocolOccluders(uint64_t seed, int obj, int count) {
+  std::vector<int> others;
+  for (int id = 1; id <= 9; ++id)
+    if (id != obj) others.push_back(id);
+  std::mt19937_64 rng(SampleSeed(seed, 1, obj, 0, 0, 0));
+  std::shuffle(others.begin(), others.end(), rng);
+  others.resize(std::min<size_t>(others.size(), static_cast<size_t>(std::max(0, count))));
+  return others;
+}
+
+std::vector<SimWorld::PlacedObject> PlaceTurntableScene(SimWorld* world_ptr, int obj, const std::vector<int>& occluders,
+                                                        uint64_t seed, double placement_sigma_mm, double placement_sigma_deg) {
+  SimWorld& world = *world_ptr;
+  world.RemoveObjects();
+  const CatalogueEntry& entry = CatalogueLookup(obj);
+  const double disc_r = world.layout().turntable_radius_mm;
+  // The target stands upright at the turntable's centre (its box bottom on the disc), as well as the
+  // person placing it manages.
+  const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
+  std::mt19937_64 noise_rng(SampleSeed(seed, 7, obj, 0, 0, 0));
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const double yaw = placement_sigma_deg * M_PI / 180.0 * gauss(noise_rng);
+  const double dx = placement_sigma_mm * gauss(noise_rng), dy = placement_sigma_mm * gauss(noise_rng);
+  world.AddObject(obj, T_table_target_nominal * MakePose(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(), {dx, dy, 0}),
+                  true, 0);
+  const double r_target = 0.5 * std::hypot(entry.size_mm.x(), entry.size_mm.y());
+  std::mt19937_64 place_rng(SampleSeed(seed, 2, obj, 0, 0, 0));
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  for (size_t k = 0; k < occluders.size(); ++k) {
+    const int occ = occluders[k];
+    const CatalogueEntry& oe = CatalogueLookup(occ);
+    const double r_occ = 0.5 * std::hypot(oe.size_mm.x(), oe.size_mm.y());
+    // Towards the far camera (the robot side, -x) and spread around it, just clear of the target.
+    const double a = M_PI + (k - 0.5 * (occluders.size() - 1)) * 1.1 + 0.3 * (uni(place_rng) - 0.5);
+    const double r = r_target + r_occ + 10.0;
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(2 * M_PI * uni(place_rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const bool on_disc = r + r_occ <= disc_r + 0.25 * r_occ;
+    if (on_disc) {
+      world.AddObject(occ, MakePose(R, {r * std::cos(a), r * std::sin(a), 0.5 * oe.size_mm.z()}), true, static_cast<int>(k) + 1);
+    } else {  // on the table, beside the turntable
+      const Eigen::Vector3d c = world.layout().T_base_table.translation();
+      const double rr = disc_r + r_occ + 10.0;
+      world.AddObject(occ, MakePose(R, {c.x() + rr * std::cos(a), c.y() + rr * std::sin(a), 0.5 * oe.size_mm.z()}),
+                      false, static_cast<int>(k) + 1);
+    }
+  }
+  std::vector<SimWorld::PlacedObject> placed = world.objects();
+  std::sort(placed.begin(), placed.end(), [](const auto& a, const auto& b) { return a.gt_index < b.gt_index; });
+  return placed;
+}
+
 std::string HandSplitName(double distance_mm) {
   return "test_hand_" + std::to_string(static_cast<int>(std::lround(distance_mm)));
 }
@@ -167,12 +218,7 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
   std::map<int, std::vector<int>> occluders_of;
   std::set<int> used(opt.objects.begin(), opt.objects.end());
   for (int obj : opt.objects) {
-    std::vector<int> others;
-    for (int id = 1; id <= 9; ++id)
-      if (id != obj) others.push_back(id);
-    std::mt19937_64 rng(SampleSeed(opt.seed, 1, obj, 0, 0, 0));
-    std::shuffle(others.begin(), others.end(), rng);
-    others.resize(opt.occluders);
+    const std::vector<int> others = ProtocolOccluders(opt.seed, obj, opt.occluders);
     occluders_of[obj] = others;
     used.insert(others.begin(), others.end());
   }
@@ -183,20 +229,11 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
   const size_t total = opt.objects.size() * opt.steps * opt.repeats * splits.size();
   std::map<std::string, std::pair<TurntableDatasetSummary::GtError, int>> summary_gt_error;
   size_t done = 0;
-  const double disc_r = opt.layout.turntable_radius_mm;
 
   for (int obj : opt.objects) {
-    world.RemoveObjects();
     const CatalogueEntry& entry = CatalogueLookup(obj);
-    // The target stands upright at the turntable's centre (its box bottom on the disc), as well as the
-    // person placing it manages.
-    const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
-    std::mt19937_64 noise_rng(SampleSeed(opt.seed, 7, obj, 0, 0, 0));
-    std::normal_distribution<double> gauss(0.0, 1.0);
-    const double yaw = opt.placement_sigma_deg * M_PI / 180.0 * gauss(noise_rng);
-    const double dx = opt.placement_sigma_mm * gauss(noise_rng), dy = opt.placement_sigma_mm * gauss(noise_rng);
-    world.AddObject(obj, T_table_target_nominal * MakePose(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(), {dx, dy, 0}),
-                    true, 0);
+    const std::vector<SimWorld::PlacedObject> placed =
+        PlaceTurntableScene(&world, obj, occluders_of[obj], opt.seed, opt.placement_sigma_mm, opt.placement_sigma_deg);
     // Per image of this object: what the calibrated GT chain needs, and the placement views.
     struct ImageRecord {
       size_t split;
@@ -206,29 +243,6 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
     };
     std::vector<ImageRecord> image_records;
     std::vector<PlacementView> placement_views;
-    const double r_target = 0.5 * std::hypot(entry.size_mm.x(), entry.size_mm.y());
-    std::mt19937_64 place_rng(SampleSeed(opt.seed, 2, obj, 0, 0, 0));
-    std::uniform_real_distribution<double> uni(0.0, 1.0);
-    for (size_t k = 0; k < occluders_of[obj].size(); ++k) {
-      const int occ = occluders_of[obj][k];
-      const CatalogueEntry& oe = CatalogueLookup(occ);
-      const double r_occ = 0.5 * std::hypot(oe.size_mm.x(), oe.size_mm.y());
-      // Towards the far camera (the robot side, -x) and spread around it, just clear of the target.
-      const double a = M_PI + (k - 0.5 * (occluders_of[obj].size() - 1)) * 1.1 + 0.3 * (uni(place_rng) - 0.5);
-      const double r = r_target + r_occ + 10.0;
-      const Eigen::Matrix3d R = Eigen::AngleAxisd(2 * M_PI * uni(place_rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      const bool on_disc = r + r_occ <= disc_r + 0.25 * r_occ;
-      if (on_disc) {
-        world.AddObject(occ, MakePose(R, {r * std::cos(a), r * std::sin(a), 0.5 * oe.size_mm.z()}), true, static_cast<int>(k) + 1);
-      } else {  // on the table, beside the turntable
-        const Eigen::Vector3d c = opt.layout.T_base_table.translation();
-        const double rr = disc_r + r_occ + 10.0;
-        world.AddObject(occ, MakePose(R, {c.x() + rr * std::cos(a), c.y() + rr * std::sin(a), 0.5 * oe.size_mm.z()}),
-                        false, static_cast<int>(k) + 1);
-      }
-    }
-    std::vector<SimWorld::PlacedObject> placed = world.objects();
-    std::sort(placed.begin(), placed.end(), [](const auto& a, const auto& b) { return a.gt_index < b.gt_index; });
 
     for (int step = 0; step < opt.steps; ++step) {
       turntable.Reseed(SampleSeed(opt.seed, 3, obj, step, 0, 0));
@@ -347,6 +361,8 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
     std::map<size_t, Json> gt_errors;
     if (calibrated) {
       const PointCloud model = SampleSurfaceUniform(world.Model(obj).mesh, 20000, SampleSeed(opt.seed, 8, obj, 0, 0, 0));
+      // The placement's prior: upright at the disc's centre (where the person meant to put it).
+      const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
       const PlacementResult pl =
           CalibratePlacement(placement_views, model, T_table_target_nominal, cal_T_flange_cam, cal_T_base_table, cal_offset);
       const PoseError pe = ComparePoses(pl.T_table_obj, placed[0].T_placement);

@@ -70,6 +70,17 @@ struct TurntableDatasetSummary {
   std::map<std::string, GtError> gt_error;
 };
 
+// The protocol's occluders of target `obj`: `count` other catalogue ids, chosen per seed.
+std::vector<int> ProtocolOccluders(uint64_t seed, int obj, int count);
+
+// The protocol's turntable scene (replacing the world's catalogue objects): target `obj` upright at the
+// disc's centre, off by the placement noise, as gt index 0, and `occluders` (gt 1, 2, ...) just clear of
+// it towards the robot side, on the disc where they fit, else on the table. Deterministic per seed.
+// Returns the placed objects by gt index.
+std::vector<SimWorld::PlacedObject> PlaceTurntableScene(SimWorld* world, int obj, const std::vector<int>& occluders,
+                                                        uint64_t seed, double placement_sigma_mm,
+                                                        double placement_sigma_deg);
+
 // Split name of the eye-in-hand captures at `distance_mm` ("test_hand_1000").
 std::string HandSplitName(double distance_mm);
 

@@ -25,6 +25,7 @@ int RunEstimate(const std::vector<std::string>& args);
 int RunBench(const std::vector<std::string>& args);
 int RunCalibrate(const std::vector<std::string>& args);
 int RunDetect(const std::vector<std::string>& args);
+int RunServe(const std::vector<std::string>& args);
 
 }  // namespace dlppf
 

@@ -1,0 +1,441 @@
+#include "src/server/service.h"
+
+#include <xmlrpc-c/base.hpp>
+#include <xmlrpc-c/girerr.hpp>
+#include <xmlrpc-c/registry.hpp>
+#include <xmlrpc-c/xml.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "datasets/bop_images.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+
+namespace dlppf {
+
+namespace {
+
+namespace fs = std::filesystem;
+using xmlrpc_c::value;
+using Struct = std::map<std::string, value>;
+
+[[noreturn]] void Fault(const std::string& message, xmlrpc_c::fault::code_t code = xmlrpc_c::fault::CODE_UNSPECIFIED) {
+  throw xmlrpc_c::fault(message, code);
+}
+
+value Array(const double* v, int n) {
+  std::vector<value> a;
+  for (int i = 0; i < n; ++i) a.push_back(xmlrpc_c::value_double(v[i]));
+  return xmlrpc_c::value_array(a);
+}
+value Vec3(const Eigen::Vector3d& v) { return Array(v.data(), 3); }
+value Pose16(const Pose& T) {
+  const std::array<double, 16> m = PoseToRowMajor(T);
+  return Array(m.data(), 16);
+}
+
+// The one struct parameter of a call.
+Struct Params(const xmlrpc_c::paramList& params, const char* method) {
+  if (params.size() == 0) return {};
+  if (params.size() != 1) Fault(std::string(method) + ": expected one struct parameter", xmlrpc_c::fault::CODE_TYPE);
+  if (params[0].type() != value::TYPE_STRUCT)
+    Fault(std::string(method) + ": the parameter must be a struct", xmlrpc_c::fault::CODE_TYPE);
+  return static_cast<Struct>(xmlrpc_c::value_struct(params[0]));
+}
+
+bool Has(const Struct& s, const std::string& k) { return s.count(k) > 0; }
+
+double Number(const Struct& s, const std::string& k, const char* method) {
+  const auto it = s.find(k);
+  if (it == s.end()) Fault(std::string(method) + ": missing member '" + k + "'", xmlrpc_c::fault::CODE_TYPE);
+  double v;
+  if (it->second.type() == value::TYPE_INT) v = static_cast<int>(xmlrpc_c::value_int(it->second));
+  else if (it->second.type() == value::TYPE_DOUBLE) v = static_cast<double>(xmlrpc_c::value_double(it->second));
+  else Fault(std::string(method) + ": member '" + k + "' must be a number", xmlrpc_c::fault::CODE_TYPE);
+  if (!std::isfinite(v)) Fault(std::string(method) + ": member '" + k + "' must be finite", xmlrpc_c::fault::CODE_TYPE);
+  return v;
+}
+
+int Integer(const Struct& s, const std::string& k, const char* method) {
+  const auto it = s.find(k);
+  if (it == s.end()) Fault(std::string(method) + ": missing member '" + k + "'", xmlrpc_c::fault::CODE_TYPE);
+  if (it->second.type() != value::TYPE_INT)
+    Fault(std::string(method) + ": member '" + k + "' must be an int", xmlrpc_c::fault::CODE_TYPE);
+  return static_cast<int>(xmlrpc_c::value_int(it->second));
+}
+
+std::string String(const Struct& s, const std::string& k, const char* method) {
+  const auto it = s.find(k);
+  if (it == s.end()) return "";
+  if (it->second.type() != value::TYPE_STRING)
+    Fault(std::string(method) + ": member '" + k + "' must be a string", xmlrpc_c::fault::CODE_TYPE);
+  return static_cast<std::string>(xmlrpc_c::value_string(it->second));
+}
+
+Pose PoseMember(const Struct& s, const std::string& k, const char* method) {
+  const auto it = s.find(k);
+  if (it == s.end() || it->second.type() != value::TYPE_ARRAY)
+    Fault(std::string(method) + ": member '" + k + "' must be an array of 16 numbers", xmlrpc_c::fault::CODE_TYPE);
+  const std::vector<value> a = xmlrpc_c::value_array(it->second).vectorValueValue();
+  if (a.size() != 16) Fault(std::string(method) + ": member '" + k + "' must have 16 numbers", xmlrpc_c::fault::CODE_TYPE);
+  Eigen::Matrix4d M;
+  for (int i = 0; i < 16; ++i) {
+    double v;
+    if (a[i].type() == value::TYPE_DOUBLE) v = xmlrpc_c::value_double(a[i]);
+    else if (a[i].type() == value::TYPE_INT) v = static_cast<int>(xmlrpc_c::value_int(a[i]));
+    else Fault(std::string(method) + ": member '" + k + "' must hold numbers", xmlrpc_c::fault::CODE_TYPE);
+    if (!std::isfinite(v)) Fault(std::string(method) + ": member '" + k + "' must be finite", xmlrpc_c::fault::CODE_TYPE);
+    M(i / 4, i % 4) = v;
+  }
+  const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
+  if (!IsRotation(R, 1e-4) || M.row(3).cwiseAbs().sum() - 1.0 > 1e-9 || std::abs(M(3, 3) - 1.0) > 1e-9)
+    Fault(std::string(method) + ": member '" + k + "' is not a rigid transform (rotation + translation, last row 0 0 0 1)",
+          xmlrpc_c::fault::CODE_TYPE);
+  return MakePose(ProjectToRotation(R), M.topRightCorner<3, 1>());
+}
+
+void RequireMsgId(const Struct& s, int expected, const char* method) {
+  const int id = Integer(s, "msg_id", method);
+  if (id != expected)
+    Fault(std::string(method) + ": msg_id " + std::to_string(id) + ", this method takes Msg " + std::to_string(expected),
+          xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+}
+
+// The session state machine of Steps 1-7.
+enum class State { kNeedCapture, kReady, kLocated, kArrived };
+const char* Expected(State s) {
+  switch (s) {
+    case State::kNeedCapture: return "Msg 1 (capture)";
+    case State::kReady: return "Msg 3 (locate) or Msg 1 (capture)";
+    case State::kLocated: return "move_robot, then Msg 5 (estimate)";
+    case State::kArrived: return "Msg 5 (estimate)";
+  }
+  return "";
+}
+
+struct Session {
+  State state = State::kNeedCapture;
+  RgbdFrame top;
+  int capture = -1;
+  TargetLocation location;
+  MovePlan plan;
+  uint64_t last_used = 0;
+  int queries = 0;
+};
+
+class Method : public xmlrpc_c::method {
+ public:
+  using Fn = std::function<value(const xmlrpc_c::paramList&)>;
+  Method(Fn fn, std::string signature, std::string help) : fn_(std::move(fn)) {
+    _signature = std::move(signature);
+    _help = std::move(help);
+  }
+  void execute(const xmlrpc_c::paramList& params, value* result) override {
+    try {
+      *result = fn_(params);
+    } catch (const xmlrpc_c::fault&) {
+      throw;
+    } catch (const girerr::error& e) {
+      Fault(e.what(), xmlrpc_c::fault::CODE_TYPE);
+    } catch (const Error& e) {
+      Fault(e.what(), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    } catch (const std::exception& e) {
+      Fault(std::string("internal error: ") + e.what(), xmlrpc_c::fault::CODE_INTERNAL);
+    }
+  }
+
+ private:
+  Fn fn_;
+};
+
+}  // namespace
+
+std::string ServiceOptions::Check() const {
+  if (out_dir.empty()) return "out_dir is required (top-view images are written there)";
+  if (max_sessions < 1 || max_sessions > 100000) return "max_sessions must be in [1, 100000]";
+  return "";
+}
+
+struct PipelineService::Impl {
+  HybridPipeline* pipeline;
+  ServerRig* rig;
+  ServiceOptions options;
+  xmlrpc_c::registry registry;
+  std::mutex rig_mutex;       // the rig is one physical thing: one call at a time uses it
+  std::mutex session_mutex;   // guards `sessions` and the counters
+  std::map<std::string, std::shared_ptr<std::pair<std::mutex, Session>>> sessions;
+  uint64_t clock = 0;
+  int next_session = 1;
+  int captures = 0;
+  int estimates = 0;
+  std::atomic<bool> shutdown{false};
+  std::function<void()> on_shutdown;
+  nlohmann::json truth_json = nlohmann::json::array();  // ground_truth.json: one entry per capture
+  const std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  std::shared_ptr<std::pair<std::mutex, Session>> GetSession(const std::string& id, bool create, std::string* new_id) {
+    std::lock_guard<std::mutex> lock(session_mutex);
+    if (!id.empty()) {
+      const auto it = sessions.find(id);
+      if (it == sessions.end()) Fault("unknown session '" + id + "' (Msg 1 without a session opens one)", xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+      it->second->second.last_used = ++clock;
+      return it->second;
+    }
+    if (!create) Fault("missing member 'session' (Msg 1 returns one)", xmlrpc_c::fault::CODE_TYPE);
+    if (sessions.size() >= options.max_sessions) {
+      auto oldest = sessions.begin();
+      for (auto it = sessions.begin(); it != sessions.end(); ++it)
+        if (it->second->second.last_used < oldest->second->second.last_used) oldest = it;
+      sessions.erase(oldest);
+    }
+    *new_id = "s" + std::to_string(next_session++);
+    auto s = std::make_shared<std::pair<std::mutex, Session>>();
+    s->second.last_used = ++clock;
+    sessions[*new_id] = s;
+    return s;
+  }
+
+  value Capture(const xmlrpc_c::paramList& params) {
+    const Struct p = Params(params, "capture");
+    RequireMsgId(p, 1, "capture");
+    std::string id = String(p, "session", "capture");
+    const bool inline_image = Has(p, "inline_image") && p.at("inline_image").type() == value::TYPE_BOOLEAN &&
+                              static_cast<bool>(xmlrpc_c::value_boolean(p.at("inline_image")));
+    std::string new_id;
+    auto s = GetSession(id, true, &new_id);
+    if (id.empty()) id = new_id;
+    std::lock_guard<std::mutex> slock(s->first);
+    Session& session = s->second;
+    if (session.state == State::kLocated || session.state == State::kArrived)
+      Fault("capture: out of order, expected " + std::string(Expected(session.state)), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    StepTiming timing;
+    int index;
+    std::vector<CaptureTruth> truth;
+    {
+      std::lock_guard<std::mutex> lock(rig_mutex);
+      {
+        std::lock_guard<std::mutex> l(session_mutex);
+        index = captures++;
+      }
+      rig->PrepareCapture(index);
+      session.top = pipeline->CaptureTop(&timing);
+      truth = rig->Truth();
+    }
+    session.capture = index;
+    session.state = State::kReady;
+    std::ostringstream name;
+    name << std::setw(6) << std::setfill('0') << index << ".png";
+    const fs::path image = fs::absolute(fs::path(options.out_dir) / "top" / name.str());
+    const auto t0 = std::chrono::steady_clock::now();
+    WriteRgb(image.string(), session.top.rgb);  // written to a temporary name and renamed
+    const double write_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    RecordTruth(index, truth);
+    Struct r{{"msg_id", xmlrpc_c::value_int(2)},
+             {"session", xmlrpc_c::value_string(id)},
+             {"capture", xmlrpc_c::value_int(index)},
+             {"image_path", xmlrpc_c::value_string(image.string())},
+             {"width", xmlrpc_c::value_int(session.top.rgb.width)},
+             {"height", xmlrpc_c::value_int(session.top.rgb.height)},
+             {"capture_ms", xmlrpc_c::value_double(timing.capture_top_ms)},
+             {"write_ms", xmlrpc_c::value_double(write_ms)}};
+    if (inline_image) {
+      const std::string bytes = ReadFileToString(image.string());
+      r["image_png"] = xmlrpc_c::value_bytestring(std::vector<unsigned char>(bytes.begin(), bytes.end()));
+    }
+    return xmlrpc_c::value_struct(r);
+  }
+
+  void RecordTruth(int index, const std::vector<CaptureTruth>& truth) {
+    nlohmann::json objects = nlohmann::json::array();
+    for (const CaptureTruth& t : truth)
+      objects.push_back({{"obj_id", t.obj_id}, {"target", t.target}, {"T_base_obj", PoseToRowMajor(t.T_base_obj)}});
+    std::lock_guard<std::mutex> lock(session_mutex);
+    truth_json.push_back({{"capture", index}, {"rig", rig->Name()}, {"objects", objects}});
+    WriteFileAtomic((fs::path(options.out_dir) / "ground_truth.json").string(), truth_json.dump(1) + "\n");
+  }
+
+  value Locate(const xmlrpc_c::paramList& params) {
+    const Struct p = Params(params, "locate");
+    RequireMsgId(p, 3, "locate");
+    const std::string id = String(p, "session", "locate");
+    std::string unused;
+    auto s = GetSession(id, false, &unused);
+    std::lock_guard<std::mutex> slock(s->first);
+    Session& session = s->second;
+    if (session.state != State::kReady)
+      Fault("locate: out of order, expected " + std::string(Expected(session.state)), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    BoxQuery q{Number(p, "u", "locate"), Number(p, "v", "locate"), Number(p, "diameter_px", "locate")};
+    if (q.u < 0 || q.v < 0 || q.u >= session.top.rgb.width || q.v >= session.top.rgb.height)
+      Fault("locate: the box centre (" + std::to_string(q.u) + ", " + std::to_string(q.v) + ") lies outside the " +
+                std::to_string(session.top.rgb.width) + "x" + std::to_string(session.top.rgb.height) + " image",
+            xmlrpc_c::fault::CODE_INDEX);
+    StepTiming timing;
+    const TargetLocation loc = pipeline->LocateIn(session.top, q, &timing);
+    if (!loc.ok) Fault("locate: " + loc.error, xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    const MovePlan plan = pipeline->PlanMove(loc);
+    session.location = loc;
+    session.plan = plan;
+    if (plan.ok) session.state = State::kLocated;
+    Struct r{{"msg_id", xmlrpc_c::value_int(4)},
+             {"session", xmlrpc_c::value_string(id)},
+             {"A_cam_top", Vec3(loc.A_cam)},
+             {"z_min_mm", xmlrpc_c::value_double(loc.z_min_mm)},
+             {"valid_pixels", xmlrpc_c::value_int(loc.valid_pixels)},
+             {"A_base", Vec3(plan.A_base)},
+             {"reachable", xmlrpc_c::value_boolean(plan.ok)},
+             {"reason", xmlrpc_c::value_string(plan.error)},
+             {"T_base_flange", Pose16(plan.T_base_flange)},
+             {"T_base_cam_hand", Pose16(plan.T_base_cam_hand)},
+             {"working_distance_mm", xmlrpc_c::value_double(pipeline->options().move.working_distance_mm)},
+             {"mapping_ms", xmlrpc_c::value_double(timing.mapping_ms)}};
+    return xmlrpc_c::value_struct(r);
+  }
+
+  value MoveRobot(const xmlrpc_c::paramList& params) {
+    const Struct p = Params(params, "move_robot");
+    const std::string id = String(p, "session", "move_robot");
+    std::string unused;
+    auto s = GetSession(id, false, &unused);
+    std::lock_guard<std::mutex> slock(s->first);
+    Session& session = s->second;
+    if (session.state != State::kLocated)
+      Fault("move_robot: out of order, expected " + std::string(Expected(session.state)), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    MovePlan plan = session.plan;
+    plan.T_base_flange = PoseMember(p, "T_base_flange", "move_robot");
+    if (!pipeline->options().move.workspace.Contains(plan.T_base_flange.translation()))
+      Fault("move_robot: the flange pose lies outside the workspace box", xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    StepTiming timing;
+    Pose reported;
+    {
+      std::lock_guard<std::mutex> lock(rig_mutex);
+      pipeline->Move(plan, &timing);
+      reported = pipeline->robot()->CurrentPose();
+    }
+    session.state = State::kArrived;
+    Struct r{{"arrived", xmlrpc_c::value_boolean(true)},
+             {"session", xmlrpc_c::value_string(id)},
+             {"T_base_flange", Pose16(reported)},
+             {"move_ms", xmlrpc_c::value_double(timing.move_ms)}};
+    return xmlrpc_c::value_struct(r);
+  }
+
+  value Estimate(const xmlrpc_c::paramList& params) {
+    const Struct p = Params(params, "estimate");
+    RequireMsgId(p, 5, "estimate");
+    const std::string id = String(p, "session", "estimate");
+    std::string unused;
+    auto s = GetSession(id, false, &unused);
+    std::lock_guard<std::mutex> slock(s->first);
+    Session& session = s->second;
+    if (session.state != State::kArrived)
+      Fault("estimate: out of order, expected " + std::string(Expected(session.state)), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    const int class_id = Integer(p, "class_id", "estimate");
+    if (!pipeline->KnowsClass(class_id))
+      Fault("estimate: unknown class id " + std::to_string(class_id), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    QueryOutcome q;
+    {
+      std::lock_guard<std::mutex> lock(rig_mutex);
+      q = pipeline->Estimate(class_id, session.plan.A_base);
+    }
+    session.state = State::kReady;
+    ++session.queries;
+    {
+      std::lock_guard<std::mutex> l(session_mutex);
+      ++estimates;
+    }
+    const Eigen::Vector3d euler = RotationToEulerZYX(q.T_cam_obj.linear()) * 180.0 / M_PI;
+    const Eigen::Matrix3d R = q.T_cam_obj.linear();
+    double Rm[9];
+    for (int i = 0; i < 9; ++i) Rm[i] = R(i / 3, i % 3);
+    Struct timings{{"capture_ms", xmlrpc_c::value_double(q.timing.capture_hand_ms)},
+                   {"removal_ms", xmlrpc_c::value_double(q.timing.removal_ms)},
+                   {"ppf_ms", xmlrpc_c::value_double(q.timing.ppf_ms)}};
+    Struct r{{"msg_id", xmlrpc_c::value_int(6)},
+             {"session", xmlrpc_c::value_string(id)},
+             {"capture", xmlrpc_c::value_int(session.capture)},
+             {"class_id", xmlrpc_c::value_int(class_id)},
+             {"found", xmlrpc_c::value_boolean(q.estimated)},
+             {"reason", xmlrpc_c::value_string(q.error)},
+             {"t_mm", Vec3(q.T_cam_obj.translation())},
+             {"R", Array(Rm, 9)},
+             {"euler_zyx_deg", Vec3(euler)},
+             {"T_cam_obj", Pose16(q.T_cam_obj)},
+             {"T_base_cam", Pose16(q.T_base_cam_hand)},
+             {"T_base_obj", Pose16(q.T_base_obj)},
+             {"score", xmlrpc_c::value_double(q.score)},
+             {"cloud_points", xmlrpc_c::value_int(static_cast<int>(q.cloud_points))},
+             {"kept_points", xmlrpc_c::value_int(static_cast<int>(q.kept_points))},
+             {"timings", xmlrpc_c::value_struct(timings)}};
+    return xmlrpc_c::value_struct(r);
+  }
+
+  value Status(const xmlrpc_c::paramList& params) {
+    Params(params, "status");
+    std::lock_guard<std::mutex> l(session_mutex);
+    const double up = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    Struct r{{"rig", xmlrpc_c::value_string(rig->Name())},
+             {"sessions", xmlrpc_c::value_int(static_cast<int>(sessions.size()))},
+             {"captures", xmlrpc_c::value_int(captures)},
+             {"estimates", xmlrpc_c::value_int(estimates)},
+             {"uptime_s", xmlrpc_c::value_double(up)},
+             {"working_distance_mm", xmlrpc_c::value_double(pipeline->options().move.working_distance_mm)}};
+    return xmlrpc_c::value_struct(r);
+  }
+
+  value Shutdown(const xmlrpc_c::paramList& params) {
+    Params(params, "shutdown");
+    shutdown = true;
+    if (on_shutdown) on_shutdown();
+    return xmlrpc_c::value_boolean(true);
+  }
+
+  void Add(const std::string& name, value (Impl::*fn)(const xmlrpc_c::paramList&), const char* sig, const char* help) {
+    registry.addMethod(name, xmlrpc_c::methodPtr(new Method([this, fn](const xmlrpc_c::paramList& p) { return (this->*fn)(p); }, sig, help)));
+  }
+};
+
+PipelineService::PipelineService(HybridPipeline* pipeline, ServerRig* rig, ServiceOptions options) : impl_(std::make_unique<Impl>()) {
+  if (const std::string e = options.Check(); !e.empty()) ThrowError("", "server options", e);
+  Require(pipeline && rig, "", "server", "pipeline and rig are required");
+  impl_->pipeline = pipeline;
+  impl_->rig = rig;
+  impl_->options = std::move(options);
+  MakeDirectories((fs::path(impl_->options.out_dir) / "top").string());
+  impl_->Add("capture", &Impl::Capture, "S:S", "Msg 1 -> Msg 2: a top-view capture; returns the image path (and PNG bytes with inline_image)");
+  impl_->Add("locate", &Impl::Locate, "S:S", "Msg 3 -> Msg 4: box centre (u, v) and diameter_px -> A(X, Y, Zmin) and the planned move");
+  impl_->Add("move_robot", &Impl::MoveRobot, "S:S", "moves the rig's robot to T_base_flange (16 numbers, row-major, mm)");
+  impl_->Add("estimate", &Impl::Estimate, "S:S", "Msg 5 -> Msg 6: robot arrived + class_id -> the PPF pose");
+  impl_->Add("status", &Impl::Status, "S:,S:S", "server and rig state");
+  impl_->Add("shutdown", &Impl::Shutdown, "b:,b:S", "stops the server after this call");
+}
+
+PipelineService::~PipelineService() = default;
+
+std::string PipelineService::HandleXml(const std::string& request_xml) {
+  std::string response;
+  try {
+    impl_->registry.processCall(request_xml, &response);
+  } catch (const std::exception& e) {
+    // processCall reports malformed XML as a fault response; anything else becomes one here.
+    xmlrpc_c::rpcOutcome outcome(xmlrpc_c::fault(std::string("request not processed: ") + e.what(), xmlrpc_c::fault::CODE_PARSE));
+    response.clear();
+    xmlrpc_c::xml::generateResponse(outcome, &response);
+  }
+  return response;
+}
+
+const void* PipelineService::registry() const { return &impl_->registry; }
+bool PipelineService::shutdown_requested() const { return impl_->shutdown; }
+void PipelineService::set_shutdown_callback(std::function<void()> callback) { impl_->on_shutdown = std::move(callback); }
+
+}  // namespace dlppf

@@ -1,0 +1,101 @@
+// The hybrid pipeline on the simulated rig: a top-view capture, a box from the true pose (an oracle
+// detector), Steps 4-7, and the pose compared with the simulator's truth.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "datasets/objects/catalogue.h"
+#include "src/core/error.h"
+#include "src/pipeline/pipeline.h"
+#include "src/rig/sim_session.h"
+
+namespace dlppf {
+namespace {
+
+// The box of the object's model bounding box projected into the top camera's colour image.
+Detection2D OracleDetection(SimulatedRig& rig, int obj_id, const Pose& T_base_obj) {
+  const RgbdFrame f = rig.top_camera().Capture();
+  const Pose T_cam_obj = rig.options().layout.T_base_cam_top.inverse() * T_base_obj;
+  const ObjectModel& m = rig.world().Model(obj_id);
+  double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d p = m.info.min + Eigen::Vector3d((c & 1) * m.info.size.x(), ((c >> 1) & 1) * m.info.size.y(),
+                                                           ((c >> 2) & 1) * m.info.size.z());
+    const Eigen::Vector2d uv = f.K.Project(T_cam_obj * p);
+    x0 = std::min(x0, uv.x()), y0 = std::min(y0, uv.y()), x1 = std::max(x1, uv.x()), y1 = std::max(y1, uv.y());
+  }
+  Detection2D d;
+  d.category_id = obj_id;
+  d.score = 1.0;
+  d.bbox = {x0, y0, x1 - x0, y1 - y0};
+  return d;
+}
+
+class PipelineTest : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = testing::TempDir() + "/dlppf_pipeline_models";
+    std::filesystem::remove_all(dir_);
+    CatalogueOptions cat;
+    ExportCatalogue(dir_, cat, {3, 7});
+  }
+  static std::string dir_;
+};
+std::string PipelineTest::dir_;
+
+TEST_F(PipelineTest, OneCycleFindsTheTargetOnTheTurntable) {
+  SimRigOptions o;
+  o.seed = 5;
+  SimulatedRig rig(o);
+  const std::unique_ptr<PoseEstimator> ppf = MakePoseEstimator("ppf", dir_ + "/models");
+  RigCalibration cal;  // the true rig as the calibration (the calibration's own error is tested elsewhere)
+  cal.T_base_cam_top = o.layout.T_base_cam_top;
+  cal.T_flange_cam_hand = o.layout.T_flange_cam_hand;
+  cal.support_z_mm = o.layout.T_base_table.translation().z();
+  HybridPipeline pipeline(&rig.robot(), &rig.top_camera(), &rig.hand_camera(), ppf.get(),
+                          DiametersFromModelsInfo(dir_ + "/models/models_info.json"), cal, PipelineOptions());
+  for (const auto& [obj, angle] : std::vector<std::pair<int, double>>{{3, 30.0}, {7, 200.0}}) {
+    rig.SetTurntableScene(obj, 1, angle);
+    const Pose truth = rig.TrueT_base_obj(0);
+    const Detection2D det = OracleDetection(rig, obj, truth);
+    // A distractor of a class the pipeline is not asked about: OoIDH filters it.
+    Detection2D other = det;
+    other.category_id = 9;
+    const CycleOutcome c = pipeline.RunCycle(FixedSource({det, other}, 0, 0));
+    ASSERT_EQ(c.detections.size(), 2u);
+    ASSERT_EQ(c.queries.size(), 2u);
+    const QueryOutcome* q = c.queries[0].query.obj_id == obj ? &c.queries[0] : &c.queries[1];
+    ASSERT_TRUE(q->estimated) << q->error;
+    // The camera went to 200 mm above the located top point.
+    const Eigen::Vector3d top = q->move.A_base;
+    EXPECT_NEAR(q->move.T_base_cam_hand.translation().z() - top.z(), 200.0, 1e-6);
+    EXPECT_LT((top.head<2>() - truth.translation().head<2>()).norm(), 25.0);
+    EXPECT_GT(q->kept_points, 200u);
+    EXPECT_LT(q->kept_points, q->cloud_points / 2);
+    const double te = (q->T_base_obj.translation() - truth.translation()).norm();
+    const double re = RotationAngleBetween(q->T_base_obj.linear(), truth.linear()) * 180.0 / M_PI;
+    EXPECT_LT(te, 10.0) << "obj " << obj;
+    EXPECT_LT(re, 5.0) << "obj " << obj;
+    // The class the server is never told about fails cleanly in Step 6.
+    const QueryOutcome* wrong = q == &c.queries[0] ? &c.queries[1] : &c.queries[0];
+    EXPECT_FALSE(wrong->estimated);
+    EXPECT_NE(wrong->error.find("unknown class"), std::string::npos) << wrong->error;
+  }
+}
+
+TEST_F(PipelineTest, StepsRefuseToRunOutOfOrder) {
+  SimRigOptions o;
+  SimulatedRig rig(o);
+  const std::unique_ptr<PoseEstimator> ppf = MakePoseEstimator("ppf", dir_ + "/models");
+  HybridPipeline pipeline(&rig.robot(), &rig.top_camera(), &rig.hand_camera(), ppf.get(), {{3, 120.0}}, RigCalibration(),
+                          PipelineOptions());
+  const TargetLocation loc = pipeline.Locate({100, 100, 50});
+  EXPECT_FALSE(loc.ok);
+  EXPECT_NE(loc.error.find("no top-view capture"), std::string::npos);
+  EXPECT_FALSE(pipeline.PlanMove(loc).ok);
+  EXPECT_THROW(pipeline.Move(pipeline.PlanMove(loc)), Error);
+  EXPECT_THROW(RigCalibration::Load(testing::TempDir() + "/no_such_calibration"), Error);
+}
+
+}  // namespace
+}  // namespace dlppf

@@ -1,0 +1,141 @@
+// dlppf serve
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "datasets/bop_dataset.h"
+#include "datasets/objects/catalogue.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+#include "src/pipeline/pipeline.h"
+#include "src/rig/recorded.h"
+#include "src/rig/sim_session.h"
+#include "src/server/rigs.h"
+#include "src/server/service.h"
+#include "tools/dlppf/args.h"
+#include "tools/dlppf/commands.h"
+
+namespace dlppf {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kHelp =
+    "usage: dlppf serve --out DIR [--port 8765] [--bind 127.0.0.1] [--rig sim|recorded]\n"
+    "                   [--calibration DIR] [--models DIR] [--method ppf|opencv-ppf|pcl-ppf]\n"
+    "                   [--distance MM] [--objects 1,2,...] [--occluders N] [--step-deg D] [--seed S]\n"
+    "                   [--recording DIR] [--port-file FILE] [--max-request-bytes N] [--threads N]\n\n"
+    "The vision server of the paper's client-server interface (Section 3.3, Steps 1-7) over XML-RPC:\n"
+    "capture (Msg 1 -> 2), locate (Msg 3 -> 4), move_robot, estimate (Msg 5 -> 6), status, shutdown,\n"
+    "system.listMethods. Loopback only unless --bind says otherwise; --port 0 picks a free port (printed,\n"
+    "and written to --port-file). Stops on the shutdown method, SIGTERM or SIGINT.\n\n"
+    "--rig sim (default): the simulated rig; capture k shows the turntable protocol's scene of object\n"
+    "  objects[k mod n] with the turntable at (k div n) x step-deg; DIR/ground_truth.json gets the true\n"
+    "  object poses of every capture. --rig recorded --recording DIR plays a lab's recording back\n"
+    "  (captures.json with camera \"top\" frames that carry disparity-derived depth, and \"hand\" frames).\n"
+    "--calibration: the output of `dlppf calibrate all` (top camera, hand-eye, turntable); without it the\n"
+    "  simulated rig's nominal geometry. --models: a BOP models folder (default: the catalogue exported to\n"
+    "  DIR/models). --distance: the working distance of the one-stage move (default 200 mm).\n";
+
+}  // namespace
+
+int RunServe(const std::vector<std::string>& argv) {
+  int code = 0;
+  if (HelpRequested(argv, kHelp, &code)) return code;
+  const Args a(argv,
+               {"out", "port", "bind", "rig", "calibration", "models", "method", "distance", "objects", "occluders",
+                "step-deg", "seed", "recording", "port-file", "max-request-bytes", "threads"},
+               {});
+  const std::string out = a.RequiredString("out");
+  const std::string rig_kind = a.String("rig", "sim");
+  if (rig_kind != "sim" && rig_kind != "recorded") ThrowError("", "--rig", "expected sim or recorded, got '" + rig_kind + "'");
+  const std::string method = a.String("method", "ppf");
+  CheckMethod(method);
+  ServerOptions so;
+  so.bind = a.String("bind", "127.0.0.1");
+  const double port = a.Double("port", 8765);
+  if (port < 0 || port > 65535 || port != std::floor(port)) ThrowError("", "--port", "expected an integer in [0, 65535]");
+  so.port = static_cast<int>(port);
+  const double max_bytes = a.Double("max-request-bytes", 1 << 20);
+  if (max_bytes < 1024 || max_bytes > (1 << 30)) ThrowError("", "--max-request-bytes", "expected 1024 .. 2^30");
+  so.max_request_bytes = static_cast<size_t>(max_bytes);
+  const double threads = a.Double("threads", 4);
+  if (threads < 1 || threads > 256 || threads != std::floor(threads)) ThrowError("", "--threads", "expected an integer in [1, 256]");
+  so.threads = static_cast<int>(threads);
+  if (const std::string e = so.Check(); !e.empty()) ThrowError("", "--bind/--port", e);
+  PipelineOptions po;
+  po.move.working_distance_mm = a.Double("distance", 200.0);
+  if (const std::string e = po.Check(); !e.empty()) ThrowError("", "--distance", e);
+  const double seed = a.Double("seed", 1);
+  if (seed < 0 || seed != std::floor(seed)) ThrowError("", "--seed", "expected a non-negative integer");
+  if (a.Has("calibration") && !DirectoryExists(a.String("calibration", ""))) ThrowError(a.String("calibration", ""), "--calibration", "not a directory");
+
+  MakeDirectories(out);
+  std::string models = a.String("models", "");
+  if (models.empty()) {
+    models = (fs::path(out) / "models").string();
+    if (!fs::exists(fs::path(models) / "models_info.json")) ExportCatalogue(out, CatalogueOptions());
+  } else if (!DirectoryExists(models)) {
+    ThrowError(models, "--models", "not a directory");
+  }
+  const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator(method, models);
+  const std::map<int, double> diameters = DiametersFromModelsInfo((fs::path(models) / "models_info.json").string());
+
+  std::unique_ptr<SimulatedRig> sim;
+  std::shared_ptr<RecordedSession> recording;
+  std::unique_ptr<RecordedRobot> rec_robot;
+  std::unique_ptr<RecordedCamera> rec_top, rec_hand;
+  Robot* robot;
+  Camera *top, *hand;
+  std::unique_ptr<ServerRig> server_rig;
+  RigCalibration cal;
+  if (rig_kind == "sim") {
+    SimRigOptions ro;
+    ro.seed = static_cast<uint64_t>(seed);
+    sim = std::make_unique<SimulatedRig>(ro);
+    robot = &sim->robot();
+    top = &sim->top_camera();
+    hand = &sim->hand_camera();
+    SimScenario sc;
+    if (a.Has("objects")) sc.objects = a.IntList("objects");
+    const double occ = a.Double("occluders", 0);
+    if (occ != std::floor(occ)) ThrowError("", "--occluders", "expected an integer in [0, 4]");
+    sc.occluders = static_cast<int>(occ);
+    sc.step_deg = a.Double("step-deg", 30.0);
+    if (const std::string e = sc.Check(); !e.empty()) ThrowError("", "--objects/--occluders/--step-deg", e);
+    server_rig = MakeSimServerRig(sim.get(), sc);
+    cal.T_base_cam_top = ro.layout.T_base_cam_top;
+    cal.T_flange_cam_hand = ro.layout.T_flange_cam_hand;
+    cal.support_z_mm = ro.layout.T_base_table.translation().z();
+  } else {
+    const std::string rec = a.RequiredString("recording");
+    recording = RecordedSession::Open(rec);
+    rec_robot = std::make_unique<RecordedRobot>(recording);
+    rec_top = std::make_unique<RecordedCamera>(recording, "top");
+    rec_hand = std::make_unique<RecordedCamera>(recording, "hand");
+    robot = rec_robot.get();
+    top = rec_top.get();
+    hand = rec_hand.get();
+    server_rig = MakePassiveServerRig("recorded");
+    if (!a.Has("calibration")) ThrowError("", "--calibration", "a recorded rig needs its calibration folder");
+  }
+  if (a.Has("calibration")) cal = RigCalibration::Load(a.String("calibration", ""));
+  HybridPipeline pipeline(robot, top, hand, estimator.get(), diameters, cal, po);
+  ServiceOptions svc;
+  svc.out_dir = out;
+  PipelineService service(&pipeline, server_rig.get(), svc);
+  const std::string port_file = a.String("port-file", "");
+  ServeXmlRpc(&service, so, [&](int p) {
+    std::printf("dlppf serve: listening on http://%s:%d/RPC2 (rig %s, %s, working distance %.0f mm)\n", so.bind.c_str(), p,
+                rig_kind.c_str(), method.c_str(), po.move.working_distance_mm);
+    std::fflush(stdout);
+    if (!port_file.empty()) WriteFileAtomic(port_file, std::to_string(p) + "\n");
+  });
+  std::printf("dlppf serve: stopped\n");
+  return 0;
+}
+
+}  // namespace dlppf
