@@ -4,7 +4,8 @@
 # models folder (reports/objects.md), calibrates the simulated rig (reports/calibration.md), collects the
 # paper's turntable dataset on it with one repeat per pose and the calibrated GT (reports/turntable.md,
 # reports/turntable_preview.png), and benchmarks the PPF estimator on its 0.2 m split
-# (reports/ppf_bench.md).
+# (reports/ppf_bench.md); it trains (once) and scores the 2D detector (reports/detector.md) and runs the
+# paper's client-server pipeline for one cycle per object (reports/pipeline.md).
 # Usage: bash tools/reproduce.sh [OUT_DIR]   (default out/)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -66,4 +67,40 @@ BENCH="./build/bin/dlppf bench ppf --dataset $OUT/tt --split test_hand_200 --met
   $BENCH 2>/dev/null
 } >reports/ppf_bench.md.tmp
 mv reports/ppf_bench.md.tmp reports/ppf_bench.md
-echo "reproduce: wrote $OUT/objects, $OUT/calib, $OUT/calib_res, $OUT/tt and reports/{objects.md,calibration.md,turntable.md,turntable_preview.png,ppf_bench.md}"
+# The 2D detectors (issue: detector): the default compact model (trained once, cached by tools/detector.sh)
+# in C++ on the held-out turntable top views, and the paper's Mask R-CNN when a trained one is cached.
+PY="env PYTHONPATH=tools/python /usr/bin/python3"
+MODEL=$(bash tools/detector.sh)
+HELD=out/detector/data/heldout
+DETECT="./build/bin/dlppf detect --model $MODEL --dataset $HELD --split test_top --out $OUT/detections_compact.json"
+$DETECT >/dev/null
+$PY -m dlppf.detect evaluate --detections "$OUT/detections_compact.json" --dataset $HELD --split test_top \
+  --out "$OUT/detections_compact_eval.json" >/dev/null
+ENTRIES=(--entry "compact (C++, OpenCV DNN)=$OUT/detections_compact_eval.json,$MODEL/compact.onnx")
+if [[ -f out/detector/maskrcnn/maskrcnn.pt ]]; then
+  $PY -m dlppf.detect infer --model out/detector/maskrcnn --dataset $HELD --split test_top --out "$OUT/detections_maskrcnn.json" >/dev/null
+  $PY -m dlppf.detect evaluate --detections "$OUT/detections_maskrcnn.json" --dataset $HELD --split test_top \
+    --out "$OUT/detections_maskrcnn_eval.json" >/dev/null
+  ENTRIES+=(--entry "maskrcnn ($(sed -n 's/.*"backbone": "\(.*\)".*/\1/p' out/detector/maskrcnn/maskrcnn.json), torch)=$OUT/detections_maskrcnn_eval.json,out/detector/maskrcnn/maskrcnn.pt")
+fi
+$PY -m dlppf.detect compare "${ENTRIES[@]}" --out reports/detector.md \
+  --note "Commands: \`bash tools/detector.sh\` (training), \`$DETECT\`, \`python3 -m dlppf.detect evaluate\` (COCO rules, visible boxes and masks)." \
+  --note "Held-out split: the turntable protocol's top view (1280x960), each target with 3 occluders, 108 images; $(nproc) cores." >/dev/null
+
+# The pipeline over the client-server interface (issue: pipeline): dlppf serve on the simulated rig, the
+# Python client with the compact detector, one cycle per object.
+rm -rf "$OUT/serve" "$OUT/client"
+SERVE="./build/bin/dlppf serve --port 0 --port-file $OUT/serve.port --out $OUT/serve --objects 1,2,3,4,5,6,7,8,9 --seed 1"
+rm -f "$OUT/serve.port"
+$SERVE >"$OUT/serve.log" 2>&1 &
+SERVER_PID=$!
+for _ in $(seq 600); do [[ -f "$OUT/serve.port" ]] && break; sleep 0.1; done
+CLIENT="python3 -m dlppf.client run --server http://127.0.0.1:$(cat "$OUT/serve.port")/RPC2 --detector compact --model $MODEL --cycles 9 --out $OUT/client"
+$PY -m dlppf.client run --server "http://127.0.0.1:$(cat "$OUT/serve.port")/RPC2" --detector compact --model "$MODEL" \
+  --cycles 9 --out "$OUT/client" --quiet --threads 2 >/dev/null
+kill -TERM $SERVER_PID
+wait $SERVER_PID
+$PY -m dlppf.client report --run "$OUT/client" --truth "$OUT/serve/ground_truth.json" --out reports/pipeline.md \
+  --made-by "\`$SERVE\`, \`$CLIENT\`" >/dev/null
+
+echo "reproduce: wrote $OUT/objects, $OUT/calib, $OUT/calib_res, $OUT/tt and reports/{objects.md,calibration.md,turntable.md,turntable_preview.png,ppf_bench.md,detector.md,pipeline.md}"

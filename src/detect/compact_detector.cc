@@ -1,6 +1,6 @@
 // The compact detector in C++: OpenCV DNN on the ONNX export, then the decoder of
 // tools/python/dlppf/detect/compact.py (peaks of the centre heatmap; each foreground pixel joins the
-// peak its offset points to; an instance's class is its pixels' majority).
+// peak its offset points to, if within max_vote_px of it; an instance's class is its pixels' majority).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,6 +20,8 @@ namespace fs = std::filesystem;
 std::string DetectOptions::Check() const {
   if (roi && ((*roi)[2] <= 0 || (*roi)[3] <= 0)) return "roi must have a positive width and height";
   if (!(min_score > 0 && min_score < 1)) return "min_score must be in (0, 1)";
+  if (!(max_vote_px > 0 && max_vote_px <= 1000)) return "max_vote_px must be in (0, 1000]";
+  if (peak_radius_px < 1 || peak_radius_px > 10) return "peak_radius_px must be in [1, 10]";
   if (min_pixels < 1) return "min_pixels must be >= 1";
   return "";
 }
@@ -119,19 +121,21 @@ class CompactDetector : public Detector2D {
           if (at(sem, c, y, x) > bv) bv = at(sem, c, y, x), best = c;
         cls[static_cast<size_t>(y) * w + x] = best;
       }
-    // Peaks: 3 x 3 maxima above the threshold (ties: the first in scan order).
+    // Peaks: maxima of their (2 peak_radius_px + 1)^2 window above the threshold (ties: every tied
+    // pixel is a peak, as in the Python decoder).
     struct Peak {
       int x, y;
       float score;
     };
     std::vector<Peak> peaks;
+    const int r = opt.peak_radius_px;
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         const float v = at(center, 0, y, x);
         if (v <= opt.min_score) continue;
         bool is_max = true;
-        for (int dy = -1; dy <= 1 && is_max; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -r; dy <= r && is_max; ++dy)
+          for (int dx = -r; dx <= r; ++dx) {
             const int yy = y + dy, xx = x + dx;
             if (yy < 0 || xx < 0 || yy >= h || xx >= w) continue;
             if (at(center, 0, yy, xx) > v) {
@@ -154,7 +158,9 @@ class CompactDetector : public Detector2D {
           const float d = (tx - peaks[k].x) * (tx - peaks[k].x) + (ty - peaks[k].y) * (ty - peaks[k].y);
           if (d < bd) bd = d, best = static_cast<int>(k);
         }
-        owner[static_cast<size_t>(y) * w + x] = best;
+        // A pixel whose vote lands far from every peak belongs to none (a stray vote would stretch
+        // its instance's box across the image).
+        if (bd <= opt.max_vote_px * opt.max_vote_px) owner[static_cast<size_t>(y) * w + x] = best;
       }
     // Masks mapped back to the original image: the output grid is the input (the image resized to
     // width_ x height_) at 1 / stride, so resizing it to the image size maps it back.

@@ -21,6 +21,12 @@ struct DetectOptions {
   std::optional<std::array<int, 4>> roi;
   double min_score = 0.3;   // instance-centre heatmap peaks below this are not detections
   int min_pixels = 3;       // at the network's output resolution
+  // A foreground pixel joins the peak nearest to where its offset points, if within this distance
+  // (output pixels); else no instance.
+  double max_vote_px = 5.0;
+  // Heatmap peaks are maxima of their (2 r + 1) x (2 r + 1) window (output pixels): one peak per object
+  // even for the long ones.
+  int peak_radius_px = 2;
   std::string Check() const;
 };
 

@@ -2,6 +2,8 @@
 // detector), Steps 4-7, and the pose compared with the simulator's truth.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 
 #include "datasets/objects/catalogue.h"
@@ -34,7 +36,7 @@ Detection2D OracleDetection(SimulatedRig& rig, int obj_id, const Pose& T_base_ob
 class PipelineTest : public testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = testing::TempDir() + "/dlppf_pipeline_models";
+    dir_ = testing::TempDir() + "/dlppf_pipeline_models_" + std::to_string(getpid());  // ctest runs tests in parallel processes
     std::filesystem::remove_all(dir_);
     CatalogueOptions cat;
     ExportCatalogue(dir_, cat, {3, 7});

@@ -108,3 +108,56 @@ def test_onnx_export_matches_torch_and_cpp_writes_bop_detections(dlppf, tiny_dat
     bad = dlppf("detect", "--model", tmp_path / "none", "--dataset", tiny_data, "--split", "train_pbr",
                 "--out", tmp_path / "x.json", check=False)
     assert bad.returncode == 2 and "compact.json" in bad.stderr and not (tmp_path / "x.json").exists()
+
+
+def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tmp_path):
+    model = tmp_path / "mr"
+    common = ["--arch", "maskrcnn", "--backbone", "mobilenet_v3", "--data", tiny_data, "--out", model, "--quiet",
+              "--threads", "2", "--minutes", "30"]
+    p = _run_detect("train", *common, "--max-iterations", "12")
+    assert p.returncode == 0, p.stderr
+    hist = json.loads(p.stdout.splitlines()[-1])["history"]
+    assert [h["iterations"] for h in hist] == [1, 10]
+    meta = json.loads((model / "maskrcnn.json").read_text())
+    assert meta["format"] == "dlppf-maskrcnn-1" and meta["backbone"] == "mobilenet_v3" and meta["iterations"] == 12
+    p = _run_detect("train", *common, "--max-iterations", "20", "--resume")
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout.splitlines()[-1])
+    assert res["iterations"] == 20 and [h["iterations"] for h in res["history"]] == [1, 10, 20]
+    # The first iteration's loss (a random network) is above the later ones'.
+    assert max(h["loss"] for h in res["history"][1:]) < res["history"][0]["loss"]
+    dets = tmp_path / "mr.json"
+    p = _run_detect("infer", "--model", model, "--dataset", tiny_data, "--split", "train_pbr", "--out", dets)
+    assert p.returncode == 0, p.stderr
+    assert "(maskrcnn)" in p.stdout
+    for d in json.loads(dets.read_text()):
+        assert 1 <= d["category_id"] <= 9 and sum(d["segmentation"]["counts"]) == 640 * 480
+    p = _run_detect("infer", "--model", tmp_path / "missing.pt", "--dataset", tiny_data, "--split", "train_pbr",
+                    "--out", tmp_path / "x.json")
+    assert p.returncode == 2 and "missing.pt" in p.stderr and not (tmp_path / "x.json").exists()
+
+
+def test_ooidh_python_matches_cpp_and_ignores_input_order(dlppf, tmp_path):
+    from dlppf.detect.ooidh import build_query_list
+    rng = np.random.default_rng(3)
+    dets = []
+    for i in range(14):
+        c = int(rng.integers(1, 5))
+        dets.append({"scene_id": 1, "image_id": 0, "category_id": c, "score": float(rng.choice([0.5, 0.9, rng.random()])),
+                     "bbox": [float(rng.integers(0, 600)), float(rng.integers(0, 400)), 40.0, 30.0], "time": 0.01})
+    counts, ref = build_query_list(dets)
+    for _ in range(5):
+        shuffled = [dets[i] for i in rng.permutation(len(dets))]
+        assert build_query_list(shuffled)[1] == ref
+    assert sum(counts.values()) == len(dets)
+    assert [q["obj_id"] for q in ref] == sorted(q["obj_id"] for q in ref)
+    for a, b in zip(ref, ref[1:]):
+        if a["obj_id"] == b["obj_id"]:
+            assert a["score"] >= b["score"] and b["instance"] == a["instance"] + 1
+    # The C++ BuildQueryList on the same detections (dlppf detect --from-detections).
+    f = tmp_path / "d.json"
+    f.write_text(json.dumps(dets))
+    dlppf("detect", "--from-detections", f, "--queries", tmp_path / "q.json")
+    cpp = json.loads((tmp_path / "q.json").read_text())[0]["queries"]
+    assert [(q["obj_id"], q["instance"], q["u"], q["v"]) for q in cpp] == [(q["obj_id"], q["instance"], q["u"], q["v"]) for q in ref]
+    assert build_query_list(dets, allowed=[2])[1] == [dict(q, query_id=i) for i, q in enumerate(x for x in ref if x["obj_id"] == 2)]

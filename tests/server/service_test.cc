@@ -60,7 +60,7 @@ std::string PoseMember(const std::string& k, const std::vector<double>& m) {
 class ServiceTest : public testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = testing::TempDir() + "/dlppf_service";
+    dir_ = testing::TempDir() + "/dlppf_service_" + std::to_string(getpid());  // ctest runs tests in parallel processes
     std::filesystem::remove_all(dir_);
     ExportCatalogue(dir_, CatalogueOptions(), {3});
   }

@@ -73,13 +73,23 @@ int RunServe(const std::vector<std::string>& argv) {
   if (seed < 0 || seed != std::floor(seed)) ThrowError("", "--seed", "expected a non-negative integer");
   if (a.Has("calibration") && !DirectoryExists(a.String("calibration", ""))) ThrowError(a.String("calibration", ""), "--calibration", "not a directory");
 
+  // Every option is checked before anything is written.
+  SimScenario sc;
+  if (a.Has("objects")) sc.objects = a.IntList("objects");
+  const double occ = a.Double("occluders", 0);
+  if (occ != std::floor(occ)) ThrowError("", "--occluders", "expected an integer in [0, 4]");
+  sc.occluders = static_cast<int>(occ);
+  sc.step_deg = a.Double("step-deg", 30.0);
+  if (const std::string e = sc.Check(); !e.empty()) ThrowError("", "--objects/--occluders/--step-deg", e);
+  if (rig_kind == "recorded" && !a.Has("recording")) ThrowError("", "--recording", "--rig recorded needs the recording folder");
+  if (rig_kind == "recorded" && !a.Has("calibration")) ThrowError("", "--calibration", "a recorded rig needs its calibration folder");
+  if (a.Has("models") && !DirectoryExists(a.String("models", ""))) ThrowError(a.String("models", ""), "--models", "not a directory");
+
   MakeDirectories(out);
   std::string models = a.String("models", "");
   if (models.empty()) {
     models = (fs::path(out) / "models").string();
     if (!fs::exists(fs::path(models) / "models_info.json")) ExportCatalogue(out, CatalogueOptions());
-  } else if (!DirectoryExists(models)) {
-    ThrowError(models, "--models", "not a directory");
   }
   const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator(method, models);
   const std::map<int, double> diameters = DiametersFromModelsInfo((fs::path(models) / "models_info.json").string());
@@ -99,13 +109,6 @@ int RunServe(const std::vector<std::string>& argv) {
     robot = &sim->robot();
     top = &sim->top_camera();
     hand = &sim->hand_camera();
-    SimScenario sc;
-    if (a.Has("objects")) sc.objects = a.IntList("objects");
-    const double occ = a.Double("occluders", 0);
-    if (occ != std::floor(occ)) ThrowError("", "--occluders", "expected an integer in [0, 4]");
-    sc.occluders = static_cast<int>(occ);
-    sc.step_deg = a.Double("step-deg", 30.0);
-    if (const std::string e = sc.Check(); !e.empty()) ThrowError("", "--objects/--occluders/--step-deg", e);
     server_rig = MakeSimServerRig(sim.get(), sc);
     cal.T_base_cam_top = ro.layout.T_base_cam_top;
     cal.T_flange_cam_hand = ro.layout.T_flange_cam_hand;
@@ -120,7 +123,6 @@ int RunServe(const std::vector<std::string>& argv) {
     top = rec_top.get();
     hand = rec_hand.get();
     server_rig = MakePassiveServerRig("recorded");
-    if (!a.Has("calibration")) ThrowError("", "--calibration", "a recorded rig needs its calibration folder");
   }
   if (a.Has("calibration")) cal = RigCalibration::Load(a.String("calibration", ""));
   HybridPipeline pipeline(robot, top, hand, estimator.get(), diameters, cal, po);

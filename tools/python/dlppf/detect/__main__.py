@@ -1,14 +1,20 @@
-"""python3 -m dlppf.detect train|export ...: the compact detector's training and ONNX export.
+"""python3 -m dlppf.detect train|export|infer|evaluate: the detectors' training, export and evaluation.
 
-  train  --data DIR --out MODEL_DIR [--minutes M] [--threads T] [--seed S] [--max-images N] [--resume]
-         trains on DIR/train_pbr (dlppf simulate detector-train), validates on a held-out tenth of it
-         every epoch (early stopping when the validation loss has not improved for --patience epochs), keeps
-         MODEL_DIR/checkpoint.pt (resumable) and writes MODEL_DIR/compact.onnx + compact.json.
-  export --checkpoint FILE --out MODEL_DIR   the ONNX model and its sidecar from a checkpoint.
-  infer  --model MODEL_DIR --dataset DIR --split S --out detections.json   the compact model in torch
-         (the same decoder as the C++ one), BOP detections JSON.
+  train  --arch compact --data DIR --out MODEL_DIR [--minutes M] [--threads T] [--seed S] [--max-images N]
+         [--resume] [--patience E] [--lr LR]
+         the compact detector on DIR/train_pbr (dlppf simulate detector-train), validated on a held-out tenth
+         of it every epoch (early stopping after --patience epochs without a better validation loss); keeps
+         MODEL_DIR/checkpoint.pt (resumable) and writes MODEL_DIR/compact.onnx + compact.json + best.pt.
+  train  --arch maskrcnn --data DIR --out MODEL_DIR [--backbone resnet101|resnet50|mobilenet_v3]
+         [--minutes M] [--init WEIGHTS] [--resume] ...
+         the paper's torchvision Mask R-CNN (maskrcnn.py: its settings and schedule); writes
+         MODEL_DIR/maskrcnn.pt + maskrcnn.json, checkpoints MODEL_DIR/maskrcnn_checkpoint.pt every 2 min.
+  export --checkpoint FILE --out MODEL_DIR   the compact ONNX model and its sidecar from a checkpoint.
+  infer  --model MODEL --dataset DIR --split S --out detections.json   a compact model folder or a Mask R-CNN
+         (maskrcnn.pt or its folder) in torch, BOP detections JSON (the compact decoder is the C++ one's).
   evaluate --detections FILE --dataset DIR --split S [--out REPORT.json]   COCO-style bbox and segm AP
          (visible boxes and masks), AP50, AP75, recall@0.5, class accuracy of the matched, ms per image.
+  compare --entry NAME=REPORT.json,MODEL_FILE ... --out TABLE.md   the detectors side by side.
 """
 import argparse
 import json
@@ -24,6 +30,8 @@ from . import compact
 from .data import FORMAT_VERSION, NUM_CLASSES, DataError, augment, load_split
 
 INPUT_SIZE = (640, 480)  # width, height of the network input (the top view, resized; objects are small in it)
+CROP = (320, 256)  # training crops (multiples of 32, the coarsest level): the network is fully convolutional, a crop keeps the objects' scale at a
+                   # quarter of the cost of a whole image, so four times the iterations in the same minutes
 
 
 def _bar(done, total, start, extra):
@@ -52,6 +60,14 @@ def export(model, out_dir, meta):
     tmp.replace(out / "compact.json")
 
 
+def _crop(image, inst, rng):
+    """A random CROP of an augmented image and its instance map."""
+    h, w = inst.shape
+    x0 = int(rng.integers(0, w - CROP[0] + 1))
+    y0 = int(rng.integers(0, h - CROP[1] + 1))
+    return image[y0:y0 + CROP[1], x0:x0 + CROP[0]], inst[y0:y0 + CROP[1], x0:x0 + CROP[0]]
+
+
 def train(args):
     torch.set_num_threads(args.threads)
     torch.manual_seed(args.seed)
@@ -64,7 +80,7 @@ def train(args):
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     model = compact.CompactDetector()
-    opt = torch.optim.Adam(model.parameters(), lr=2e-3)
+    opt = torch.optim.Adam(model.parameters(), lr=args.lr)  # --lr default for compact: 3e-3
     state = {"epoch": 0, "iterations": 0, "seconds": 0.0, "best": float("inf"), "stale": 0, "history": []}
     ckpt = out / "checkpoint.pt"
     if args.resume and ckpt.exists():
@@ -75,7 +91,7 @@ def train(args):
         rng = np.random.default_rng(args.seed + state["iterations"])
     budget = args.minutes * 60.0
     start = time.time() - state["seconds"]
-    batch = 8
+    batch = min(16, len(tr))  # (a tiny training set: every image in one batch)
     val_x = compact.normalise(images[val])
     val_t = compact.targets(maps[val], [ids[i] for i in val])
     while True:
@@ -83,7 +99,11 @@ def train(args):
         perm = rng.permutation(tr)
         for b in range(0, len(perm) - batch + 1, batch):
             sel = perm[b:b + batch]
-            aug = [augment(images[i], maps[i], rng) for i in sel]
+            # Cosine learning-rate decay over the time budget (the budget is minutes, not epochs).
+            frac = min(1.0, (time.time() - start) / budget)
+            for g in opt.param_groups:
+                g["lr"] = args.lr * (0.02 + 0.98 * 0.5 * (1 + np.cos(np.pi * frac)))
+            aug = [_crop(*augment(images[i], maps[i], rng), rng) for i in sel]
             x = compact.normalise(np.stack([a[0] for a in aug]))
             t = compact.targets(np.stack([a[1] for a in aug]), [ids[i] for i in sel])
             loss, parts = compact.loss(model(x), t)
@@ -192,51 +212,81 @@ def evaluate(args):
 
 
 def infer(args):
-    model_dir = pathlib.Path(args.model)
-    try:
-        meta = json.loads((model_dir / "compact.json").read_text())
-        state = torch.load(model_dir / "best.pt")
-    except (OSError, json.JSONDecodeError, RuntimeError) as e:
-        raise DataError(f"{model_dir}: not a compact model directory ({e})") from e
-    model = compact.CompactDetector()
-    model.load_state_dict(state)
-    model.eval()
     from . import coco_eval
+    from .runner import load_runner
+    model = pathlib.Path(args.model)
+    arch = "maskrcnn" if model.suffix == ".pt" or (model / "maskrcnn.pt").exists() else "compact"
+    runner = load_runner(arch, model)
     root = pathlib.Path(args.dataset) / args.split
+    if not root.is_dir():
+        raise DataError(f"{root}: no such split")
     out = []
     for scene in sorted(p for p in root.iterdir() if p.is_dir()):
-        cams = json.loads((scene / "scene_camera.json").read_text())
+        try:
+            cams = json.loads((scene / "scene_camera.json").read_text())
+        except (OSError, json.JSONDecodeError) as e:
+            raise DataError(f"{scene / 'scene_camera.json'}: cannot read ({e})") from e
         for im in sorted(cams, key=int):
             bgr = cv2.imread(str(scene / "rgb" / f"{int(im):06d}.png"), cv2.IMREAD_COLOR)
             if bgr is None:
                 raise DataError(f"{scene}: cannot read image {im}")
-            h, w = bgr.shape[:2]
-            t0 = time.time()
-            rgb = cv2.resize(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), (meta["input_width"], meta["input_height"]),
-                             interpolation=cv2.INTER_AREA)
-            with torch.no_grad():
-                sem, cen, off = model(compact.normalise(rgb[None]))
-            dets = compact.decode(sem[0].numpy(), cen[0].numpy(), off[0].numpy(), meta["center_threshold"])
-            elapsed = time.time() - t0
-            for cls, score, mask in dets:
-                full = cv2.resize(mask.astype(np.uint8) * 255, (w, h), interpolation=cv2.INTER_LINEAR) > 127
-                ys, xs = np.nonzero(full)
-                if len(xs) == 0:
-                    continue
-                bbox = [float(xs.min()), float(ys.min()), float(xs.max() - xs.min() + 1), float(ys.max() - ys.min() + 1)]
-                out.append({"scene_id": int(scene.name), "image_id": int(im), "category_id": cls, "score": score,
-                            "bbox": bbox, "segmentation": coco_eval.rle_encode(full), "time": elapsed})
+            dets, seconds = runner.detect(bgr)
+            for d in dets:
+                out.append({"scene_id": int(scene.name), "image_id": int(im), "category_id": d["category_id"],
+                            "score": d["score"], "bbox": d["bbox"], "segmentation": coco_eval.rle_encode(d["mask"]),
+                            "time": seconds})
     tmp = pathlib.Path(args.out + ".tmp")
     tmp.write_text(json.dumps(out))
     tmp.replace(args.out)
-    print(f"wrote {len(out)} detections to {args.out}")
+    print(f"wrote {len(out)} detections ({arch}) to {args.out}")
+
+
+def train_maskrcnn(args):
+    from . import maskrcnn
+    torch.set_num_threads(args.threads)
+    images, maps, ids, _ = load_split(args.data, "train_pbr", INPUT_SIZE, args.max_images)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    state = maskrcnn.train(args, images, maps, ids, out, augment, _bar)
+    if not args.quiet:
+        sys.stderr.write("\n")
+    print(json.dumps({"iterations": state["iterations"], "seconds": round(state["seconds"], 1), "device": state["device"],
+                      "history": state["history"]}))
+
+
+def compare(args):
+    """Evaluation reports of several detectors -> one Markdown table (the issue's comparison)."""
+    lines = [f"# 2D detectors on the held-out split ({args.split_name})", "",
+             *(f"{c}" for c in args.note), "",
+             "| detector | training min | device | bbox AP50 | bbox AP | segm AP50 | recall@0.5 | class accuracy | ms per image | model MB |",
+             "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for entry in args.entry:
+        try:
+            name, report_path, model = entry.split("=", 1)[0], *entry.split("=", 1)[1].split(",", 1)
+        except ValueError as e:
+            raise DataError(f"--entry {entry!r}: expected NAME=REPORT.json,MODEL_FILE") from e
+        try:
+            r = json.loads(pathlib.Path(report_path).read_text())
+            model = pathlib.Path(model)
+            sidecar = json.loads(model.with_suffix(".json").read_text())
+        except (OSError, json.JSONDecodeError) as e:
+            raise DataError(f"--entry {name}: {e}") from e
+        mb = model.stat().st_size / 1e6
+        lines.append(f"| {name} | {sidecar.get('training_seconds', 0) / 60:.1f} | {sidecar.get('device', 'cpu (2 threads)')} | "
+                     f"{r['bbox_ap50']:.3f} | {r['bbox_ap']:.3f} | {r['segm_ap50']:.3f} | {r['recall50']:.3f} | "
+                     f"{r['class_accuracy']:.3f} | {r['ms_per_image']:.0f} | {mb:.1f} |")
+    text = "\n".join(lines) + "\n"
+    tmp = pathlib.Path(args.out + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(args.out)
+    print(text)
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python3 -m dlppf.detect")
     sub = p.add_subparsers(dest="command", required=True)
     t = sub.add_parser("train")
-    t.add_argument("--arch", default="compact", choices=["compact"])
+    t.add_argument("--arch", default="compact", choices=["compact", "maskrcnn"])
     t.add_argument("--data", required=True)
     t.add_argument("--out", required=True)
     t.add_argument("--minutes", type=float, default=10.0)
@@ -245,6 +295,10 @@ def main(argv=None):
     t.add_argument("--max-images", type=int, default=None)
     t.add_argument("--max-iterations", type=int, default=None)
     t.add_argument("--resume", action="store_true")
+    t.add_argument("--lr", type=float, default=None,
+                   help="initial learning rate: compact (Adam, cosine decay to 2 %%) 3e-3; maskrcnn (SGD) 0.01")
+    t.add_argument("--backbone", default="resnet101", choices=["resnet101", "resnet50", "mobilenet_v3"])
+    t.add_argument("--init", default=None, help="maskrcnn: start from these weights (a maskrcnn.pt)")
     t.add_argument("--patience", type=int, default=3, help="epochs without a better validation loss before stopping")
     t.add_argument("--quiet", action="store_true")
     e = sub.add_parser("export")
@@ -260,16 +314,28 @@ def main(argv=None):
     v.add_argument("--dataset", required=True)
     v.add_argument("--split", required=True)
     v.add_argument("--out", default=None)
+    c = sub.add_parser("compare")
+    c.add_argument("--entry", action="append", required=True, help="NAME=EVALUATE_REPORT.json,MODEL_FILE (repeatable)")
+    c.add_argument("--split-name", default="test_top")
+    c.add_argument("--note", action="append", default=[], help="a line of text under the title (repeatable)")
+    c.add_argument("--out", required=True)
     args = p.parse_args(argv)
     try:
-        if args.command == "evaluate":
+        if args.command == "compare":
+            compare(args)
+        elif args.command == "evaluate":
             evaluate(args)
         elif args.command == "infer":
             infer(args)
         elif args.command == "train":
             if args.minutes <= 0 or args.threads < 1:
                 raise DataError("--minutes must be > 0 and --threads >= 1")
-            train(args)
+            if args.arch == "maskrcnn":
+                train_maskrcnn(args)
+            else:
+                if args.lr is None:
+                    args.lr = 3e-3
+                train(args)
         else:
             model = compact.CompactDetector()
             try:

@@ -15,9 +15,14 @@ MEAN = (0.485, 0.456, 0.406)
 STD = (0.229, 0.224, 0.225)
 
 
+def _conv(cin, cout, stride):
+    # Batch normalisation trains a network this small from scratch many times faster; the ONNX export
+    # (eval mode) folds it into the convolution, so the C++ side still sees Conv + Relu only.
+    return [nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True)]
+
+
 def _block(cin, cout, stride):
-    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1), nn.ReLU(inplace=True),
-                         nn.Conv2d(cout, cout, 3, 1, 1), nn.ReLU(inplace=True))
+    return nn.Sequential(*_conv(cin, cout, stride), *_conv(cout, cout, 1))
 
 
 class CompactDetector(nn.Module):
@@ -28,6 +33,8 @@ class CompactDetector(nn.Module):
         self.e2 = _block(w // 2, w, 2)        # 1/4
         self.e3 = _block(w, 2 * w, 2)         # 1/8
         self.e4 = _block(2 * w, 3 * w, 2)     # 1/16
+        self.e5 = _block(3 * w, 4 * w, 2)     # 1/32: the receptive field of the largest objects (iron, phone)
+        self.l5 = nn.Conv2d(4 * w, w, 1)
         self.l4 = nn.Conv2d(3 * w, w, 1)
         self.l3 = nn.Conv2d(2 * w, w, 1)
         self.l2 = nn.Conv2d(w, w, 1)
@@ -43,7 +50,9 @@ class CompactDetector(nn.Module):
         c2 = self.e2(c1)
         c3 = self.e3(c2)
         c4 = self.e4(c3)
-        p = self.l3(c3) + F.interpolate(self.l4(c4), scale_factor=2.0, mode="bilinear", align_corners=False)
+        c5 = self.e5(c4)
+        p = self.l4(c4) + F.interpolate(self.l5(c5), scale_factor=2.0, mode="bilinear", align_corners=False)
+        p = self.l3(c3) + F.interpolate(p, scale_factor=2.0, mode="bilinear", align_corners=False)
         p = self.l2(c2) + F.interpolate(p, scale_factor=2.0, mode="bilinear", align_corners=False)
         p = self.fuse(p)
         # Outputs at 1/4: class logits, centre heatmap (sigmoid), offsets in output pixels (x, y).
@@ -90,11 +99,15 @@ def targets(inst_maps, obj_ids):
 def loss(outputs, tgt):
     sem_logits, heat, off = outputs
     sem_t, heat_t, off_t, fg = tgt
-    # Bootstrapped cross-entropy (Panoptic-DeepLab): the hardest quarter of the pixels. Objects cover a
-    # few percent of a top view; over all pixels the background wins and the class head collapses.
-    per_pixel = F.cross_entropy(sem_logits, sem_t, reduction="none").flatten()
-    k = max(1, per_pixel.numel() // 4)
-    l_sem = per_pixel.topk(k).values.mean()
+    # Cross-entropy balanced between the objects' pixels and the background's: objects cover a few
+    # percent of a top view, and over all pixels the background wins (the class head collapses to it).
+    # The background term is bootstrapped (Panoptic-DeepLab): its hardest quarter of the pixels.
+    per_pixel = F.cross_entropy(sem_logits, sem_t, reduction="none")
+    is_fg = sem_t > 0
+    l_fg = per_pixel[is_fg].mean() if is_fg.any() else per_pixel.sum() * 0.0
+    bg = per_pixel[~is_fg]
+    l_bg = bg.topk(max(1, bg.numel() // 4)).values.mean()
+    l_sem = l_fg + l_bg
     # Penalty-reduced focal loss on the heatmap (CenterNet).
     pos = heat_t.ge(0.99).float()
     p = heat.clamp(1e-4, 1 - 1e-4)
@@ -105,14 +118,16 @@ def loss(outputs, tgt):
     return l_sem + l_heat + 0.5 * l_off, {"sem": l_sem.item(), "heat": l_heat.item(), "off": l_off.item()}
 
 
-def decode(sem_logits, heat, off, threshold=0.3, min_pixels=3):
+def decode(sem_logits, heat, off, threshold=0.3, min_pixels=3, max_vote=5.0, peak_radius=2):
     """One image's outputs (numpy, C x h x w) -> list of (class id, score, mask h x w bool). The same rule
-    as the C++ decoder (src/detect): peaks are 3 x 3 maxima above `threshold`; each foreground pixel
-    joins the nearest peak to where its offset points; an instance's class is its pixels' majority."""
+    as the C++ decoder (src/detect): peaks are maxima of their (2 peak_radius + 1)^2 window above `threshold`; each foreground pixel
+    joins the nearest peak to where its offset points, if within `max_vote` output pixels of it (a stray
+    vote would stretch its instance's box across the image); an instance's class is its pixels' majority."""
     c = heat[0]
     h, w = c.shape
-    pad = np.pad(c, 1, constant_values=0)
-    neigh = np.max(np.stack([pad[dy:dy + h, dx:dx + w] for dy in range(3) for dx in range(3)]), axis=0)
+    r = peak_radius
+    pad = np.pad(c, r, constant_values=0)
+    neigh = np.max(np.stack([pad[dy:dy + h, dx:dx + w] for dy in range(2 * r + 1) for dx in range(2 * r + 1)]), axis=0)
     peaks = np.argwhere((c >= neigh) & (c > threshold))
     cls = sem_logits.argmax(0)
     dets = []
@@ -123,6 +138,7 @@ def decode(sem_logits, heat, off, threshold=0.3, min_pixels=3):
     ty = ys + off[1, ys, xs]
     d2 = (tx[:, None] - peaks[None, :, 1]) ** 2 + (ty[:, None] - peaks[None, :, 0]) ** 2
     owner = d2.argmin(1)
+    owner[d2.min(1) > max_vote ** 2] = -1
     for k, (py, px) in enumerate(peaks):
         sel = owner == k
         if sel.sum() < min_pixels:

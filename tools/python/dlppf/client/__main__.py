@@ -1,0 +1,281 @@
+"""python3 -m dlppf.client run: the paper's client (Le et al., Section 3.3, Steps 1-7) against `dlppf serve`.
+
+  report --run DIR --truth ground_truth.json --out REPORT.md   per-object errors and step timings.
+  run --server URL --detector compact|maskrcnn --model MODEL --cycles N --out DIR
+      [--classes 1,2,...] [--roi x,y,w,h] [--inline-image] [--threads T] [--timeout S]
+
+Per cycle: Msg 1 (capture) -> Msg 2 (image ready); the detector on the top view; OoIDH -> the pose query
+list; per query Msg 3 (box centre + diameter) -> Msg 4 (A(X, Y, Zmin), the planned move); move_robot;
+Msg 5 (arrived + class id) -> Msg 6 (the pose in the eye-in-hand camera); Step 7: the pose in the robot
+base (T_base_cam x T_cam_obj). Writes DIR/messages.jsonl (every message with timestamps), DIR/results.csv
+(BOP results layout, the poses in the robot base frame: scene_id 0, im_id = the capture),
+DIR/timings.csv (per query: detection, mapping, move, capture, PPF, round trips, ms) and DIR/summary.json.
+"""
+import argparse
+import csv
+import io
+import json
+import pathlib
+import socket
+import sys
+import time
+import xmlrpc.client
+
+import cv2
+import numpy as np
+
+from ..detect.data import DataError
+from ..detect.ooidh import build_query_list
+
+
+class ClientError(Exception):
+    pass
+
+
+class Logger:
+    """Every message, one JSON object per line, with the wall time it was sent or received."""
+
+    def __init__(self, path):
+        self.f = open(path, "w")
+
+    def log(self, direction, method, payload):
+        clean = {k: v for k, v in payload.items() if k != "image_png"} if isinstance(payload, dict) else payload
+        self.f.write(json.dumps({"t": round(time.time(), 6), "dir": direction, "method": method, "msg": clean}) + "\n")
+        self.f.flush()
+
+    def close(self):
+        self.f.close()
+
+
+def _call(proxy, log, method, params):
+    log.log("send", method, params)
+    t0 = time.time()
+    try:
+        reply = getattr(proxy, method)(params)
+    except xmlrpc.client.Fault as f:
+        log.log("fault", method, {"code": f.faultCode, "string": f.faultString})
+        raise ClientError(f"{method}: server fault {f.faultCode}: {f.faultString}") from f
+    except (OSError, xmlrpc.client.ProtocolError) as e:
+        raise ClientError(f"{method}: cannot reach the server ({e})") from e
+    rtt = 1000 * (time.time() - t0)
+    log.log("recv", method, reply)
+    return reply, rtt
+
+
+def _mat(v):
+    return np.array(v, dtype=float).reshape(4, 4)
+
+
+def run(args):
+    from ..detect.runner import load_runner
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    detector = load_runner(args.detector, args.model, args.threads)
+    roi = tuple(int(x) for x in args.roi.split(",")) if args.roi else None
+    allowed = [int(c) for c in args.classes.split(",")] if args.classes else None
+    socket.setdefaulttimeout(args.timeout)
+    proxy = xmlrpc.client.ServerProxy(args.server, allow_none=False)
+    log = Logger(out / "messages.jsonl")
+    results, timings = [], []
+    session = None
+    try:
+        for cycle in range(args.cycles):
+            t_cycle = time.time()
+            req = {"msg_id": 1, "inline_image": bool(args.inline_image)}
+            if session:
+                req["session"] = session
+            m2, rtt_capture = _call(proxy, log, "capture", req)
+            session = m2["session"]
+            if args.inline_image:
+                image = cv2.imdecode(np.frombuffer(m2["image_png"].data, np.uint8), cv2.IMREAD_COLOR)
+            else:
+                image = cv2.imread(m2["image_path"], cv2.IMREAD_COLOR)
+            if image is None:
+                raise ClientError(f"capture {m2['capture']}: cannot read the top-view image {m2.get('image_path')}")
+            dets, det_s = detector.detect(image, roi)
+            counts, queries = build_query_list(dets, allowed)
+            log.log("local", "ooidh", {"capture": m2["capture"], "counts": {str(k): v for k, v in counts.items()},
+                                       "queries": [{k: q[k] for k in ("query_id", "obj_id", "instance", "score", "u", "v", "diameter_px")}
+                                                   for q in queries]})
+            for q in queries:
+                t_query = time.time()
+                row = {"capture": m2["capture"], "query": q["query_id"], "obj_id": q["obj_id"], "score_2d": round(q["score"], 4),
+                       "detect_ms": round(1000 * det_s, 3), "capture_top_rtt_ms": round(rtt_capture, 3)}
+                try:
+                    m4, rtt3 = _call(proxy, log, "locate", {"msg_id": 3, "session": session, "u": float(q["u"]),
+                                                             "v": float(q["v"]), "diameter_px": float(q["diameter_px"])})
+                except ClientError as e:
+                    row.update(status="locate failed", reason=str(e))
+                    timings.append(row)
+                    continue
+                row.update(mapping_ms=round(m4["mapping_ms"], 3), locate_rtt_ms=round(rtt3, 3))
+                if not m4["reachable"]:
+                    row.update(status="unreachable", reason=m4["reason"])
+                    timings.append(row)
+                    continue
+                arrived, rtt_move = _call(proxy, log, "move_robot", {"session": session, "T_base_flange": m4["T_base_flange"]})
+                row.update(move_ms=round(arrived["move_ms"], 3), move_rtt_ms=round(rtt_move, 3))
+                m6, rtt5 = _call(proxy, log, "estimate", {"msg_id": 5, "session": session, "class_id": q["obj_id"]})
+                row.update(capture_ms=round(m6["timings"]["capture_ms"], 3), removal_ms=round(m6["timings"]["removal_ms"], 3),
+                           ppf_ms=round(m6["timings"]["ppf_ms"], 3), estimate_rtt_ms=round(rtt5, 3))
+                if not m6["found"]:
+                    row.update(status="not found", reason=m6["reason"])
+                    timings.append(row)
+                    continue
+                # Step 7: the pose in the robot base, from the camera pose the server used.
+                T_base_obj = _mat(m6["T_base_cam"]) @ _mat(m6["T_cam_obj"])
+                row.update(status="ok", total_ms=round(1000 * (time.time() - t_query), 3))
+                timings.append(row)
+                results.append({"scene_id": 0, "im_id": m2["capture"], "obj_id": q["obj_id"], "score": m6["score"],
+                                "R": T_base_obj[:3, :3].reshape(-1), "t": T_base_obj[:3, 3],
+                                "time": time.time() - t_cycle})
+            if not args.quiet:
+                sys.stderr.write(f"\rclient: cycle {cycle + 1}/{args.cycles}, {len(results)} poses")
+                sys.stderr.flush()
+        if not args.quiet:
+            sys.stderr.write("\n")
+    finally:
+        log.close()
+    _write_results(out / "results.csv", results)
+    _write_timings(out / "timings.csv", timings)
+    summary = {"cycles": args.cycles, "queries": len(timings), "poses": len(results), "server": args.server,
+               "detector": args.detector, "session": session}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    print(json.dumps(summary))
+
+
+def _write_results(path, results):
+    buf = io.StringIO()
+    buf.write("scene_id,im_id,obj_id,score,R,t,time\n")
+    for r in results:
+        buf.write(f"{r['scene_id']},{r['im_id']},{r['obj_id']},{r['score']:.6f},"
+                  f"{' '.join(f'{x:.9g}' for x in r['R'])},{' '.join(f'{x:.9g}' for x in r['t'])},{r['time']:.6f}\n")
+    tmp = path.with_suffix(".csv.tmp")
+    tmp.write_text(buf.getvalue())
+    tmp.replace(path)
+
+
+TIMING_FIELDS = ["capture", "query", "obj_id", "score_2d", "status", "detect_ms", "capture_top_rtt_ms", "mapping_ms",
+                 "locate_rtt_ms", "move_ms", "move_rtt_ms", "capture_ms", "removal_ms", "ppf_ms", "estimate_rtt_ms",
+                 "total_ms", "reason"]
+
+
+def _write_timings(path, rows):
+    tmp = path.with_suffix(".csv.tmp")
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=TIMING_FIELDS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r.get(k, "") for k in TIMING_FIELDS})
+    tmp.replace(path)
+
+
+NAMES = {1: "Teapot", 2: "Drill", 3: "Duck", 4: "Box", 5: "Glue", 6: "Holep", 7: "Iron", 8: "Lamp", 9: "Phone"}
+
+
+def _rotation_deg(Ra, Rb):
+    return float(np.degrees(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1) / 2, -1, 1))))
+
+
+def report(args):
+    """A run of the client against the simulated server -> Markdown: per object the pose error against the
+    server's ground truth and the median time of every step; then the message log of one cycle."""
+    run_dir = pathlib.Path(args.run)
+    try:
+        truth = json.loads(pathlib.Path(args.truth).read_text())
+        with open(run_dir / "results.csv") as f:
+            results = list(csv.DictReader(f))
+        with open(run_dir / "timings.csv") as f:
+            timings = list(csv.DictReader(f))
+        messages = [json.loads(l) for l in (run_dir / "messages.jsonl").read_text().splitlines()]
+    except (OSError, json.JSONDecodeError) as e:
+        raise ClientError(f"{run_dir}: not a client run with its ground truth ({e})") from e
+    rows = []
+    for t in truth:
+        target = next((o for o in t["objects"] if o["target"]), None)
+        if target is None:
+            continue
+        gt = np.array(target["T_base_obj"]).reshape(4, 4)
+        mine = [r for r in results if int(r["im_id"]) == t["capture"] and int(r["obj_id"]) == target["obj_id"]]
+        tm = [r for r in timings if int(r["capture"]) == t["capture"] and int(r["obj_id"]) == target["obj_id"]]
+        row = {"capture": t["capture"], "obj": target["obj_id"], "found": bool(mine)}
+        if mine:
+            R = np.array([float(x) for x in mine[0]["R"].split()]).reshape(3, 3)
+            tt = np.array([float(x) for x in mine[0]["t"].split()])
+            row.update(te=float(np.linalg.norm(tt - gt[:3, 3])), re=_rotation_deg(R, gt[:3, :3]))
+        if tm:
+            row.update({k: float(tm[0][k]) for k in ("detect_ms", "mapping_ms", "move_ms", "capture_ms", "removal_ms",
+                                                       "ppf_ms", "locate_rtt_ms", "estimate_rtt_ms", "total_ms") if tm[0].get(k)})
+        rows.append(row)
+    cols = [("detect_ms", "detection"), ("mapping_ms", "mapping (eq. 2)"), ("locate_rtt_ms", "Msg 3-4 round trip"),
+            ("move_ms", "move"), ("capture_ms", "capture"), ("removal_ms", "cloud removal"), ("ppf_ms", "PPF"),
+            ("estimate_rtt_ms", "Msg 5-6 round trip"), ("total_ms", "query total")]
+    lines = [f"# The pipeline over the client-server interface ({len(rows)} cycles)", "",
+             f"Commands: {args.made_by}" if args.made_by else "", "",
+             "Per object (the turntable's target of each capture): pose error against the simulator's truth and "
+             "the time of every step, ms (median over the object's cycles).", "",
+             "| object | cycles | found | 5cm5deg | te mm | re deg | " + " | ".join(c[1] for c in cols) + " |",
+             "|---|" + "---:|" * (5 + len(cols))]
+    for obj in sorted({r["obj"] for r in rows}):
+        rs = [r for r in rows if r["obj"] == obj]
+        ok = [r for r in rs if "te" in r]
+        hit = sum(1 for r in ok if r["te"] < 50 and r["re"] < 5)
+        med = lambda k, rr: f"{np.median([r[k] for r in rr if k in r]):.1f}" if any(k in r for r in rr) else "-"
+        lines.append(f"| {NAMES.get(obj, obj)} | {len(rs)} | {len(ok)} | {100 * hit / len(rs):.0f} % | {med('te', ok)} | "
+                     f"{med('re', ok)} | " + " | ".join(med(k, rs) for k, _ in cols) + " |")
+    first = next((m for m in messages if m["method"] == "capture"), None)
+    if first:
+        cycle, seen = [], 0
+        for m in messages:
+            if m["method"] == "capture" and m["dir"] == "send":
+                seen += 1
+            if seen == 1:
+                cycle.append(m)
+        t0 = cycle[0]["t"]
+        lines += ["", "## The message log of the first cycle", "", "```"]
+        for m in cycle:
+            lines.append(f"+{1000 * (m['t'] - t0):9.1f} ms  {m['dir']:5s} {m['method']:10s} {json.dumps(m['msg'])[:400]}")
+        lines.append("```")
+    text = "\n".join(lines) + "\n"
+    tmp = pathlib.Path(args.out + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(args.out)
+    print(f"wrote {args.out}")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python3 -m dlppf.client")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--server", default="http://127.0.0.1:8765/RPC2")
+    r.add_argument("--detector", default="compact", choices=["compact", "maskrcnn"])
+    r.add_argument("--model", required=True)
+    r.add_argument("--cycles", type=int, default=1)
+    r.add_argument("--out", required=True)
+    r.add_argument("--classes", default=None)
+    r.add_argument("--roi", default=None)
+    r.add_argument("--inline-image", action="store_true")
+    r.add_argument("--threads", type=int, default=None)
+    r.add_argument("--timeout", type=float, default=120.0)
+    r.add_argument("--quiet", action="store_true")
+    rp = sub.add_parser("report")
+    rp.add_argument("--run", required=True, help="the --out folder of a client run")
+    rp.add_argument("--truth", required=True, help="the server's ground_truth.json")
+    rp.add_argument("--out", required=True)
+    rp.add_argument("--made-by", default="", help="the commands that made the run, quoted in the report")
+    args = p.parse_args(argv)
+    try:
+        if args.command == "report":
+            report(args)
+            return 0
+        if args.cycles < 1:
+            raise ClientError("--cycles must be >= 1")
+        run(args)
+    except (ClientError, DataError) as e:
+        print(f"dlppf.client: error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
