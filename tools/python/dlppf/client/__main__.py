@@ -177,6 +177,25 @@ def _rotation_deg(Ra, Rb):
     return float(np.degrees(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1) / 2, -1, 1))))
 
 
+def _symmetries(models_info, obj_id):
+    """The object's symmetry transforms (4 x 4, mm) from BOP models_info: identity, the discrete ones, and
+    the continuous ones sampled every 5 degrees."""
+    info = models_info.get(str(obj_id), {})
+    out = [np.eye(4)]
+    for s in info.get("symmetries_discrete", []):
+        out.append(np.array(s, dtype=float).reshape(4, 4))
+    for c in info.get("symmetries_continuous", []):
+        axis, offset = np.array(c["axis"], float), np.array(c["offset"], float)
+        axis /= np.linalg.norm(axis)
+        for a in np.radians(np.arange(5, 360, 5)):
+            K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+            R = np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = R, offset - R @ offset
+            out.append(T)
+    return out
+
+
 def report(args):
     """A run of the client against the simulated server -> Markdown: per object the pose error against the
     server's ground truth and the median time of every step; then the message log of one cycle."""
@@ -188,6 +207,8 @@ def report(args):
         with open(run_dir / "timings.csv") as f:
             timings = list(csv.DictReader(f))
         messages = [json.loads(l) for l in (run_dir / "messages.jsonl").read_text().splitlines()]
+        info_path = pathlib.Path(args.models_info) if args.models_info else pathlib.Path(args.truth).parent / "models" / "models_info.json"
+        models_info = json.loads(info_path.read_text()) if info_path.exists() else {}
     except (OSError, json.JSONDecodeError) as e:
         raise ClientError(f"{run_dir}: not a client run with its ground truth ({e})") from e
     rows = []
@@ -202,7 +223,11 @@ def report(args):
         if mine:
             R = np.array([float(x) for x in mine[0]["R"].split()]).reshape(3, 3)
             tt = np.array([float(x) for x in mine[0]["t"].split()])
-            row.update(te=float(np.linalg.norm(tt - gt[:3, 3])), re=_rotation_deg(R, gt[:3, :3]))
+            # The error to the closest symmetric equivalent of the GT (5cm5deg modulo symmetries, as BOP).
+            errs = [(_rotation_deg(R, (gt @ S)[:3, :3]), float(np.linalg.norm(tt - (gt @ S)[:3, 3])))
+                    for S in _symmetries(models_info, target["obj_id"])]
+            re, te = min(errs, key=lambda e: (e[0] >= 5 or e[1] >= 50, e[0]))
+            row.update(te=te, re=re)
         if tm:
             row.update({k: float(tm[0][k]) for k in ("detect_ms", "mapping_ms", "move_ms", "capture_ms", "removal_ms",
                                                        "ppf_ms", "locate_rtt_ms", "estimate_rtt_ms", "total_ms") if tm[0].get(k)})
@@ -212,8 +237,9 @@ def report(args):
             ("estimate_rtt_ms", "Msg 5-6 round trip"), ("total_ms", "query total")]
     lines = [f"# The pipeline over the client-server interface ({len(rows)} cycles)", "",
              f"Commands: {args.made_by}" if args.made_by else "", "",
-             "Per object (the turntable's target of each capture): pose error against the simulator's truth and "
-             "the time of every step, ms (median over the object's cycles).", "",
+             "Per object (the turntable's target of each capture): pose error against the simulator's truth "
+             "(modulo the object's symmetries in models_info) and the time of every step, ms (median over the "
+             "object's cycles; the simulated robot moves instantly, a real arm takes seconds).", "",
              "| object | cycles | found | 5cm5deg | te mm | re deg | " + " | ".join(c[1] for c in cols) + " |",
              "|---|" + "---:|" * (5 + len(cols))]
     for obj in sorted({r["obj"] for r in rows}):
@@ -262,6 +288,7 @@ def main(argv=None):
     rp.add_argument("--run", required=True, help="the --out folder of a client run")
     rp.add_argument("--truth", required=True, help="the server's ground_truth.json")
     rp.add_argument("--out", required=True)
+    rp.add_argument("--models-info", default=None, help="BOP models_info.json (default: the server's DIR/models)")
     rp.add_argument("--made-by", default="", help="the commands that made the run, quoted in the report")
     args = p.parse_args(argv)
     try:
