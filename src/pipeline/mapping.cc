@@ -12,19 +12,16 @@ std::string MappingOptions::Check() const {
   return "";
 }
 
-TargetLocation LocateTarget(const Image<float>& disparity, const PinholeIntrinsics& K_disparity, double baseline_mm,
-                            const PinholeIntrinsics& K_image, const BoxQuery& query, const MappingOptions& options) {
+namespace {
+
+// The checks and the region search shared by both inputs: `z_at(u, v)` is the depth (mm) at a pixel of
+// the w x h sensor image with intrinsics K, or <= 0 where there is none.
+template <typename ZAt>
+TargetLocation Locate(int w, int h, const PinholeIntrinsics& K, const PinholeIntrinsics& K_image, const BoxQuery& query,
+                      const MappingOptions& options, ZAt z_at) {
   TargetLocation out;
   if (const std::string e = options.Check(); !e.empty()) {
     out.error = "mapping options: " + e;
-    return out;
-  }
-  if (disparity.empty() || disparity.width != K_disparity.width || disparity.height != K_disparity.height) {
-    out.error = "the capture has no disparity image of the size of its intrinsics";
-    return out;
-  }
-  if (!(baseline_mm > 0.0)) {
-    out.error = "the capture's stereo baseline is not positive";
     return out;
   }
   if (!(std::isfinite(query.u) && std::isfinite(query.v) && query.u >= -0.5 && query.v >= -0.5 &&
@@ -37,25 +34,24 @@ TargetLocation LocateTarget(const Image<float>& disparity, const PinholeIntrinsi
     out.error = "the box diameter must be positive";
     return out;
   }
-  // The box centre and radius on the disparity image, through the normalised image plane.
+  // The box centre and radius on the sensor image, through the normalised image plane.
   const double xn = (query.u - K_image.cx) / K_image.fx, yn = (query.v - K_image.cy) / K_image.fy;
-  const double ud = K_disparity.cx + xn * K_disparity.fx, vd = K_disparity.cy + yn * K_disparity.fy;
-  const double r = 0.5 * options.region_scale * query.diameter_px * K_disparity.fx / K_image.fx;
-  const double f = K_disparity.fx;
+  const double ud = K.cx + xn * K.fx, vd = K.cy + yn * K.fy;
+  const double r = 0.5 * options.region_scale * query.diameter_px * K.fx / K_image.fx;
   std::vector<double> depths;
-  const int v0 = std::max(0, static_cast<int>(std::floor(vd - r))), v1 = std::min(disparity.height - 1, static_cast<int>(std::ceil(vd + r)));
-  const int u0 = std::max(0, static_cast<int>(std::floor(ud - r))), u1 = std::min(disparity.width - 1, static_cast<int>(std::ceil(ud + r)));
+  const int v0 = std::max(0, static_cast<int>(std::floor(vd - r))), v1 = std::min(h - 1, static_cast<int>(std::ceil(vd + r)));
+  const int u0 = std::max(0, static_cast<int>(std::floor(ud - r))), u1 = std::min(w - 1, static_cast<int>(std::ceil(ud + r)));
   for (int v = v0; v <= v1; ++v) {
     for (int u = u0; u <= u1; ++u) {
       if ((u - ud) * (u - ud) + (v - vd) * (v - vd) > r * r) continue;
       ++out.region_pixels;
-      const float d = disparity.at(u, v);
-      if (std::isfinite(d) && d > 0.0f) depths.push_back(f * baseline_mm / d);
+      const double z = z_at(u, v);
+      if (z > 0.0) depths.push_back(z);
     }
   }
   out.valid_pixels = static_cast<int>(depths.size());
   if (depths.empty()) {
-    out.error = "no valid disparity in the sampling region around (" + std::to_string(query.u) + ", " +
+    out.error = "no valid depth in the sampling region around (" + std::to_string(query.u) + ", " +
                 std::to_string(query.v) + ")";
     return out;
   }
@@ -65,18 +61,49 @@ TargetLocation LocateTarget(const Image<float>& disparity, const PinholeIntrinsi
   // X, Y along the box centre's ray (eq. 2 with Z = Zmin): X = px Z / f.
   out.A_cam = Eigen::Vector3d(xn * out.z_min_mm, yn * out.z_min_mm, out.z_min_mm);
   const int uc = static_cast<int>(std::lround(ud)), vc = static_cast<int>(std::lround(vd));
-  if (uc >= 0 && vc >= 0 && uc < disparity.width && vc < disparity.height) {
-    const float d = disparity.at(uc, vc);
-    if (std::isfinite(d) && d > 0.0f) {
-      // Eq. 2 as printed: P = (px t / d, py t / d, f t / d).
-      const double t_over_d = baseline_mm / d;
-      out.B_cam = Eigen::Vector3d((ud - K_disparity.cx) * t_over_d, (vd - K_disparity.cy) * t_over_d * K_disparity.fx / K_disparity.fy,
-                                  f * t_over_d);
+  if (uc >= 0 && vc >= 0 && uc < w && vc < h) {
+    const double z = z_at(uc, vc);
+    if (z > 0.0) {
+      out.B_cam = Eigen::Vector3d((ud - K.cx) / K.fx * z, (vd - K.cy) / K.fy * z, z);
       out.has_B = true;
     }
   }
   out.ok = true;
   return out;
+}
+
+}  // namespace
+
+TargetLocation LocateTarget(const Image<float>& disparity, const PinholeIntrinsics& K_disparity, double baseline_mm,
+                            const PinholeIntrinsics& K_image, const BoxQuery& query, const MappingOptions& options) {
+  TargetLocation out;
+  if (disparity.empty() || disparity.width != K_disparity.width || disparity.height != K_disparity.height) {
+    out.error = "the capture has no disparity image of the size of its intrinsics";
+    return out;
+  }
+  if (!(baseline_mm > 0.0)) {
+    out.error = "the capture's stereo baseline is not positive";
+    return out;
+  }
+  // Eq. 2: Z = f t / d; then X = px t / d = px Z / f (and likewise Y), which Locate evaluates.
+  const double ft = K_disparity.fx * baseline_mm;
+  return Locate(disparity.width, disparity.height, K_disparity, K_image, query, options, [&](int u, int v) {
+    const float d = disparity.at(u, v);
+    return std::isfinite(d) && d > 0.0f ? ft / d : 0.0;
+  });
+}
+
+TargetLocation LocateTargetInDepth(const Image<float>& depth, const PinholeIntrinsics& K_depth, const PinholeIntrinsics& K_image,
+                                   const BoxQuery& query, const MappingOptions& options) {
+  TargetLocation out;
+  if (depth.empty() || depth.width != K_depth.width || depth.height != K_depth.height) {
+    out.error = "the capture has no depth image of the size of its intrinsics";
+    return out;
+  }
+  return Locate(depth.width, depth.height, K_depth, K_image, query, options, [&](int u, int v) {
+    const float z = depth.at(u, v);
+    return std::isfinite(z) && z > 0.0f ? static_cast<double>(z) : 0.0;
+  });
 }
 
 }  // namespace dlppf

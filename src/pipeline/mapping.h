@@ -49,6 +49,12 @@ struct TargetLocation {
 TargetLocation LocateTarget(const Image<float>& disparity, const PinholeIntrinsics& K_disparity, double baseline_mm,
                             const PinholeIntrinsics& K_image, const BoxQuery& query, const MappingOptions& options);
 
+// The same from a depth image (mm, 0 = invalid) registered to a camera with intrinsics K_depth: for
+// captures that come without the stereo camera's disparity (a lab's recording of the top view). Z is the
+// minimum valid depth over the same region; B is the centre pixel's depth.
+TargetLocation LocateTargetInDepth(const Image<float>& depth, const PinholeIntrinsics& K_depth, const PinholeIntrinsics& K_image,
+                                   const BoxQuery& query, const MappingOptions& options);
+
 }  // namespace dlppf
 
 #endif  // DLPPF_SRC_PIPELINE_MAPPING_H_

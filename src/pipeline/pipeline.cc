@@ -88,7 +88,10 @@ TargetLocation HybridPipeline::Locate(const BoxQuery& query, StepTiming* timing)
 
 TargetLocation HybridPipeline::LocateIn(const RgbdFrame& top, const BoxQuery& query, StepTiming* timing) const {
   const auto t0 = std::chrono::steady_clock::now();
-  const TargetLocation loc = LocateTarget(top.disparity, top.K_disparity, top.baseline_mm, top.K, query, options_.mapping);
+  // The stereo camera's disparity (eq. 2) where the capture has it, else its registered depth (a recording).
+  const TargetLocation loc =
+      !top.disparity.empty() ? LocateTarget(top.disparity, top.K_disparity, top.baseline_mm, top.K, query, options_.mapping)
+                             : LocateTargetInDepth(top.depth, top.K, top.K, query, options_.mapping);
   if (timing) timing->mapping_ms = MsSince(t0);
   return loc;
 }

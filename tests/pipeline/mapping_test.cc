@@ -75,7 +75,7 @@ TEST(MappingTest, InvalidInputsAreFailuresNotCrashes) {
   Image<float> disp(640, 480, 1, 0.0f);  // no valid disparity anywhere
   TargetLocation loc = LocateTarget(disp, K, 65.0, K, {320, 240, 30}, {});
   EXPECT_FALSE(loc.ok);
-  EXPECT_NE(loc.error.find("no valid disparity"), std::string::npos) << loc.error;
+  EXPECT_NE(loc.error.find("no valid depth"), std::string::npos) << loc.error;
   disp = Image<float>(640, 480, 1, 30.0f);
   EXPECT_FALSE(LocateTarget(disp, K, 65.0, K, {700, 240, 30}, {}).ok);       // outside the image
   EXPECT_FALSE(LocateTarget(disp, K, 65.0, K, {NAN, 240, 30}, {}).ok);
@@ -91,6 +91,21 @@ TEST(MappingTest, InvalidInputsAreFailuresNotCrashes) {
   robust.z_quantile = 0.05;
   EXPECT_NEAR(LocateTarget(disp, K, 65.0, K, {320, 240, 30}, robust).z_min_mm, 500.0 * 65.0 / 30.0, 1e-9);
   EXPECT_NEAR(LocateTarget(disp, K, 65.0, K, {320, 240, 30}, {}).z_min_mm, 500.0 * 65.0 / 300.0, 1e-9);
+}
+
+TEST(MappingTest, DepthInputGivesTheSameLocationAsTheDisparity) {
+  // A recording without disparity: depth Z = f t / d of the same scene.
+  const PinholeIntrinsics K = Intrinsics(640, 480, 500);
+  Image<float> disp(640, 480, 1, 32.5f), depth(640, 480, 1, 1000.0f);
+  for (int v = 298; v <= 302; ++v)
+    for (int u = 310; u <= 314; ++u) disp.at(u, v) = 40.625f, depth.at(u, v) = 800.0f;
+  depth.at(0, 0) = 0.0f;
+  const TargetLocation a = LocateTarget(disp, K, 65.0, K, {300, 300, 40}, {});
+  const TargetLocation b = LocateTargetInDepth(depth, K, K, {300, 300, 40}, {});
+  ASSERT_TRUE(a.ok && b.ok) << b.error;
+  EXPECT_NEAR((a.A_cam - b.A_cam).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((a.B_cam - b.B_cam).norm(), 0.0, 1e-9);
+  EXPECT_FALSE(LocateTargetInDepth(Image<float>(), K, K, {300, 300, 40}, {}).ok);
 }
 
 TEST(MoveTest, TheTargetLandsAtTheImageCentreAtTheWorkingDistance) {
