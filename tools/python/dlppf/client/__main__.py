@@ -260,7 +260,7 @@ def report(args):
         t0 = cycle[0]["t"]
         lines += ["", "## The message log of the first cycle", "", "```"]
         for m in cycle:
-            lines.append(f"+{1000 * (m['t'] - t0):9.1f} ms  {m['dir']:5s} {m['method']:10s} {json.dumps(m['msg'])[:400]}")
+            lines.append(f"+{1000 * (m['t'] - t0):9.1f} ms  {m['dir']:5s} {m['method']:10s} {json.dumps(m['msg'])}")
         lines.append("```")
     text = "\n".join(lines) + "\n"
     tmp = pathlib.Path(args.out + ".tmp")
