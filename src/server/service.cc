@@ -209,8 +209,9 @@ struct PipelineService::Impl {
     const Struct p = Params(params, "capture");
     RequireMsgId(p, 1, "capture");
     std::string id = String(p, "session", "capture");
-    const bool inline_image = Has(p, "inline_image") && p.at("inline_image").type() == value::TYPE_BOOLEAN &&
-                              static_cast<bool>(xmlrpc_c::value_boolean(p.at("inline_image")));
+    if (Has(p, "inline_image") && p.at("inline_image").type() != value::TYPE_BOOLEAN)
+      Fault("capture: member 'inline_image' must be a boolean", xmlrpc_c::fault::CODE_TYPE);
+    const bool inline_image = Has(p, "inline_image") && static_cast<bool>(xmlrpc_c::value_boolean(p.at("inline_image")));
     std::string new_id;
     auto s = GetSession(id, true, &new_id);
     if (id.empty()) id = new_id;

@@ -103,8 +103,11 @@ def test_malformed_messages_get_faults_and_the_server_stays_up(server):
         with pytest.raises(xmlrpc.client.Fault):
             call()
         faults += 1
-    m2 = s.capture({"msg_id": 1})
+    m2 = s.capture({"msg_id": 1, "inline_image": True})
     sess = m2["session"]
+    import cv2
+    png = cv2.imdecode(np.frombuffer(m2["image_png"].data, np.uint8), cv2.IMREAD_COLOR)
+    assert png.shape == (m2["height"], m2["width"], 3) == (960, 1280, 3)
     with pytest.raises(xmlrpc.client.Fault) as e:                                  # out of order
         s.estimate({"msg_id": 5, "session": sess, "class_id": 1})
     assert "expected Msg 3" in e.value.faultString

@@ -148,6 +148,7 @@ TEST_F(ServiceTest, MalformedRequestsGetFaultsAndTheServiceStaysUp) {
       Call("no_such_method", Int("msg_id", 1)),
       Call("capture", Int("msg_id", 3)),                        // wrong message for the method
       Call("capture", Str("msg_id", "1")),                      // wrong type
+      Call("capture", Int("msg_id", 1) + Str("inline_image", "yes")),
       Call("locate", Int("msg_id", 3)),                         // no session
       Call("locate", Int("msg_id", 3) + Str("session", "s999")),  // unknown session
       Call("move_robot", Str("session", "s1")),
