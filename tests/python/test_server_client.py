@@ -133,3 +133,16 @@ def test_serve_rejects_bad_options(dlppf, tmp_path):
         assert word in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
     p = dlppf("serve", "--port", "0", check=False)
     assert p.returncode == 2 and "--out" in p.stderr
+
+
+def test_client_bad_options_and_unreachable_server(tmp_path, detector_model):
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "tools" / "python"))
+    run = lambda *a: subprocess.run(["/usr/bin/python3", "-m", "dlppf.client", "run", "--out", str(tmp_path / "c"), *map(str, a)],
+                                    capture_output=True, text=True, env=env, timeout=120)
+    p = run("--model", detector_model, "--roi", "1,2,x,4")
+    assert p.returncode == 2 and "--roi" in p.stderr
+    p = run("--model", tmp_path / "nomodel")
+    assert p.returncode == 2 and "not a compact model" in p.stderr
+    # Nothing listens on port 9 of loopback (discard): a clear error, no traceback.
+    p = run("--model", detector_model, "--server", "http://127.0.0.1:9/RPC2", "--timeout", "5")
+    assert p.returncode == 2 and "cannot reach the server" in p.stderr and "Traceback" not in p.stderr

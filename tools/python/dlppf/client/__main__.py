@@ -71,8 +71,13 @@ def run(args):
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     detector = load_runner(args.detector, args.model, args.threads)
-    roi = tuple(int(x) for x in args.roi.split(",")) if args.roi else None
-    allowed = [int(c) for c in args.classes.split(",")] if args.classes else None
+    try:
+        roi = tuple(int(x) for x in args.roi.split(",")) if args.roi else None
+        allowed = [int(c) for c in args.classes.split(",")] if args.classes else None
+    except ValueError as e:
+        raise ClientError(f"--roi/--classes: expected integers separated by commas ({e})") from e
+    if roi is not None and (len(roi) != 4 or roi[2] <= 0 or roi[3] <= 0 or min(roi) < 0):
+        raise ClientError("--roi: expected X,Y,W,H with W, H > 0")
     socket.setdefaulttimeout(args.timeout)
     proxy = xmlrpc.client.ServerProxy(args.server, allow_none=False)
     log = Logger(out / "messages.jsonl")
