@@ -9,6 +9,7 @@
 #include "datasets/objects/catalogue.h"
 #include "src/core/error.h"
 #include "src/pipeline/pipeline.h"
+#include "src/rig/recorded.h"
 #include "src/rig/sim_session.h"
 
 namespace dlppf {
@@ -83,6 +84,57 @@ TEST_F(PipelineTest, OneCycleFindsTheTargetOnTheTurntable) {
     EXPECT_FALSE(wrong->estimated);
     EXPECT_NE(wrong->error.find("unknown class"), std::string::npos) << wrong->error;
   }
+}
+
+TEST_F(PipelineTest, RecordedRigWithoutDisparityRunsTheSameSteps) {
+  // A lab's recording: a top view (registered depth, no disparity) and the eye-in-hand capture at the
+  // pose the one-stage move asked for, played back through the Robot / Camera interfaces.
+  SimRigOptions o;
+  o.seed = 9;
+  SimulatedRig rig(o);
+  rig.SetTurntableScene(3, 0, 40.0);
+  const Pose truth = rig.TrueT_base_obj(0);
+  const Detection2D det = OracleDetection(rig, 3, truth);
+  RigCalibration cal;
+  cal.T_base_cam_top = o.layout.T_base_cam_top;
+  cal.T_flange_cam_hand = o.layout.T_flange_cam_hand;
+  cal.support_z_mm = o.layout.T_base_table.translation().z();
+  const std::unique_ptr<PoseEstimator> ppf = MakePoseEstimator("ppf", dir_ + "/models");
+  const auto diameters = DiametersFromModelsInfo(dir_ + "/models/models_info.json");
+  HybridPipeline sim(&rig.robot(), &rig.top_camera(), &rig.hand_camera(), ppf.get(), diameters, cal, PipelineOptions());
+  const RgbdFrame top = sim.CaptureTop();
+  const BoxQuery box{det.bbox[0] + 0.5 * det.bbox[2], det.bbox[1] + 0.5 * det.bbox[3], std::hypot(det.bbox[2], det.bbox[3])};
+  const MovePlan plan = sim.PlanMove(sim.Locate(box));
+  ASSERT_TRUE(plan.ok) << plan.error;
+  sim.Move(plan);
+  const RgbdFrame hand = rig.hand_camera().Capture();
+  RecordedFrameInfo ti, hi;
+  ti.camera = "top";
+  ti.depth_scale = 0.1;
+  hi.camera = "hand";
+  hi.depth_scale = 0.1;
+  hi.T_base_flange = rig.robot().CurrentPose();
+  const std::string rec = dir_ + "/recording";
+  WriteRecording(rec, {ti, hi}, {top, hand});
+
+  auto session = RecordedSession::Open(rec);
+  RecordedRobot robot(session);
+  RecordedCamera top_cam(session, "top"), hand_cam(session, "hand");
+  HybridPipeline played(&robot, &top_cam, &hand_cam, ppf.get(), diameters, cal, PipelineOptions());
+  ASSERT_TRUE(played.CaptureTop().disparity.empty());
+  const TargetLocation loc = played.Locate(box);
+  ASSERT_TRUE(loc.ok) << loc.error;
+  const MovePlan replan = played.PlanMove(loc);
+  ASSERT_TRUE(replan.ok) << replan.error;
+  // The top point from the depth image agrees with the disparity's to the stereo noise.
+  EXPECT_LT((replan.A_base - plan.A_base).norm(), 15.0);
+  played.Move(replan);
+  const QueryOutcome q = played.Estimate(3, replan.A_base);
+  ASSERT_TRUE(q.estimated) << q.error;
+  EXPECT_LT((q.T_base_obj.translation() - truth.translation()).norm(), 10.0);
+  EXPECT_LT(RotationAngleBetween(q.T_base_obj.linear(), truth.linear()) * 180.0 / M_PI, 5.0);
+  // The recording has no third capture: a clear error.
+  EXPECT_THROW(top_cam.Capture(), Error);
 }
 
 TEST_F(PipelineTest, StepsRefuseToRunOutOfOrder) {
