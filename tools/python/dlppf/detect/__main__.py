@@ -272,9 +272,10 @@ def compare(args):
         except (OSError, json.JSONDecodeError) as e:
             raise DataError(f"--entry {name}: {e}") from e
         mb = model.stat().st_size / 1e6
+        ms = f"{r['ms_per_image']:.0f}" if r["ms_per_image"] > 0 else "- (no detections)"
         lines.append(f"| {name} | {sidecar.get('training_seconds', 0) / 60:.1f} | {sidecar.get('device', 'cpu (2 threads)')} | "
                      f"{r['bbox_ap50']:.3f} | {r['bbox_ap']:.3f} | {r['segm_ap50']:.3f} | {r['recall50']:.3f} | "
-                     f"{r['class_accuracy']:.3f} | {r['ms_per_image']:.0f} | {mb:.1f} |")
+                     f"{r['class_accuracy']:.3f} | {ms} | {mb:.1f} |")
     text = "\n".join(lines) + "\n"
     tmp = pathlib.Path(args.out + ".tmp")
     tmp.write_text(text)

@@ -169,7 +169,7 @@ def _save(path, model, opt, state, start):
 class MaskRcnnRunner:
     """MODEL (maskrcnn.pt, or its folder) -> the same detection records as the compact runner."""
 
-    def __init__(self, model, threads=None, min_score=0.5):
+    def __init__(self, model, threads=None, min_score=0.05):  # torchvision's box_score_thresh, as COCO scoring wants
         p = pathlib.Path(model)
         if p.is_dir():
             p = p / "maskrcnn.pt"
