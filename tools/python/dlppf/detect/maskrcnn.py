@@ -17,16 +17,15 @@ import json
 import pathlib
 import time
 
-import cv2
 import numpy as np
 import torch
-import torchvision
 from torchvision.models.detection import MaskRCNN
 from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.backbone_utils import mobilenet_backbone, resnet_fpn_backbone
 from torchvision.ops import MultiScaleRoIAlign
 
 from .data import NUM_CLASSES, DataError
+from .runner import detection_record, network_input
 
 FORMAT = "dlppf-maskrcnn-1"
 STAGES = [(5, 1.0, True), (12, 1.0, False), (2, 0.1, False), (1, 0.01, False)]  # epochs, lr factor, freeze backbone
@@ -189,29 +188,16 @@ class MaskRcnnRunner:
         self.min_score = min_score
 
     def detect(self, bgr, roi=None):
-        if bgr is None or bgr.ndim != 3 or bgr.shape[2] != 3:
-            raise DataError("the detector needs a 3-channel image")
         t0 = time.time()
-        h, w = bgr.shape[:2]
-        if roi is not None:
-            x, y, rw, rh = roi
-            keep = np.zeros_like(bgr)
-            keep[y:y + rh, x:x + rw] = bgr[y:y + rh, x:x + rw]
-            bgr = keep
-        rgb = cv2.resize(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), (self.meta["input_width"], self.meta["input_height"]),
-                         interpolation=cv2.INTER_AREA)
+        rgb = network_input(bgr, roi, self.meta["input_width"], self.meta["input_height"])
         with torch.no_grad():
             o = self.model([to_tensor(rgb).to(self.device)])[0]
+        size = (bgr.shape[1], bgr.shape[0])
         out = []
-        for box, label, score, mask in zip(o["boxes"].cpu().numpy(), o["labels"].cpu().numpy(), o["scores"].cpu().numpy(),
-                                           o["masks"].cpu().numpy()):
-            if score < self.min_score:
-                continue
-            full = cv2.resize(mask[0], (w, h), interpolation=cv2.INTER_LINEAR) > 0.5
-            ys, xs = np.nonzero(full)
-            if len(xs) == 0:
-                continue
-            bbox = [float(xs.min()), float(ys.min()), float(xs.max() - xs.min() + 1), float(ys.max() - ys.min() + 1)]
-            out.append({"category_id": int(label), "score": float(score), "bbox": bbox, "mask": full})
+        for label, score, mask in zip(o["labels"].cpu().numpy(), o["scores"].cpu().numpy(), o["masks"].cpu().numpy()):
+            if score >= self.min_score:
+                r = detection_record(label, score, mask[0], size, 0.5)
+                if r:
+                    out.append(r)
         out.sort(key=lambda d: (-d["score"], d["bbox"]))
         return out, time.time() - t0

@@ -12,6 +12,30 @@ from . import compact
 from .data import DataError
 
 
+def network_input(bgr, roi, width, height):
+    """The paper's preprocessing for either network: a 3-channel BGR image, pixels outside `roi`
+    (x, y, w, h) set to zero, converted to RGB and resized to the network's input size."""
+    if bgr is None or bgr.ndim != 3 or bgr.shape[2] != 3:
+        raise DataError("the detector needs a 3-channel image")
+    if roi is not None:
+        x, y, rw, rh = roi
+        keep = np.zeros_like(bgr)
+        keep[y:y + rh, x:x + rw] = bgr[y:y + rh, x:x + rw]
+        bgr = keep
+    return cv2.resize(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), (width, height), interpolation=cv2.INTER_AREA)
+
+
+def detection_record(cls, score, mask, image_size, threshold):
+    """A network-resolution mask (bool or probabilities, compared with `threshold` after resizing to the
+    image's (w, h)) -> {category_id, score, bbox, mask}, or None when nothing is left of it."""
+    full = cv2.resize(mask, image_size, interpolation=cv2.INTER_LINEAR) > threshold
+    ys, xs = np.nonzero(full)
+    if len(xs) == 0:
+        return None
+    bbox = [float(xs.min()), float(ys.min()), float(xs.max() - xs.min() + 1), float(ys.max() - ys.min() + 1)]
+    return {"category_id": int(cls), "score": float(score), "bbox": bbox, "mask": full}
+
+
 class CompactRunner:
     """MODEL_DIR/best.pt + compact.json (dlppf.detect train --arch compact)."""
 
@@ -35,29 +59,14 @@ class CompactRunner:
     def detect(self, bgr, roi=None):
         """BGR uint8 image -> [{category_id, score, bbox [x, y, w, h], mask (H x W bool)}], best first, and
         the seconds it took. `roi` = (x, y, w, h): the paper's preprocessing, pixels outside set to zero."""
-        if bgr is None or bgr.ndim != 3 or bgr.shape[2] != 3:
-            raise DataError("the detector needs a 3-channel image")
         t0 = time.time()
-        h, w = bgr.shape[:2]
-        if roi is not None:
-            x, y, rw, rh = roi
-            keep = np.zeros_like(bgr)
-            keep[y:y + rh, x:x + rw] = bgr[y:y + rh, x:x + rw]
-            bgr = keep
-        rgb = cv2.resize(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), (self.meta["input_width"], self.meta["input_height"]),
-                         interpolation=cv2.INTER_AREA)
+        rgb = network_input(bgr, roi, self.meta["input_width"], self.meta["input_height"])
         with torch.no_grad():
             sem, cen, off = self.model(compact.normalise(rgb[None]))
         dets = compact.decode(sem[0].numpy(), cen[0].numpy(), off[0].numpy(), self.meta["center_threshold"],
                               peak_radius=self.peak_radius, max_vote=self.max_vote)
-        out = []
-        for cls, score, mask in dets:
-            full = cv2.resize(mask.astype(np.uint8) * 255, (w, h), interpolation=cv2.INTER_LINEAR) > 127
-            ys, xs = np.nonzero(full)
-            if len(xs) == 0:
-                continue
-            bbox = [float(xs.min()), float(ys.min()), float(xs.max() - xs.min() + 1), float(ys.max() - ys.min() + 1)]
-            out.append({"category_id": cls, "score": score, "bbox": bbox, "mask": full})
+        size = (bgr.shape[1], bgr.shape[0])
+        out = [r for r in (detection_record(c, sc, m.astype(np.uint8) * 255, size, 127) for c, sc, m in dets) if r]
         out.sort(key=lambda d: (-d["score"], d["bbox"]))
         return out, time.time() - t0
 
