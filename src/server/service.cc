@@ -205,6 +205,22 @@ struct PipelineService::Impl {
     return s;
   }
 
+  // An existing session for a mid-cycle message, locked for the call, in the state `expected` (else a
+  // fault naming the message the session waits for).
+  struct LockedSession {
+    std::shared_ptr<std::pair<std::mutex, Session>> holder;
+    std::unique_lock<std::mutex> lock;
+    Session& operator*() const { return holder->second; }
+  };
+  LockedSession Continue(const std::string& id, const char* method, State expected) {
+    std::string unused;
+    auto s = GetSession(id, false, &unused);
+    std::unique_lock<std::mutex> lock(s->first);
+    if (s->second.state != expected)
+      Fault(std::string(method) + ": out of order, expected " + Expected(s->second.state), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    return {s, std::move(lock)};
+  }
+
   value Capture(const xmlrpc_c::paramList& params) {
     const Struct p = Params(params, "capture");
     RequireMsgId(p, 1, "capture");
@@ -269,12 +285,8 @@ struct PipelineService::Impl {
     const Struct p = Params(params, "locate");
     RequireMsgId(p, 3, "locate");
     const std::string id = String(p, "session", "locate");
-    std::string unused;
-    auto s = GetSession(id, false, &unused);
-    std::lock_guard<std::mutex> slock(s->first);
-    Session& session = s->second;
-    if (session.state != State::kReady)
-      Fault("locate: out of order, expected " + std::string(Expected(session.state)), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    const LockedSession locked = Continue(id, "locate", State::kReady);
+    Session& session = *locked;
     BoxQuery q{Number(p, "u", "locate"), Number(p, "v", "locate"), Number(p, "diameter_px", "locate")};
     if (q.u < 0 || q.v < 0 || q.u >= session.top.rgb.width || q.v >= session.top.rgb.height)
       Fault("locate: the box centre (" + std::to_string(q.u) + ", " + std::to_string(q.v) + ") lies outside the " +
@@ -305,12 +317,8 @@ struct PipelineService::Impl {
   value MoveRobot(const xmlrpc_c::paramList& params) {
     const Struct p = Params(params, "move_robot");
     const std::string id = String(p, "session", "move_robot");
-    std::string unused;
-    auto s = GetSession(id, false, &unused);
-    std::lock_guard<std::mutex> slock(s->first);
-    Session& session = s->second;
-    if (session.state != State::kLocated)
-      Fault("move_robot: out of order, expected " + std::string(Expected(session.state)), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    const LockedSession locked = Continue(id, "move_robot", State::kLocated);
+    Session& session = *locked;
     MovePlan plan = session.plan;
     plan.T_base_flange = PoseMember(p, "T_base_flange", "move_robot");
     if (!pipeline->options().move.workspace.Contains(plan.T_base_flange.translation()))
@@ -334,12 +342,8 @@ struct PipelineService::Impl {
     const Struct p = Params(params, "estimate");
     RequireMsgId(p, 5, "estimate");
     const std::string id = String(p, "session", "estimate");
-    std::string unused;
-    auto s = GetSession(id, false, &unused);
-    std::lock_guard<std::mutex> slock(s->first);
-    Session& session = s->second;
-    if (session.state != State::kArrived)
-      Fault("estimate: out of order, expected " + std::string(Expected(session.state)), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
+    const LockedSession locked = Continue(id, "estimate", State::kArrived);
+    Session& session = *locked;
     const int class_id = Integer(p, "class_id", "estimate");
     if (!pipeline->KnowsClass(class_id))
       Fault("estimate: unknown class id " + std::to_string(class_id), xmlrpc_c::fault::CODE_REQUEST_REFUSED);
