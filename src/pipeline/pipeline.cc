@@ -129,9 +129,15 @@ QueryOutcome HybridPipeline::Estimate(int obj_id, const Eigen::Vector3d& A_base,
   PointCloud cloud = DepthToPointCloud(frame.depth, frame.K, /*organized=*/true);
   EstimateNormalsOrganized(&cloud);
   CloudRemovalStats stats;
-  PointCloud cut = options_.mask_crop && mask
-                       ? KeepInsideMask(cloud, *mask, options_.mask_dilate_px, &stats)
-                       : RemoveOutsideTarget(cloud, q.T_base_cam_hand, A_base, it->second, options_.removal, &stats);
+  PointCloud cut;
+  if (options_.mask_crop && mask) {
+    cut = KeepInsideMask(cloud, *mask, options_.mask_dilate_px, &stats);
+  } else if (options_.remove_outside) {
+    cut = RemoveOutsideTarget(cloud, q.T_base_cam_hand, A_base, it->second, options_.removal, &stats);
+  } else {
+    cut = RemoveInvalidPoints(cloud);
+    stats.input_points = stats.kept_points = cut.points.size();
+  }
   q.cloud_points = stats.input_points;
   q.kept_points = stats.kept_points;
   q.timing.removal_ms = MsSince(t0);

@@ -43,6 +43,9 @@ struct PipelineOptions {
   // camera the detector saw (no move); the one-stage move's captures use the size crop.
   bool mask_crop = false;
   int mask_dilate_px = 4;
+  // false: Step 6 is skipped and the whole capture goes to PPF (the baseline of Vidal et al. and the
+  // sweep's move-without-crop ablation).
+  bool remove_outside = true;
   std::vector<int> query_classes;  // OoIDH: the classes to query (empty: every detected class)
   std::string Check() const;
 };
