@@ -1,0 +1,117 @@
+// The distance sweep (Le et al., Section 4.2 and Tables 3-5): the turntable protocol (objects x rotation
+// steps x repeats) run live on the simulated rig, every sample through each configuration of a sweep
+// config -- the paper's baseline (Vidal et al. 2018 PPF over the whole scene at 1.0 m and 0.85 m), the
+// proposed hybrid pipeline (detection -> OoIDH -> eq. 2 + min-Z -> one-stage move to 0.2 m -> point-cloud
+// removal -> PPF with the class id), ablations, a working-distance curve and peer estimators -- and
+// scored against the calibrated GT (as the paper does) and the simulator's true GT.
+//
+// Results are journalled per sample, so a sweep resumes after a crash or Ctrl-C; the final files depend
+// only on the config (every random draw is seeded per sample), never on the thread count or on where a
+// run was interrupted. Timings are measurements and go to their own files.
+#ifndef DLPPF_EVAL_SWEEP_H_
+#define DLPPF_EVAL_SWEEP_H_
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace dlppf {
+
+// One way of estimating the target's pose on a sample.
+struct SweepConfiguration {
+  std::string name;     // e.g. vidal_1000, proposed_200
+  std::string group;    // main, ablation, curve, estimators, detectors (where the reports put it)
+  // Where the eye-in-hand camera looks from: "far" is the protocol's fixed oblique view of the turntable
+  // at distance_mm (the paper's Vidal et al. captures, Fig. 19a-b); "move" is the one-stage move to
+  // distance_mm straight above the located target (Fig. 19c).
+  std::string view = "far";
+  double distance_mm = 1000.0;
+  // Where the target is in the top view: none (the whole scene goes to PPF), detector (the compact CNN
+  // in C++), detections (a BOP detections file over the sweep's top views, e.g. the paper's Mask R-CNN),
+  // oracle (the GT box of the target's visible mask).
+  std::string locate = "none";
+  std::string detections_file;  // locate == detections; an empty or missing file skips the configuration
+  std::string crop = "none";    // none | size (Step 6: the class's size around the located point)
+  std::string estimator = "ppf";  // ppf | opencv-ppf | pcl-ppf
+  // Which samples: repeats [0, repeats) of every step_stride-th step (full mode), quick_* in quick mode.
+  int repeats = 25, step_stride = 1;
+  int quick_repeats = 2, quick_step_stride = 1;
+  bool in_quick = true;  // false: full protocol only (e.g. peers that take a minute per sample)
+  std::string Check() const;
+  // Configurations with equal signatures compute the same thing on the same captures (e.g. the curve's
+  // 200 mm point and proposed_200): the sweep runs it once per sample.
+  std::string Signature() const;
+};
+
+struct SweepConfig {
+  std::string path;             // where it was read from (for messages)
+  std::string hash;             // FNV-1a 64 of the canonical JSON, hex
+  std::vector<int> objects = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  int steps = 12;
+  double step_deg = 30.0;
+  int occluders = 0;
+  double placement_sigma_mm = 2.0, placement_sigma_deg = 2.0;
+  uint64_t seed = 1;
+  double far_view_tilt_deg = 35.0;
+  // Robot repeatability, turntable encoder offset and positioning noise (SimNoiseOptions).
+  double robot_translation_sigma_mm = 0.02, robot_rotation_sigma_deg = 0.01;
+  double turntable_offset_deg = 0.35, turntable_sigma_deg = 0.02;
+  std::string hand_mode = "320x240";  // D435 depth mode (the paper's)
+  // The rig's calibration: a `dlppf calibrate all` folder, or "nominal" (the layout's own values; the
+  // GT still comes from the calibrated chain with the placement calibrated from the eye-in-hand views).
+  std::string calibration = "nominal";
+  std::string detector_model;   // compact model folder (compact.onnx + compact.json)
+  double detector_min_score = 0.3;
+  std::vector<SweepConfiguration> configurations;
+  std::string Check() const;
+  int MaxRepeats(bool quick) const;
+};
+
+// Reads and validates a sweep config (format dlppf-sweep-1). Errors name the file and the key
+// ("paper.json: configurations[2].distance_mm: expected a number in [150, 1500]"). The "curve" and
+// "estimators" blocks expand into configurations of their groups.
+SweepConfig ReadSweepConfig(const std::string& path);
+SweepConfig ParseSweepConfig(const std::string& text, const std::string& name);
+// The hash of everything in `config` that changes the results (after overrides, recompute it).
+std::string SweepConfigHash(const SweepConfig& config);
+
+struct SweepOptions {
+  std::string out_dir;
+  bool quick = false;
+  bool resume = false;   // continue the journal in out_dir (its config hash must match)
+  int threads = 1;       // samples in parallel, one simulated rig each
+  size_t stop_after = 0;  // stop (as if killed) after this many samples were journalled in this run; 0: never
+  std::string command;   // the command line, for the stamps
+  std::string Check() const;
+};
+
+struct SweepProgress {
+  struct Row {
+    std::string configuration;
+    size_t done = 0, total = 0;
+    double eta_s = 0.0;
+  };
+  std::vector<Row> rows;
+  size_t samples_done = 0, samples_total = 0;
+  double elapsed_s = 0.0;
+  double eta_s = 0.0;  // the whole sweep (the sum of the configurations' ETAs)
+};
+
+struct SweepSummary {
+  size_t samples = 0, results = 0;
+  size_t resumed_samples = 0;  // found in the journal
+  bool complete = false;       // false when stopped by stop_after
+  double seconds = 0.0;
+  std::vector<std::string> skipped;  // configurations left out, with the reason
+  std::vector<std::string> files;    // written under out_dir
+};
+
+// Runs (or resumes) the sweep and, once every sample is done, writes the reports (sweep_report.h).
+SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
+                      const std::function<void(const SweepProgress&)>& progress = {});
+
+}  // namespace dlppf
+
+#endif  // DLPPF_EVAL_SWEEP_H_
