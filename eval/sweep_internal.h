@@ -1,0 +1,95 @@
+// What the sweep's runner journals per sample and its report writer reads back (eval/ only).
+#ifndef DLPPF_EVAL_SWEEP_INTERNAL_H_
+#define DLPPF_EVAL_SWEEP_INTERNAL_H_
+
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "eval/sweep.h"
+#include <functional>
+
+#include "src/core/camera.h"
+#include "src/core/image.h"
+#include "src/core/pose.h"
+
+namespace dlppf {
+
+// One configuration's outcome on one sample.
+struct SweepResult {
+  bool located = false;     // Step 4 found the target (always true for locate none)
+  bool estimated = false;   // PPF returned a pose
+  std::string error;        // the step that failed, when !estimated
+  Pose T_base_obj = Pose::Identity();     // Step 7 (calibrated chain)
+  Pose T_cam_obj = Pose::Identity();      // eye-in-hand camera frame
+  Pose T_base_flange = Pose::Identity();  // commanded (what the controller reports)
+  Eigen::Vector3d A_base = Eigen::Vector3d::Zero();
+  double score = 0.0;
+  size_t cloud_points = 0, kept_points = 0;
+  // Milliseconds (measurements: not part of the deterministic results).
+  double detect_ms = 0, mapping_ms = 0, capture_ms = 0, removal_ms = 0, ppf_ms = 0, total_ms = 0;
+};
+
+struct SweepBox {
+  int obj_id = 0;
+  double score = 1.0;
+  std::array<double, 4> bbox{0, 0, 0, 0};  // [x, y, w, h], top-view colour pixels
+};
+
+struct SweepSample {
+  size_t index = 0;
+  int obj = 0, step = 0, rep = 0;
+  double reading_rad = 0.0;               // turntable encoder
+  Pose T_base_obj_true = Pose::Identity();
+  bool has_top = false;
+  std::vector<SweepBox> gt_boxes;         // visible boxes of the placed objects (target first)
+  std::map<std::string, std::vector<SweepBox>> detections;  // per detector: compact, detections file name
+  std::map<std::string, double> detect_ms;                  // per detector, for this image
+  std::map<std::string, SweepResult> results;               // per configuration name
+};
+
+nlohmann::json SampleToJson(const SweepSample& s);
+SweepSample SampleFromJson(const nlohmann::json& j);  // throws on a malformed record
+
+// Per object: the target's placement on the disc calibrated from its eye-in-hand views (the paper's GT
+// chain: T_base_obj = T_base_table Rz(reading + offset) T_table_obj), and the truth beside it.
+struct SweepGt {
+  Pose T_table_obj_calibrated = Pose::Identity();
+  Pose T_table_obj_true = Pose::Identity();
+  double rms_mm = 0.0;
+};
+
+// The calibrated rig the sweep runs with.
+struct SweepCalibration {
+  Pose T_base_cam_top = Pose::Identity();
+  Pose T_flange_cam_hand = Pose::Identity();
+  Pose T_base_table = Pose::Identity();
+  double encoder_offset_rad = 0.0;
+  std::string source;  // "nominal" or the folder
+};
+
+// Seeds of the sweep: one per (what, sample, camera/view), independent of the order of the work.
+uint64_t SweepSeed(uint64_t seed, int what, int obj, int step, int rep, uint64_t key);
+uint64_t ViewKey(const SweepConfiguration& c);  // equal for configurations that put the camera alike
+
+// Writes every report of a finished sweep from its samples (sweep_report.cc).
+struct SweepReportInput {
+  const SweepConfig* config = nullptr;
+  const SweepOptions* options = nullptr;
+  std::vector<const SweepConfiguration*> active;  // run, in config order
+  std::vector<std::string> skipped;
+  std::vector<SweepSample> samples;               // by index
+  std::map<int, SweepGt> gt;                      // per object
+  SweepCalibration calibration;
+  std::string models_dir;
+  // Re-renders the eye-in-hand colour image a configuration saw on a sample (for failure overlays).
+  std::function<RgbImage(const SweepSample&, const SweepConfiguration&, PinholeIntrinsics* K, Pose* T_base_cam)> render_view;
+};
+std::vector<std::string> WriteSweepReports(const SweepReportInput& in);
+
+}  // namespace dlppf
+
+#endif  // DLPPF_EVAL_SWEEP_INTERNAL_H_

@@ -1,0 +1,808 @@
+// The sweep's runner: the simulated rig per worker thread, one sample through every configuration, the
+// journal (append per sample, resume), the per-object GT calibration and the hand-off to the reports.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <random>
+#include <set>
+#include <thread>
+
+#include "calibration/calibration.h"
+#include "calibration/io.h"
+#include "datasets/objects/catalogue.h"
+#include "datasets/visibility.h"
+#include "eval/sweep_internal.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+#include "src/core/mesh.h"
+#include "src/detect/detector.h"
+#include "src/detect/ooidh.h"
+#include "src/pipeline/pipeline.h"
+#include "src/rig/protocol.h"
+#include "src/rig/sim_rig.h"
+#include "src/sim/renderer.h"
+
+namespace dlppf {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+namespace {
+
+uint64_t Mix(uint64_t h, uint64_t v) {
+  // splitmix64 of the running hash and the value
+  uint64_t z = h ^ (v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2));
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+Json PoseJ(const Pose& T) { return Json(PoseToRowMajor(T)); }
+Pose PoseFromJ(const Json& j) {
+  Require(j.is_array() && j.size() == 16, "", "pose", "expected 16 numbers");
+  Eigen::Matrix4d M;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) M(r, c) = j.at(4 * r + c).get<double>();
+  return MakePose(M.topLeftCorner<3, 3>(), M.topRightCorner<3, 1>());
+}
+
+Json BoxesJ(const std::vector<SweepBox>& boxes) {
+  Json a = Json::array();
+  for (const SweepBox& b : boxes) a.push_back({b.obj_id, b.score, b.bbox[0], b.bbox[1], b.bbox[2], b.bbox[3]});
+  return a;
+}
+std::vector<SweepBox> BoxesFromJ(const Json& a) {
+  std::vector<SweepBox> out;
+  for (const Json& e : a) {
+    SweepBox b;
+    b.obj_id = e.at(0).get<int>();
+    b.score = e.at(1).get<double>();
+    for (int k = 0; k < 4; ++k) b.bbox[k] = e.at(2 + k).get<double>();
+    out.push_back(b);
+  }
+  return out;
+}
+
+D435Mode HandMode(const std::string& m) {
+  if (m == "640x480") return D435Mode::k640x480;
+  if (m == "424x240") return D435Mode::k424x240;
+  if (m == "848x480") return D435Mode::k848x480;
+  return D435Mode::k320x240;
+}
+
+// The protocol's light randomisation (src/rig/protocol.cc), seeded per capture.
+LightOptions RandomLight(uint64_t seed) {
+  LightOptions light;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  light.position_world += Eigen::Vector3d(400 * u(rng), 400 * u(rng), 300 * u(rng));
+  light.ambient = 0.3 + 0.1 * u(rng);
+  light.diffuse = 0.75 + 0.15 * u(rng);
+  return light;
+}
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+SweepCalibration LoadCalibration(const SweepConfig& config, const RigLayout& layout) {
+  SweepCalibration c;
+  c.source = config.calibration;
+  if (config.calibration == "nominal") {
+    c.T_base_cam_top = layout.T_base_cam_top;
+    c.T_flange_cam_hand = layout.T_flange_cam_hand;
+    c.T_base_table = layout.T_base_table;
+    return c;
+  }
+  const fs::path d(config.calibration);
+  Require(fs::is_directory(d), config.calibration, "calibration", "not a folder of `dlppf calibrate all` results");
+  c.T_base_cam_top = ReadTopCameraCalibration((d / "top_camera_result.json").string());
+  c.T_flange_cam_hand = ReadHandEyeCalibration((d / "hand_eye_result.json").string());
+  ReadTurntableCalibration((d / "turntable_result.json").string(), &c.T_base_table, &c.encoder_offset_rad);
+  return c;
+}
+
+// The sample's index layout: objects x steps x repeats (the largest repeat count of any configuration).
+struct SampleKey {
+  int obj, step, rep;
+};
+
+bool Applies(const SweepConfiguration& c, const SampleKey& k, bool quick) {
+  const int reps = quick ? c.quick_repeats : c.repeats;
+  const int stride = quick ? c.quick_step_stride : c.step_stride;
+  return k.rep < reps && k.step % stride == 0;
+}
+
+// The simulated rig of one worker: the protocol's world, robot, turntable and cameras, driven with
+// seeds per sample so that the work can be split any way.
+class SweepRig {
+ public:
+  SweepRig(const SweepConfig& config, const SweepCalibration& cal, const std::map<std::string, const PoseEstimator*>& estimators,
+           const std::map<int, double>& diameters)
+      : config_(config),
+        cal_(cal),
+        estimators_(estimators),
+        diameters_(diameters),
+        world_(layout_, 2.0),
+        robot_(Noise(), config.seed),
+        turntable_(&world_, Noise(), config.seed),
+        top_("top", &world_, RcVisardDepth(RcVisardMode::k640x480), 2, [this]() { return layout_.T_base_cam_top; }),
+        hand_("hand", &world_, D435Depth(HandMode(config.hand_mode)), 2,
+              [this]() { return robot_.TruePose() * layout_.T_flange_cam_hand; }) {}
+
+  SimNoiseOptions Noise() const {
+    SimNoiseOptions n;
+    n.robot_translation_sigma_mm = config_.robot_translation_sigma_mm;
+    n.robot_rotation_sigma_deg = config_.robot_rotation_sigma_deg;
+    n.turntable_offset_deg = config_.turntable_offset_deg;
+    n.turntable_sigma_deg = config_.turntable_sigma_deg;
+    return n;
+  }
+
+  void LoadDetector(const std::string& model_dir) {
+    if (!detector_) detector_ = LoadCompactDetector(model_dir);
+  }
+
+  // The turntable scene of `obj` with the turntable at step `step` (same angle for every repeat).
+  void SetScene(int obj, int step) {
+    if (obj != obj_) {
+      placed_ = PlaceTurntableScene(&world_, obj, ProtocolOccluders(config_.seed, obj, config_.occluders), config_.seed,
+                                    config_.placement_sigma_mm, config_.placement_sigma_deg);
+      obj_ = obj;
+      step_ = -1;
+    }
+    if (step != step_) {
+      turntable_.Reseed(SweepSeed(config_.seed, 3, obj, step, 0, 0));
+      turntable_.RotateTo(step * config_.step_deg * M_PI / 180.0);
+      step_ = step;
+    }
+  }
+
+  // The protocol's far view (Fig. 19a-b): from the turntable's centre towards the robot, tilted from
+  // the vertical, at `distance_mm` from the target's nominal highest point; the flange commanded through
+  // the calibrated hand-eye.
+  Pose FarViewFlange(int obj, double distance_mm) const {
+    const double t = config_.far_view_tilt_deg * M_PI / 180.0;
+    const Eigen::Vector3d c = layout_.T_base_table.translation();
+    const Eigen::Vector3d top(c.x(), c.y(), c.z() + CatalogueLookup(obj).size_mm.z());
+    const Eigen::Vector3d view(-std::sin(t), 0.0, std::cos(t));
+    return LookAt(top + distance_mm * view, top, {1, 0, 0}) * cal_.T_flange_cam_hand.inverse();
+  }
+  // Straight above the nominal highest point (the GT calibration's close views).
+  Pose CloseViewFlange(int obj, double distance_mm) const {
+    const Eigen::Vector3d c = layout_.T_base_table.translation();
+    const Eigen::Vector3d top(c.x(), c.y(), c.z() + CatalogueLookup(obj).size_mm.z());
+    return LookAt(top + Eigen::Vector3d(0, 0, distance_mm), top, {1, 0, 0}) * cal_.T_flange_cam_hand.inverse();
+  }
+
+  RgbdFrame CaptureHand(const SampleKey& k, uint64_t key, const Pose& T_base_flange) {
+    robot_.Reseed(SweepSeed(config_.seed, 5, k.obj, k.step, k.rep, key));
+    robot_.MoveTo(T_base_flange);
+    hand_.SetSeed(SweepSeed(config_.seed, 7, k.obj, k.step, k.rep, key));
+    hand_.SetLight(RandomLight(SweepSeed(config_.seed, 8, k.obj, k.step, k.rep, key)));
+    return hand_.Capture();
+  }
+
+  // One sample through `configs`; `seconds` gets the wall time of each configuration (for the ETA).
+  SweepSample Process(size_t index, const SampleKey& k, const std::vector<const SweepConfiguration*>& configs,
+                      const std::map<std::string, std::vector<Detection2D>>& detection_files, int im_id,
+                      std::map<std::string, double>* seconds);
+
+  // The eye-in-hand views of the per-object GT calibration (rep 0 of every step, far and close).
+  std::vector<PlacementView> PlacementViews(int obj);
+  RgbImage RenderView(const SweepSample& s, const SweepConfiguration& c, PinholeIntrinsics* K, Pose* T_base_cam);
+  const std::vector<SimWorld::PlacedObject>& placed() const { return placed_; }
+  SimWorld& world() { return world_; }
+
+ private:
+  SweepResult RunConfiguration(const SweepConfiguration& c, const SampleKey& k, const RgbdFrame* top, SweepSample* s);
+
+  const SweepConfig& config_;
+  SweepCalibration cal_;
+  std::map<std::string, const PoseEstimator*> estimators_;
+  std::map<int, double> diameters_;
+  RigLayout layout_;
+  SimWorld world_;
+  SimRobot robot_;
+  SimTurntable turntable_;
+  SimStereoCamera top_, hand_;
+  std::unique_ptr<Detector2D> detector_;
+  std::vector<SimWorld::PlacedObject> placed_;
+  int obj_ = -1, step_ = -1;
+};
+
+SweepSample SweepRig::Process(size_t index, const SampleKey& k, const std::vector<const SweepConfiguration*>& configs,
+                              const std::map<std::string, std::vector<Detection2D>>& detection_files, int im_id,
+                              std::map<std::string, double>* seconds) {
+  const auto t_sample = std::chrono::steady_clock::now();
+  SetScene(k.obj, k.step);
+  SweepSample s;
+  s.index = index;
+  s.obj = k.obj;
+  s.step = k.step;
+  s.rep = k.rep;
+  s.reading_rad = turntable_.Angle();
+  s.T_base_obj_true = world_.T_base_obj(placed_[0]);
+  bool need_top = false, need_detector = false;
+  for (const SweepConfiguration* c : configs) {
+    need_top |= c->locate != "none";
+    need_detector |= c->locate == "detector";
+  }
+  RgbdFrame top;
+  if (need_top) {
+    top_.SetSeed(SweepSeed(config_.seed, 4, k.obj, k.step, k.rep, 0));
+    top_.SetLight(RandomLight(SweepSeed(config_.seed, 6, k.obj, k.step, k.rep, 0)));
+    top = top_.Capture();
+    s.has_top = true;
+    // The GT boxes: each placed object's visible mask in the colour image (as calc_gt_info.py).
+    const Pose T_top_base = layout_.T_base_cam_top.inverse();
+    const PinholeIntrinsics big = BigCanvasIntrinsics(top.K);
+    for (const SimWorld::PlacedObject& o : placed_) {
+      const Pose T_cam_obj = T_top_base * world_.T_base_obj(o);
+      const ObjectModel& model = world_.Model(o.obj_id);
+      const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
+      const DepthImage depth_big = RenderInstanceDepth(world_.scene(), o.instance, big, layout_.T_base_cam_top, window, 1);
+      MaskImage mask, mask_visib;
+      const GtInfo info = ComputeGtInfo(top.depth, depth_big, top.K, 15.0, &mask, &mask_visib);
+      SweepBox b;
+      b.obj_id = o.obj_id;
+      if (info.px_count_visib > 0)
+        b.bbox = {double(info.bbox_visib[0]), double(info.bbox_visib[1]), double(info.bbox_visib[2]), double(info.bbox_visib[3])};
+      else
+        b.score = 0.0;  // not visible: no GT box
+      s.gt_boxes.push_back(b);
+    }
+    if (need_detector) {
+      DetectOptions opt;
+      opt.min_score = config_.detector_min_score;
+      const auto t0 = std::chrono::steady_clock::now();
+      const std::vector<Detection2D> dets = detector_->Detect(top.rgb, opt);
+      s.detect_ms["compact"] = MsSince(t0);
+      std::vector<SweepBox>& out = s.detections["compact"];
+      for (const Detection2D& d : dets) out.push_back({d.category_id, d.score, d.bbox});
+    }
+    for (const auto& [file, dets] : detection_files) {
+      std::vector<SweepBox>& out = s.detections[file];
+      double ms = 0.0;
+      for (const Detection2D& d : dets) {
+        if (d.scene_id != k.obj || d.image_id != im_id) continue;
+        out.push_back({d.category_id, d.score, d.bbox});
+        if (d.time > 0) ms = 1000.0 * d.time;
+      }
+      s.detect_ms[file] = ms;
+    }
+  }
+  // The top view's cost is shared by the configurations that locate the target.
+  const double top_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sample).count();
+  size_t locating = 0;
+  for (const SweepConfiguration* c : configs) locating += c->locate != "none";
+  std::map<std::string, std::string> by_signature;
+  for (const SweepConfiguration* c : configs) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string sig = c->Signature();
+    const auto it = by_signature.find(sig);
+    if (it != by_signature.end()) {
+      s.results[c->name] = s.results[it->second];
+    } else {
+      s.results[c->name] = RunConfiguration(*c, k, need_top ? &top : nullptr, &s);
+      by_signature[sig] = c->name;
+    }
+    (*seconds)[c->name] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() +
+                          (c->locate != "none" ? top_s / locating : 0.0);
+  }
+  return s;
+}
+
+SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const SampleKey& k, const RgbdFrame* top, SweepSample* s) {
+  SweepResult r;
+  PipelineOptions po;
+  po.move.working_distance_mm = c.distance_mm;
+  po.remove_outside = c.crop == "size";
+  RigCalibration rc;
+  rc.T_base_cam_top = cal_.T_base_cam_top;
+  rc.T_flange_cam_hand = cal_.T_flange_cam_hand;
+  rc.support_z_mm = cal_.T_base_table.translation().z();
+  // The pipeline's cameras are this rig's; captures are seeded here before each step that takes one.
+  HybridPipeline pipeline(&robot_, &top_, &hand_, estimators_.at(c.estimator), diameters_, rc, po);
+  StepTiming timing;
+  TargetLocation loc;
+  if (c.locate != "none") {
+    std::vector<Detection2D> dets;
+    if (c.locate == "oracle") {
+      const SweepBox& g = s->gt_boxes.at(0);
+      if (g.score > 0) {
+        Detection2D d;
+        d.category_id = g.obj_id;
+        d.score = 1.0;
+        d.bbox = g.bbox;
+        dets.push_back(d);
+      }
+    } else {
+      const std::string source = c.locate == "detector" ? "compact" : c.detections_file;
+      r.detect_ms = s->detect_ms[source];
+      for (const SweepBox& b : s->detections[source]) {
+        Detection2D d;
+        d.category_id = b.obj_id;
+        d.score = b.score;
+        d.bbox = b.bbox;
+        dets.push_back(d);
+      }
+    }
+    // OoIDH with the target's class: its best-scored instance is the query.
+    const OoidhResult list = BuildQueryList(dets, {k.obj});
+    if (list.queries.empty()) {
+      r.error = "locate: the target's class was not detected";
+      return r;
+    }
+    const PoseQuery& q = list.queries.front();
+    loc = pipeline.LocateIn(*top, BoxQuery{q.u, q.v, std::hypot(q.bbox[2], q.bbox[3])}, &timing);
+    r.mapping_ms = timing.mapping_ms;
+    if (!loc.ok) {
+      r.error = "locate: " + loc.error;
+      return r;
+    }
+    r.A_base = cal_.T_base_cam_top * loc.A_cam;
+  }
+  r.located = true;
+  Pose T_base_flange;
+  if (c.view == "far") {
+    T_base_flange = FarViewFlange(k.obj, c.distance_mm);
+  } else {
+    const MovePlan plan = pipeline.PlanMove(loc);
+    if (!plan.ok) {
+      r.error = "move: " + plan.error;
+      return r;
+    }
+    T_base_flange = plan.T_base_flange;
+  }
+  const uint64_t key = ViewKey(c);
+  robot_.Reseed(SweepSeed(config_.seed, 5, k.obj, k.step, k.rep, key));
+  robot_.MoveTo(T_base_flange);
+  hand_.SetSeed(SweepSeed(config_.seed, 7, k.obj, k.step, k.rep, key));
+  hand_.SetLight(RandomLight(SweepSeed(config_.seed, 8, k.obj, k.step, k.rep, key)));
+  r.T_base_flange = robot_.CurrentPose();
+  const QueryOutcome q = pipeline.Estimate(k.obj, r.A_base);
+  r.capture_ms = q.timing.capture_hand_ms;
+  r.removal_ms = q.timing.removal_ms;
+  r.ppf_ms = q.timing.ppf_ms;
+  r.cloud_points = q.cloud_points;
+  r.kept_points = q.kept_points;
+  r.total_ms = r.detect_ms + r.mapping_ms + r.removal_ms + r.ppf_ms;
+  if (!q.estimated) {
+    r.error = q.error;
+    return r;
+  }
+  r.estimated = true;
+  r.T_base_obj = q.T_base_obj;
+  r.T_cam_obj = q.T_cam_obj;
+  r.score = q.score;
+  return r;
+}
+
+std::vector<PlacementView> SweepRig::PlacementViews(int obj) {
+  std::vector<PlacementView> views;
+  for (int step = 0; step < config_.steps; ++step) {
+    SetScene(obj, step);
+    const SampleKey k{obj, step, 0};
+    int v = 0;
+    for (const Pose& flange : {FarViewFlange(obj, 1000.0), FarViewFlange(obj, 850.0), CloseViewFlange(obj, 200.0)}) {
+      const RgbdFrame frame = CaptureHand(k, 1000 + v++, flange);
+      PlacementView pv;
+      pv.T_base_flange = robot_.CurrentPose();
+      pv.reading_rad = turntable_.Angle();
+      const Pose T_table_cam =
+          TableToBase(cal_.T_base_table, pv.reading_rad, cal_.encoder_offset_rad).inverse() * pv.T_base_flange * cal_.T_flange_cam_hand;
+      for (const Eigen::Vector3f& p : DepthToPointCloud(frame.depth, frame.K, false).points) {
+        const Eigen::Vector3d q = T_table_cam * p.cast<double>();
+        if (q.head<2>().norm() < layout_.turntable_radius_mm && q.z() > 1.0) pv.cloud_cam.points.push_back(p);
+      }
+      views.push_back(std::move(pv));
+    }
+  }
+  return views;
+}
+
+RgbImage SweepRig::RenderView(const SweepSample& s, const SweepConfiguration& c, PinholeIntrinsics* K, Pose* T_base_cam) {
+  SetScene(s.obj, s.step);
+  const SweepResult& r = s.results.at(c.name);
+  const uint64_t key = ViewKey(c);
+  const RgbdFrame f = CaptureHand({s.obj, s.step, s.rep}, key, r.T_base_flange);
+  *K = f.K;
+  *T_base_cam = r.T_base_flange * cal_.T_flange_cam_hand;
+  return f.rgb;
+}
+
+// The journal: a header line, then one JSON line per finished sample, appended and synced.
+class Journal {
+ public:
+  Journal(const std::string& path, const std::string& header_line, bool resume, std::map<size_t, SweepSample>* samples)
+      : path_(path) {
+    if (resume && FileExists(path)) {
+      std::ifstream in(path, std::ios::binary);
+      std::string line;
+      std::streamoff good = 0;
+      bool first = true;
+      while (std::getline(in, line)) {
+        const bool complete = !in.eof();  // a line without its newline was cut by a kill
+        if (!complete) break;
+        if (first) {
+          Require(line == header_line, path, "header",
+                  "the journal was written by another config or mode (config hash / quick differ); use a new --out or "
+                  "drop --resume");
+          first = false;
+        } else {
+          try {
+            SweepSample s = SampleFromJson(Json::parse(line));
+            (*samples)[s.index] = std::move(s);
+          } catch (const std::exception& e) {
+            ThrowError(path, "line " + std::to_string(samples->size() + 2), std::string("corrupt journal record: ") + e.what());
+          }
+        }
+        good = in.tellg();
+      }
+      in.close();
+      if (first) good = 0;
+      fs::resize_file(path, static_cast<uintmax_t>(good));  // drop a half-written last line
+      fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND);
+      if (good == 0) Append(header_line);
+    } else {
+      fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      Require(fd_ >= 0, path, "", "cannot write the journal");
+      Append(header_line);
+    }
+    Require(fd_ >= 0, path, "", "cannot append to the journal");
+  }
+  ~Journal() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  void Append(const std::string& line) {
+    const std::string bytes = line + "\n";
+    size_t off = 0;
+    while (off < bytes.size()) {
+      const ssize_t n = ::write(fd_, bytes.data() + off, bytes.size() - off);
+      Require(n > 0, path_, "", "write failed");
+      off += static_cast<size_t>(n);
+    }
+    ::fsync(fd_);
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
+}  // namespace
+
+uint64_t SweepSeed(uint64_t seed, int what, int obj, int step, int rep, uint64_t key) {
+  uint64_t h = Mix(seed, static_cast<uint64_t>(what));
+  for (uint64_t v : {uint64_t(obj + 1000), uint64_t(step + 1000), uint64_t(rep + 1000), key}) h = Mix(h, v);
+  return h;
+}
+
+uint64_t ViewKey(const SweepConfiguration& c) {
+  uint64_t h = 0;
+  const std::string s = c.view + "|" + std::to_string(std::lround(c.distance_mm * 10)) + "|" +
+                        (c.view == "far" ? std::string("-") : c.locate + "|" + c.detections_file);
+  for (unsigned char ch : s) h = Mix(h, ch);
+  return h;
+}
+
+Json SampleToJson(const SweepSample& s) {
+  Json j;
+  j["sample"] = s.index;
+  j["obj"] = s.obj;
+  j["step"] = s.step;
+  j["rep"] = s.rep;
+  j["reading_rad"] = s.reading_rad;
+  j["T_base_obj_true"] = PoseJ(s.T_base_obj_true);
+  if (s.has_top) {
+    j["gt_boxes"] = BoxesJ(s.gt_boxes);
+    Json d = Json::object();
+    for (const auto& [name, boxes] : s.detections) d[name] = BoxesJ(boxes);
+    j["detections"] = d;
+    j["detect_ms"] = s.detect_ms;
+  }
+  Json rs = Json::object();
+  for (const auto& [name, r] : s.results) {
+    Json x = {{"located", r.located}, {"estimated", r.estimated}, {"error", r.error}};
+    if (r.located) {
+      x["T_base_flange"] = PoseJ(r.T_base_flange);
+      x["A_base"] = {r.A_base.x(), r.A_base.y(), r.A_base.z()};
+      x["cloud_points"] = r.cloud_points;
+      x["kept_points"] = r.kept_points;
+    }
+    if (r.estimated) {
+      x["T_base_obj"] = PoseJ(r.T_base_obj);
+      x["T_cam_obj"] = PoseJ(r.T_cam_obj);
+      x["score"] = r.score;
+    }
+    x["ms"] = {r.detect_ms, r.mapping_ms, r.capture_ms, r.removal_ms, r.ppf_ms, r.total_ms};
+    rs[name] = x;
+  }
+  j["results"] = rs;
+  return j;
+}
+
+SweepSample SampleFromJson(const Json& j) {
+  SweepSample s;
+  s.index = j.at("sample").get<size_t>();
+  s.obj = j.at("obj").get<int>();
+  s.step = j.at("step").get<int>();
+  s.rep = j.at("rep").get<int>();
+  s.reading_rad = j.at("reading_rad").get<double>();
+  s.T_base_obj_true = PoseFromJ(j.at("T_base_obj_true"));
+  if (j.contains("gt_boxes")) {
+    s.has_top = true;
+    s.gt_boxes = BoxesFromJ(j.at("gt_boxes"));
+    for (auto it = j.at("detections").begin(); it != j.at("detections").end(); ++it) s.detections[it.key()] = BoxesFromJ(*it);
+    s.detect_ms = j.at("detect_ms").get<std::map<std::string, double>>();
+  }
+  for (auto it = j.at("results").begin(); it != j.at("results").end(); ++it) {
+    const Json& x = *it;
+    SweepResult r;
+    r.located = x.at("located").get<bool>();
+    r.estimated = x.at("estimated").get<bool>();
+    r.error = x.at("error").get<std::string>();
+    if (r.located) {
+      r.T_base_flange = PoseFromJ(x.at("T_base_flange"));
+      r.A_base = Eigen::Vector3d(x.at("A_base").at(0).get<double>(), x.at("A_base").at(1).get<double>(), x.at("A_base").at(2).get<double>());
+      r.cloud_points = x.at("cloud_points").get<size_t>();
+      r.kept_points = x.at("kept_points").get<size_t>();
+    }
+    if (r.estimated) {
+      r.T_base_obj = PoseFromJ(x.at("T_base_obj"));
+      r.T_cam_obj = PoseFromJ(x.at("T_cam_obj"));
+      r.score = x.at("score").get<double>();
+    }
+    const Json& ms = x.at("ms");
+    r.detect_ms = ms.at(0).get<double>();
+    r.mapping_ms = ms.at(1).get<double>();
+    r.capture_ms = ms.at(2).get<double>();
+    r.removal_ms = ms.at(3).get<double>();
+    r.ppf_ms = ms.at(4).get<double>();
+    r.total_ms = ms.at(5).get<double>();
+    s.results[it.key()] = r;
+  }
+  return s;
+}
+
+SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
+                      const std::function<void(const SweepProgress&)>& progress) {
+  const auto t_start = std::chrono::steady_clock::now();
+  if (const std::string e = config.Check(); !e.empty()) ThrowError(config.path, "", e);
+  if (const std::string e = options.Check(); !e.empty()) ThrowError("", "sweep options", e);
+  SweepSummary summary;
+  MakeDirectories(options.out_dir);
+  const RigLayout layout;
+  const SweepCalibration cal = LoadCalibration(config, layout);
+
+  // Which configurations run: a detections configuration without its file is skipped, with a note.
+  std::vector<const SweepConfiguration*> active;
+  std::map<std::string, std::vector<Detection2D>> detection_files;
+  bool need_detector = false;
+  std::set<std::string> methods;
+  for (const SweepConfiguration& c : config.configurations) {
+    if (options.quick && !c.in_quick) {
+      summary.skipped.push_back(c.name + ": full protocol only (\"quick\": false)");
+      continue;
+    }
+    if (c.locate == "detections") {
+      if (!FileExists(c.detections_file)) {
+        summary.skipped.push_back(c.name + ": no detections file " + c.detections_file);
+        continue;
+      }
+      if (!detection_files.count(c.detections_file)) detection_files[c.detections_file] = ReadDetections(c.detections_file);
+    }
+    need_detector |= c.locate == "detector";
+    methods.insert(c.estimator);
+    active.push_back(&c);
+  }
+  Require(!active.empty(), config.path, "configurations", "nothing to run (every configuration was skipped)");
+  if (need_detector) {
+    Require(!config.detector_model.empty(), config.path, "detector.model",
+            "configurations locate with the detector: give the compact model folder (--detector)");
+    Require(FileExists((fs::path(config.detector_model) / "compact.onnx").string()), config.detector_model,
+            "detector.model", "no compact.onnx (train it with `bash tools/detector.sh`)");
+  }
+
+  // The objects' models (the catalogue, as BOP models/) for the estimators and the metrics.
+  std::vector<int> objects = config.objects;
+  const std::string models_dir = (fs::path(options.out_dir) / "models").string();
+  if (!FileExists((fs::path(models_dir) / "models_info.json").string())) ExportCatalogue(options.out_dir, CatalogueOptions(), objects);
+  std::map<std::string, std::unique_ptr<PoseEstimator>> estimator_store;
+  std::map<std::string, const PoseEstimator*> estimators;
+  for (const std::string& m : methods) {
+    estimator_store[m] = MakePoseEstimator(m, models_dir);
+    estimators[m] = estimator_store[m].get();
+  }
+  const std::map<int, double> diameters = DiametersFromModelsInfo((fs::path(models_dir) / "models_info.json").string());
+
+  // The samples.
+  const int P = config.MaxRepeats(options.quick);
+  const int P_full = config.MaxRepeats(false);
+  std::vector<SampleKey> keys;
+  for (int obj : config.objects)
+    for (int step = 0; step < config.steps; ++step)
+      for (int rep = 0; rep < P; ++rep) {
+        const SampleKey k{obj, step, rep};
+        bool any = false;
+        for (const SweepConfiguration* c : active) any |= Applies(*c, k, options.quick);
+        if (any) keys.push_back(k);
+      }
+  summary.samples = keys.size();
+
+  std::map<size_t, SweepSample> done;
+  const std::string header =
+      Json({{"format", "dlppf-sweep-journal-1"}, {"config_hash", config.hash}, {"quick", options.quick}}).dump();
+  Journal journal((fs::path(options.out_dir) / "journal.jsonl").string(), header, options.resume, &done);
+  summary.resumed_samples = done.size();
+  for (const auto& [i, s] : done)
+    Require(i < keys.size() && s.obj == keys[i].obj && s.step == keys[i].step && s.rep == keys[i].rep,
+            (fs::path(options.out_dir) / "journal.jsonl").string(), "sample " + std::to_string(i),
+            "does not match the config's sample list");
+  std::vector<size_t> pending;
+  for (size_t i = 0; i < keys.size(); ++i)
+    if (!done.count(i)) pending.push_back(i);
+
+  // Progress per configuration.
+  std::map<std::string, size_t> total_of, done_of;
+  for (size_t i = 0; i < keys.size(); ++i)
+    for (const SweepConfiguration* c : active)
+      if (Applies(*c, keys[i], options.quick)) {
+        ++total_of[c->name];
+        if (done.count(i)) ++done_of[c->name];
+      }
+  std::map<std::string, double> seconds_of;  // measured this run, per configuration
+  std::map<std::string, size_t> run_of;
+
+  std::mutex mu;
+  std::atomic<size_t> next{0};
+  std::atomic<bool> stop{false};
+  size_t journalled = 0;
+  std::exception_ptr failure;
+  auto report = [&]() {
+    if (!progress) return;
+    SweepProgress p;
+    p.samples_total = keys.size();
+    p.samples_done = done.size();
+    p.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    // A configuration's ETA: its own mean time per sample (this run) x its samples left, over the
+    // threads; the sweep's is the sum (the configurations share the threads).
+    for (const SweepConfiguration* c : active) {
+      SweepProgress::Row row{c->name, done_of[c->name], total_of[c->name], 0.0};
+      if (run_of[c->name] > 0)
+        row.eta_s = seconds_of[c->name] / run_of[c->name] * (row.total - row.done) / options.threads;
+      p.eta_s += row.eta_s;
+      p.rows.push_back(row);
+    }
+    progress(p);
+  };
+  report();
+  auto worker = [&]() {
+    try {
+      SweepRig rig(config, cal, estimators, diameters);
+      if (need_detector) rig.LoadDetector(config.detector_model);
+      while (!stop) {
+        const size_t n = next++;
+        if (n >= pending.size()) break;
+        const size_t i = pending[n];
+        std::vector<const SweepConfiguration*> cs;
+        for (const SweepConfiguration* c : active)
+          if (Applies(*c, keys[i], options.quick)) cs.push_back(c);
+        std::map<std::string, double> sec;
+        SweepSample s = rig.Process(i, keys[i], cs, detection_files, keys[i].step * P_full + keys[i].rep, &sec);
+        const std::string line = SampleToJson(s).dump();
+        std::lock_guard<std::mutex> lock(mu);
+        if (stop) break;
+        journal.Append(line);
+        for (const SweepConfiguration* c : cs) {
+          ++done_of[c->name];
+          ++run_of[c->name];
+          seconds_of[c->name] += sec[c->name];
+        }
+        done[i] = std::move(s);
+        ++journalled;
+        if (options.stop_after > 0 && journalled >= options.stop_after) stop = true;
+        report();
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mu);
+      if (!failure) failure = std::current_exception();
+      stop = true;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < options.threads; ++t) pool.emplace_back(worker);
+  for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  if (done.size() < keys.size()) {
+    summary.complete = false;
+    summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    return summary;
+  }
+
+  // Every sample is journalled: the reports come from the journal as read back, so an interrupted and
+  // resumed sweep writes exactly what an uninterrupted one does.
+  std::map<size_t, SweepSample> all;
+  { Journal reread((fs::path(options.out_dir) / "journal.jsonl").string(), header, true, &all); }
+
+  // The GT of each object: its placement calibrated from eye-in-hand views (cached per object).
+  const std::string gt_dir = (fs::path(options.out_dir) / "gt").string();
+  MakeDirectories(gt_dir);
+  std::map<int, SweepGt> gt;
+  std::vector<int> missing;
+  for (int obj : config.objects) {
+    const std::string path = (fs::path(gt_dir) / ("obj_" + std::to_string(obj) + ".json")).string();
+    if (FileExists(path)) {
+      try {
+        const Json j = Json::parse(ReadFileToString(path));
+        if (j.at("config_hash").get<std::string>() == config.hash) {
+          gt[obj] = {PoseFromJ(j.at("T_table_obj_calibrated")), PoseFromJ(j.at("T_table_obj_true")), j.at("rms_mm").get<double>()};
+          continue;
+        }
+      } catch (const std::exception&) {
+      }
+    }
+    missing.push_back(obj);
+  }
+  {
+    std::atomic<size_t> next_obj{0};
+    auto gt_worker = [&]() {
+      try {
+        SweepRig rig(config, cal, estimators, diameters);
+        for (size_t n = next_obj++; n < missing.size(); n = next_obj++) {
+          const int obj = missing[n];
+          const std::vector<PlacementView> views = rig.PlacementViews(obj);
+          const PointCloud model = SampleSurfaceUniform(rig.world().Model(obj).mesh, 20000, SweepSeed(config.seed, 9, obj, 0, 0, 0));
+          const Pose nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * CatalogueLookup(obj).size_mm.z()});
+          const PlacementResult pl =
+              CalibratePlacement(views, model, nominal, cal.T_flange_cam_hand, cal.T_base_table, cal.encoder_offset_rad);
+          const SweepGt g{pl.T_table_obj, rig.placed()[0].T_placement, pl.stats.rms};
+          const Json j = {{"config_hash", config.hash},
+                          {"T_table_obj_calibrated", PoseJ(g.T_table_obj_calibrated)},
+                          {"T_table_obj_true", PoseJ(g.T_table_obj_true)},
+                          {"rms_mm", g.rms_mm},
+                          {"views", views.size()}};
+          WriteFileAtomic((fs::path(gt_dir) / ("obj_" + std::to_string(obj) + ".json")).string(), j.dump(1) + "\n");
+          std::lock_guard<std::mutex> lock(mu);
+          gt[obj] = g;
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!failure) failure = std::current_exception();
+      }
+    };
+    std::vector<std::thread> gpool;
+    for (int t = 0; t < std::min<int>(options.threads, static_cast<int>(missing.size())); ++t) gpool.emplace_back(gt_worker);
+    for (std::thread& t : gpool) t.join();
+    if (failure) std::rethrow_exception(failure);
+  }
+
+  SweepReportInput in;
+  in.config = &config;
+  in.options = &options;
+  in.active = active;
+  in.skipped = summary.skipped;
+  for (auto& [i, s] : all) in.samples.push_back(std::move(s));
+  in.gt = gt;
+  in.calibration = cal;
+  in.models_dir = models_dir;
+  SweepRig render_rig(config, cal, estimators, diameters);
+  in.render_view = [&](const SweepSample& s, const SweepConfiguration& c, PinholeIntrinsics* K, Pose* T_base_cam) {
+    return render_rig.RenderView(s, c, K, T_base_cam);
+  };
+  summary.files = WriteSweepReports(in);
+  for (const SweepSample& s : in.samples) summary.results += s.results.size();
+  summary.complete = true;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return summary;
+}
+
+}  // namespace dlppf
