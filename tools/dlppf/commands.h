@@ -26,6 +26,7 @@ int RunBench(const std::vector<std::string>& args);
 int RunCalibrate(const std::vector<std::string>& args);
 int RunDetect(const std::vector<std::string>& args);
 int RunServe(const std::vector<std::string>& args);
+int RunSweep(const std::vector<std::string>& args);
 
 }  // namespace dlppf
 
