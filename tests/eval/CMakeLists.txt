@@ -1,1 +1,2 @@
 dlppf_test(eval_test SOURCES metrics_test.cc scoring_test.cc DEPS dlppf_eval dlppf_rig dlppf_sim)
+dlppf_test(sweep_test SOURCES sweep_test.cc DEPS dlppf_sweep nlohmann_json::nlohmann_json)

@@ -1,0 +1,190 @@
+// The distance sweep: config validation (errors name the key), a smoke sweep that writes every report
+// with sane values, and resume after a kill giving byte-identical results.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "eval/sweep.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+
+namespace dlppf {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseSweepConfig(text, "bad.json");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// A small config: the duck (obj 3), two turntable steps, one repeat; the target located by its GT box
+// (the oracle) so that no trained detector is needed.
+std::string SmokeConfig(bool with_far = true) {
+  std::string far = with_far ? R"({"name": "vidal_850", "view": "far", "distance_mm": 850},
+    {"name": "crop_850", "group": "ablation", "view": "far", "distance_mm": 850, "locate": "oracle", "crop": "size"},)"
+                             : "";
+  return R"({
+  "format": "dlppf-sweep-1",
+  "protocol": {"objects": [3], "steps": 2, "step_deg": 30, "seed": 3},
+  "calibration": "nominal",
+  "defaults": {"repeats": 1, "quick_repeats": 1},
+  "configurations": [)" +
+         far + R"(
+    {"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"},
+    {"name": "move_200_nocrop", "group": "ablation", "view": "move", "distance_mm": 200, "locate": "oracle"},
+    {"name": "maskrcnn_200", "view": "move", "distance_mm": 200, "locate": "detections",
+     "detections_file": "/nonexistent/detections.json", "crop": "size"}
+  ],
+  "curve": {"from_mm": 200, "to_mm": 300, "step_mm": 100, "locate": "oracle"}
+})";
+}
+
+std::string TempDir(const std::string& name) {
+  const std::string d = testing::TempDir() + "/dlppf_sweep_" + name + "_" + std::to_string(getpid());
+  fs::remove_all(d);
+  return d;
+}
+
+std::vector<std::string> CsvLines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+
+TEST(SweepConfigTest, ErrorsNameTheKey) {
+  EXPECT_NE(ErrorOf("{").find("bad.json: not valid JSON"), std::string::npos) << ErrorOf("{");
+  EXPECT_NE(ErrorOf(R"({"format": "x"})").find("bad.json: format: expected \"dlppf-sweep-1\""), std::string::npos);
+  const std::string typo = ErrorOf(R"({"format": "dlppf-sweep-1", "configurations": [{"name": "a", "distanse_mm": 1}]})");
+  EXPECT_NE(typo.find("configurations[0].distanse_mm: unknown key"), std::string::npos) << typo;
+  const std::string range = ErrorOf(R"({"format": "dlppf-sweep-1", "configurations": [{"name": "a", "distance_mm": 5}]})");
+  EXPECT_NE(range.find("configurations[0].distance_mm: expected a number in [150, 1500]"), std::string::npos) << range;
+  const std::string view = ErrorOf(R"({"format": "dlppf-sweep-1", "configurations": [{"name": "a", "view": "move"}]})");
+  EXPECT_NE(view.find("configurations[0]: a move view needs a located target"), std::string::npos) << view;
+  const std::string proto = ErrorOf(R"({"format": "dlppf-sweep-1", "protocol": {"objects": [0]}, "configurations": [{"name": "a"}]})");
+  EXPECT_NE(proto.find("protocol.objects: expected integers in [1, 9]"), std::string::npos) << proto;
+  const std::string dup = ErrorOf(R"({"format": "dlppf-sweep-1", "configurations": [{"name": "a"}, {"name": "a"}]})");
+  EXPECT_NE(dup.find("the name a twice"), std::string::npos) << dup;
+  const std::string est = ErrorOf(R"({"format": "dlppf-sweep-1", "configurations": [{"name": "a"}],
+    "estimators": {"methods": ["ppf"], "on": ["b"]}})");
+  EXPECT_NE(est.find("estimators.on: expected names of configurations"), std::string::npos) << est;
+  EXPECT_NE(ErrorOf(R"({"format": "dlppf-sweep-1", "configurations": [{"name": "a", "estimator": "icp"}]})")
+                .find("configurations[0].estimator: expected one of"),
+            std::string::npos);
+  EXPECT_THROW(ReadSweepConfig("/nonexistent/paper.json"), Error);
+}
+
+TEST(SweepConfigTest, PaperConfigExpandsCurveAndEstimators) {
+  const SweepConfig c = ReadSweepConfig(std::string(DLPPF_SOURCE_DIR) + "/eval/configs/paper.json");
+  std::map<std::string, const SweepConfiguration*> by_name;
+  for (const SweepConfiguration& k : c.configurations) by_name[k.name] = &k;
+  for (const char* n : {"vidal_1000", "vidal_850", "proposed_200", "proposed_200_maskrcnn", "crop_1000", "move_200_nocrop",
+                        "oracle_200", "curve_200", "curve_1000", "est_pcl-ppf@proposed_200", "est_opencv-ppf@crop_1000"})
+    EXPECT_TRUE(by_name.count(n)) << n;
+  EXPECT_EQ(by_name["proposed_200"]->repeats, 25);  // the paper's 9 x 12 x 25 = 2700 samples
+  EXPECT_EQ(c.objects.size() * c.steps * by_name["proposed_200"]->repeats, 2700u);
+  EXPECT_EQ(by_name["curve_500"]->view, "move");
+  EXPECT_EQ(by_name["curve_200"]->Signature(), by_name["proposed_200"]->Signature());  // computed once
+  EXPECT_FALSE(by_name["est_pcl-ppf@proposed_200"]->in_quick);
+  EXPECT_EQ(c.hash.size(), 16u);
+}
+
+TEST(SweepTest, SmokeSweepWritesEveryReport) {
+  const std::string dir = TempDir("smoke");
+  const SweepConfig config = ParseSweepConfig(SmokeConfig(), "smoke.json");
+  SweepOptions o;
+  o.out_dir = dir;
+  o.threads = 2;
+  const SweepSummary s = RunSweep(config, o);
+  ASSERT_TRUE(s.complete);
+  EXPECT_EQ(s.samples, 2u);
+  ASSERT_EQ(s.skipped.size(), 1u);  // the detections file does not exist
+  EXPECT_NE(s.skipped[0].find("maskrcnn_200"), std::string::npos);
+  for (const char* f : {"table3.md", "table4.md", "table5.md", "ablations.md", "detectors.md", "failures.md",
+                        "summary.json", "distance_curve.csv", "results/proposed_200.csv", "results/vidal_850.csv",
+                        "results/curve_300.csv", "timings/proposed_200.csv", "failures/proposed_200_obj3.png"})
+    EXPECT_TRUE(FileExists(dir + "/" + f)) << f;
+  // The paper's rows stand beside ours; the stamp names the config hash.
+  const std::string t3 = ReadFileToString(dir + "/table3.md");
+  EXPECT_NE(t3.find("paper: Proposed method (0.2m) | 99.30"), std::string::npos);
+  EXPECT_NE(t3.find("ours: `proposed_200` (n=2)"), std::string::npos);
+  EXPECT_NE(t3.find(config.hash), std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(ReadFileToString(dir + "/summary.json"));
+  const nlohmann::json& p = j.at("configurations").at("proposed_200");
+  EXPECT_EQ(p.at("samples").get<int>(), 2);
+  // With the GT box, the move to 0.2 m and the crop, PPF finds the duck; the calibrated GT agrees with
+  // the true one to a few mm.
+  EXPECT_DOUBLE_EQ(p.at("pass_add_pct").at(1).get<double>(), 100.0);
+  EXPECT_GE(p.at("pass_5cm5deg_pct").at(1).get<double>(), 50.0);
+  EXPECT_LT(j.at("gt_error").at("3").at("te_max_mm").get<double>(), 5.0);
+  EXPECT_GT(p.at("ppf_ms_median").get<double>(), 0.0);
+  for (const auto& [name, c] : j.at("configurations").items()) {
+    for (const auto& v : c.at("pass_5cm5deg_pct"))
+      if (!v.is_null()) {
+        EXPECT_TRUE(v.get<double>() >= 0 && v.get<double>() <= 100) << name;
+      }
+  }
+  // The crop keeps far fewer points than the whole capture.
+  EXPECT_LT(p.at("points_median").get<double>(), j.at("configurations").at("move_200_nocrop").at("points_median").get<double>() / 4);
+  // One CSV row per sample, after the stamp and the header.
+  EXPECT_EQ(CsvLines(dir + "/results/vidal_850.csv").size(), 4u);
+  EXPECT_EQ(CsvLines(dir + "/distance_curve.csv").size(), 4u);
+  fs::remove_all(dir);
+}
+
+TEST(SweepTest, ResumeAfterKillGivesIdenticalResults) {
+  const SweepConfig config = ParseSweepConfig(SmokeConfig(false), "smoke.json");
+  const std::string a = TempDir("a"), b = TempDir("b");
+  SweepOptions o;
+  o.out_dir = a;
+  o.threads = 2;
+  ASSERT_TRUE(RunSweep(config, o).complete);
+
+  // Killed after the first sample, with half a line of the next one written.
+  SweepOptions k = o;
+  k.out_dir = b;
+  k.threads = 1;
+  k.stop_after = 1;
+  const SweepSummary first = RunSweep(config, k);
+  EXPECT_FALSE(first.complete);
+  EXPECT_FALSE(FileExists(b + "/table3.md"));
+  {
+    std::ofstream j(b + "/journal.jsonl", std::ios::app);
+    j << "{\"sample\": 1, \"obj\": 3, \"st";
+  }
+  k.stop_after = 0;
+  k.resume = true;
+  const SweepSummary second = RunSweep(config, k);
+  ASSERT_TRUE(second.complete);
+  EXPECT_EQ(second.resumed_samples, 1u);
+  for (const char* f : {"results/proposed_200.csv", "results/move_200_nocrop.csv", "results/curve_300.csv"})
+    EXPECT_EQ(ReadFileToString(a + "/" + f), ReadFileToString(b + "/" + f)) << f;
+  EXPECT_EQ(CsvLines(b + "/journal.jsonl").size(), 3u);  // header + 2 samples, the cut line dropped
+
+  // Resuming with another config is refused, naming the journal.
+  SweepConfig other = config;
+  other.seed = 4;
+  other.hash = SweepConfigHash(other);
+  try {
+    RunSweep(other, k);
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("journal.jsonl: header"), std::string::npos) << e.what();
+  }
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+}  // namespace
+}  // namespace dlppf

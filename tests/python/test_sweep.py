@@ -1,0 +1,86 @@
+"""The distance sweep from the command line: a smoke sweep of paper.json's configurations (1 object, 2
+steps, 1 repeat, the default compact detector) writes every report with sane values, the plots draw
+Figure 20 and the distance curve from it, and bad input gives one clear error."""
+import csv
+import json
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools" / "python"))
+
+
+@pytest.fixture(scope="module")
+def detector_model():
+    p = subprocess.run(["bash", str(ROOT / "tools" / "detector.sh")], capture_output=True, text=True, timeout=3600)
+    assert p.returncode == 0, p.stderr
+    return pathlib.Path(p.stdout.strip().splitlines()[-1])
+
+
+def smoke_config(tmp_path):
+    """paper.json's configurations on the duck, two steps, one repeat; peers on the 1 m crop only (they
+    take ~40 s per 0.2 m cloud) and a two-point curve."""
+    c = json.loads((ROOT / "eval" / "configs" / "paper.json").read_text())
+    c["protocol"].update({"objects": [3], "steps": 2})
+    c["calibration"] = "nominal"
+    c["defaults"] = {"repeats": 1, "quick_repeats": 1}
+    for k in c["configurations"]:
+        for key in ("repeats", "quick_repeats", "step_stride", "quick_step_stride"):
+            k.pop(key, None)
+    c["curve"] = {"from_mm": 200, "to_mm": 300, "step_mm": 100}
+    c["estimators"] = {"methods": ["ppf", "opencv-ppf", "pcl-ppf"], "on": ["crop_1000"]}
+    path = tmp_path / "smoke.json"
+    path.write_text(json.dumps(c))
+    return path
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
+
+
+def test_smoke_sweep_and_plots(dlppf, detector_model, tmp_path):
+    out = tmp_path / "sweep"
+    p = dlppf("sweep", "--config", smoke_config(tmp_path), "--out", out, "--threads", "2", "--detector", detector_model)
+    assert "2 samples" in p.stdout
+    assert "skipped proposed_200_maskrcnn" in p.stdout  # no Mask R-CNN detections file given
+    for f in ["table3.md", "table4.md", "table5.md", "ablations.md", "estimators.md", "detectors.md", "failures.md",
+              "summary.json", "distance_curve.csv"]:
+        assert (out / f).stat().st_size > 100, f
+    s = json.loads((out / "summary.json").read_text())
+    confs = s["configurations"]
+    for name in ["vidal_1000", "vidal_850", "proposed_200", "crop_1000", "move_200_nocrop", "oracle_200", "curve_300",
+                 "est_opencv-ppf@crop_1000", "est_pcl-ppf@crop_1000"]:
+        assert confs[name]["samples"] == 2, name
+        for v in confs[name]["pass_5cm5deg_pct"] + confs[name]["pass_add_pct"]:
+            assert v is None or 0 <= v <= 100
+    # The detector finds the duck in the top views; with the move and the crop PPF gets it right.
+    assert s["detectors"][0]["detector"] == "compact" and s["detectors"][0]["ap50_pct"] >= 50
+    assert confs["proposed_200"]["located_pct"] == 100
+    assert confs["proposed_200"]["pass_add_pct"][-1] == 100
+    # Timings: the proposed PPF on the crop is far faster than the baseline's over the whole scene.
+    assert confs["proposed_200"]["ppf_ms_median"] * 5 < confs["vidal_1000"]["ppf_ms_median"]
+    assert "| paper: Vidal et al. [22] (1.0m) |" in (out / "table3.md").read_text()
+    assert "| paper: Proposed method (ms) |" in (out / "table5.md").read_text()
+    r = rows(out / "results" / "proposed_200.csv")
+    assert len(r) == 2 and {x["obj_id"] for x in r} == {"3"}
+
+    from dlppf.plots.__main__ import main
+    assert main(["sweep", str(out)]) == 0
+    for f in ["figure20.png", "distance_curve.png"]:
+        assert (out / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f
+
+
+def test_bad_config_and_missing_sweep(dlppf, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "dlppf-sweep-1", "configurations": [{"name": "a", "view": "sideways"}]}')
+    p = dlppf("sweep", "--config", bad, "--out", tmp_path / "o", check=False)
+    assert p.returncode != 0
+    assert "bad.json: configurations[0].view: expected one of far, move, got 'sideways'" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+    from dlppf.plots.__main__ import main
+    assert main(["sweep", str(tmp_path / "nothing")]) == 2
