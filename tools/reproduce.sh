@@ -1,15 +1,29 @@
 #!/usr/bin/env bash
-# The main job on the built-in default: set-up + build, then regenerate the reports in quick mode.
-# Until the distance sweep exists, the main job exports the paper's nine objects (Table 1) as a BOP
-# models folder (reports/objects.md), calibrates the simulated rig (reports/calibration.md), collects the
-# paper's turntable dataset on it with one repeat per pose and the calibrated GT (reports/turntable.md,
-# reports/turntable_preview.png), and benchmarks the PPF estimator on its 0.2 m split
-# (reports/ppf_bench.md); it trains (once) and scores the 2D detector (reports/detector.md) and runs the
-# paper's client-server pipeline for one cycle per object (reports/pipeline.md).
-# Usage: bash tools/reproduce.sh [OUT_DIR]   (default out/)
+# The main job on the built-in default: set-up + build, then the distance sweep of the paper (Tables 3-5,
+# Fig. 20, ablations, distance curve, estimator and detector comparisons) on the simulated rig.
+#   bash tools/reproduce.sh            quick mode -> reports/paper_quick/ (about 30 min on 2 cores from a
+#                                      fresh clone, detector training included)
+#   bash tools/reproduce.sh --full     the full protocol of eval/configs/paper.json -> reports/paper/
+#   --resume                           continue an interrupted sweep (its journal under OUT_DIR)
+#   --extras                           also the earlier reports: the turntable dataset, the PPF benchmark,
+#                                      the detector's held-out scores and the client-server pipeline
+# Also always: the nine objects (reports/objects.md) and the rig's calibration (reports/calibration.md),
+# which the sweep's calibrated GT uses. Usage: bash tools/reproduce.sh [--full] [--resume] [--extras] [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-OUT=${1:-out}
+MODE=quick
+RESUME=()
+EXTRAS=0
+OUT=out
+for arg in "$@"; do
+  case "$arg" in
+    --full) MODE=full ;;
+    --resume) RESUME=(--resume) ;;
+    --extras) EXTRAS=1 ;;
+    -*) echo "reproduce.sh: unknown option $arg (expected --full, --resume, --extras)" >&2; exit 2 ;;
+    *) OUT=$arg ;;
+  esac
+done
 bash tools/setup.sh
 ./build/bin/dlppf objects export --out "$OUT/objects"
 ./build/bin/dlppf dataset check --dataset "$OUT/objects"
@@ -36,6 +50,28 @@ $CAL >"$OUT/calib_summary.txt"
   sed -n '3,$p' "$OUT/calib_res/report.md"
 } >reports/calibration.md.tmp
 mv reports/calibration.md.tmp reports/calibration.md
+PY="env PYTHONPATH=tools/python /usr/bin/python3"
+MODEL=$(bash tools/detector.sh)
+
+# The distance sweep (issue: distance sweep).
+QUICK=()
+DEST=reports/paper
+if [[ $MODE == quick ]]; then
+  QUICK=(--quick)
+  DEST=reports/paper_quick
+fi
+SWEEP_DIR="$OUT/paper_$MODE"
+./build/bin/dlppf sweep --config eval/configs/paper.json --out "$SWEEP_DIR" --threads "$(nproc)" \
+  --calibration "$OUT/calib_res" --detector "$MODEL" "${QUICK[@]}" "${RESUME[@]}"
+$PY -m dlppf.plots sweep "$SWEEP_DIR"
+rm -rf "$DEST.tmp"
+mkdir -p "$DEST.tmp"
+(cd "$SWEEP_DIR" && cp -r -- *.md *.csv *.json *.png results timings failures "$OLDPWD/$DEST.tmp/")
+rm -rf "$DEST"
+mv "$DEST.tmp" "$DEST"
+echo "reproduce: the $MODE sweep in $SWEEP_DIR, its reports in $DEST/"
+[[ $EXTRAS == 1 ]] || exit 0
+
 SIM="./build/bin/dlppf simulate turntable --out $OUT/tt --repeats 1 --calibration $OUT/calib_res --placement-noise 2,2 --quiet"
 $SIM >"$OUT/tt_summary.txt"
 ./build/bin/dlppf dataset preview "$OUT/tt" --out reports/turntable_preview.png --thumb-width 200 >/dev/null
@@ -69,8 +105,6 @@ BENCH="./build/bin/dlppf bench ppf --dataset $OUT/tt --split test_hand_200 --met
 mv reports/ppf_bench.md.tmp reports/ppf_bench.md
 # The 2D detectors (issue: detector): the default compact model (trained once, cached by tools/detector.sh)
 # in C++ on the held-out turntable top views, and the paper's Mask R-CNN when a trained one is cached.
-PY="env PYTHONPATH=tools/python /usr/bin/python3"
-MODEL=$(bash tools/detector.sh)
 HELD=out/detector/data/heldout
 DETECT="./build/bin/dlppf detect --model $MODEL --dataset $HELD --split test_top --out $OUT/detections_compact.json"
 $DETECT >/dev/null
@@ -103,4 +137,4 @@ wait $SERVER_PID
 $PY -m dlppf.client report --run "$OUT/client" --truth "$OUT/serve/ground_truth.json" --out reports/pipeline.md \
   --made-by "\`$SERVE\`, \`$CLIENT\`" >/dev/null
 
-echo "reproduce: wrote $OUT/objects, $OUT/calib, $OUT/calib_res, $OUT/tt and reports/{objects.md,calibration.md,turntable.md,turntable_preview.png,ppf_bench.md,detector.md,pipeline.md}"
+echo "reproduce: also wrote $OUT/tt and reports/{turntable.md,turntable_preview.png,ppf_bench.md,detector.md,pipeline.md}"
