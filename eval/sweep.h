@@ -112,6 +112,13 @@ struct SweepSummary {
 SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
                       const std::function<void(const SweepProgress&)>& progress = {});
 
+// Writes the top views the sweep captures (same seeds, so the same images) as a BOP dataset under
+// out_dir: split test_top, scene_id = obj, im_id = step x repeats (full mode) + repeat, with GT poses
+// and GT info, and the models. An external detector (the paper's Mask R-CNN, `python3 -m dlppf.detect
+// infer`) runs on it; its BOP detections file is what a configuration with locate "detections" reads.
+// Returns the number of images.
+size_t ExportSweepTopViews(const SweepConfig& config, bool quick, const std::string& out_dir);
+
 }  // namespace dlppf
 
 #endif  // DLPPF_EVAL_SWEEP_H_

@@ -16,6 +16,9 @@
 
 #include "calibration/calibration.h"
 #include "calibration/io.h"
+#include "datasets/bop.h"
+#include "datasets/bop_dataset.h"
+#include "datasets/bop_images.h"
 #include "datasets/objects/catalogue.h"
 #include "datasets/visibility.h"
 #include "eval/sweep_internal.h"
@@ -195,6 +198,9 @@ class SweepRig {
                       const std::map<std::string, std::vector<Detection2D>>& detection_files, int im_id,
                       std::map<std::string, double>* seconds);
 
+  // The top view of sample k (its seeds), with the placed objects' GT boxes, poses and GT info.
+  RgbdFrame CaptureTop(const SampleKey& k, std::vector<SweepBox>* gt_boxes, std::vector<GtInstance>* gts = nullptr,
+                       std::vector<GtInfo>* infos = nullptr);
   // The eye-in-hand views of the per-object GT calibration (rep 0 of every step, far and close).
   std::vector<PlacementView> PlacementViews(int obj);
   RgbImage RenderView(const SweepSample& s, const SweepConfiguration& c, PinholeIntrinsics* K, Pose* T_base_cam);
@@ -218,6 +224,35 @@ class SweepRig {
   int obj_ = -1, step_ = -1;
 };
 
+RgbdFrame SweepRig::CaptureTop(const SampleKey& k, std::vector<SweepBox>* gt_boxes, std::vector<GtInstance>* gts,
+                                std::vector<GtInfo>* infos) {
+  SetScene(k.obj, k.step);
+  top_.SetSeed(SweepSeed(config_.seed, 4, k.obj, k.step, k.rep, 0));
+  top_.SetLight(RandomLight(SweepSeed(config_.seed, 6, k.obj, k.step, k.rep, 0)));
+  RgbdFrame top = top_.Capture();
+  // The GT boxes: each placed object's visible mask in the colour image (as calc_gt_info.py).
+  const Pose T_top_base = layout_.T_base_cam_top.inverse();
+  const PinholeIntrinsics big = BigCanvasIntrinsics(top.K);
+  for (const SimWorld::PlacedObject& o : placed_) {
+    const Pose T_cam_obj = T_top_base * world_.T_base_obj(o);
+    const ObjectModel& model = world_.Model(o.obj_id);
+    const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
+    const DepthImage depth_big = RenderInstanceDepth(world_.scene(), o.instance, big, layout_.T_base_cam_top, window, 1);
+    MaskImage mask, mask_visib;
+    const GtInfo info = ComputeGtInfo(top.depth, depth_big, top.K, 15.0, &mask, &mask_visib);
+    SweepBox b;
+    b.obj_id = o.obj_id;
+    if (info.px_count_visib > 0)
+      b.bbox = {double(info.bbox_visib[0]), double(info.bbox_visib[1]), double(info.bbox_visib[2]), double(info.bbox_visib[3])};
+    else
+      b.score = 0.0;  // not visible: no GT box
+    if (gt_boxes) gt_boxes->push_back(b);
+    if (gts) gts->push_back(GtInstance::FromPose(o.obj_id, T_cam_obj));
+    if (infos) infos->push_back(info);
+  }
+  return top;
+}
+
 SweepSample SweepRig::Process(size_t index, const SampleKey& k, const std::vector<const SweepConfiguration*>& configs,
                               const std::map<std::string, std::vector<Detection2D>>& detection_files, int im_id,
                               std::map<std::string, double>* seconds) {
@@ -237,28 +272,8 @@ SweepSample SweepRig::Process(size_t index, const SampleKey& k, const std::vecto
   }
   RgbdFrame top;
   if (need_top) {
-    top_.SetSeed(SweepSeed(config_.seed, 4, k.obj, k.step, k.rep, 0));
-    top_.SetLight(RandomLight(SweepSeed(config_.seed, 6, k.obj, k.step, k.rep, 0)));
-    top = top_.Capture();
+    top = CaptureTop(k, &s.gt_boxes);
     s.has_top = true;
-    // The GT boxes: each placed object's visible mask in the colour image (as calc_gt_info.py).
-    const Pose T_top_base = layout_.T_base_cam_top.inverse();
-    const PinholeIntrinsics big = BigCanvasIntrinsics(top.K);
-    for (const SimWorld::PlacedObject& o : placed_) {
-      const Pose T_cam_obj = T_top_base * world_.T_base_obj(o);
-      const ObjectModel& model = world_.Model(o.obj_id);
-      const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
-      const DepthImage depth_big = RenderInstanceDepth(world_.scene(), o.instance, big, layout_.T_base_cam_top, window, 1);
-      MaskImage mask, mask_visib;
-      const GtInfo info = ComputeGtInfo(top.depth, depth_big, top.K, 15.0, &mask, &mask_visib);
-      SweepBox b;
-      b.obj_id = o.obj_id;
-      if (info.px_count_visib > 0)
-        b.bbox = {double(info.bbox_visib[0]), double(info.bbox_visib[1]), double(info.bbox_visib[2]), double(info.bbox_visib[3])};
-      else
-        b.score = 0.0;  // not visible: no GT box
-      s.gt_boxes.push_back(b);
-    }
     if (need_detector) {
       DetectOptions opt;
       opt.min_score = config_.detector_min_score;
@@ -803,6 +818,66 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   summary.complete = true;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return summary;
+}
+
+size_t ExportSweepTopViews(const SweepConfig& config, bool quick, const std::string& out_dir) {
+  if (const std::string e = config.Check(); !e.empty()) ThrowError(config.path, "", e);
+  const RigLayout layout;
+  const SweepCalibration cal = LoadCalibration(config, layout);
+  const int P = config.MaxRepeats(quick), P_full = config.MaxRepeats(false);
+  const fs::path work = out_dir + ".partial";
+  std::error_code ec;
+  fs::remove_all(work, ec);
+  MakeDirectories(work.string());
+  ExportCatalogue(work.string(), CatalogueOptions(), config.objects);
+  const BopPaths paths(work.string());
+  SweepRig rig(config, cal, {}, {});
+  size_t n = 0;
+  PinholeIntrinsics K;
+  for (int obj : config.objects) {
+    SceneCameras cams;
+    SceneGt gt;
+    SceneGtInfo gt_info;
+    for (int step = 0; step < config.steps; ++step)
+      for (int rep = 0; rep < P; ++rep) {
+        const SampleKey k{obj, step, rep};
+        bool any = false;
+        for (const SweepConfiguration& c : config.configurations)
+          any |= (!quick || c.in_quick) && c.locate != "none" && Applies(c, k, quick);
+        if (!any) continue;
+        const int im_id = step * P_full + rep;
+        std::vector<GtInstance> g;
+        std::vector<GtInfo> info;
+        const RgbdFrame top = rig.CaptureTop(k, nullptr, &g, &info);
+        WriteRgb(paths.RgbPath("test_top", obj, im_id), top.rgb);
+        SceneCamera sc;
+        sc.cam_K = top.K.K();
+        sc.depth_scale = 1.0;
+        const Pose T_cam_base = layout.T_base_cam_top.inverse();
+        sc.cam_R_w2c = T_cam_base.linear();
+        sc.cam_t_w2c = T_cam_base.translation();
+        cams[im_id] = sc;
+        gt[im_id] = g;
+        gt_info[im_id] = info;
+        K = top.K;
+        ++n;
+      }
+    if (cams.empty()) continue;
+    WriteSceneCameras(paths.SceneCameraJson("test_top", obj), cams);
+    WriteSceneGt(paths.SceneGtJson("test_top", obj), gt);
+    WriteSceneGtInfo(paths.SceneGtInfoJson("test_top", obj), gt_info);
+  }
+  Require(n > 0, config.path, "configurations", "no configuration locates the target: no top views to export");
+  CameraInfo ci;
+  ci.intrinsics = K;
+  ci.depth_scale = 1.0;
+  WriteCameraInfo(paths.SplitCameraJson("test_top"), ci);
+  const fs::path old = out_dir + ".old";
+  fs::remove_all(old, ec);
+  if (fs::exists(out_dir)) fs::rename(out_dir, old);
+  fs::rename(work, out_dir);
+  fs::remove_all(old, ec);
+  return n;
 }
 
 }  // namespace dlppf

@@ -5,6 +5,8 @@
 #                                      fresh clone, detector training included)
 #   bash tools/reproduce.sh --full     the full protocol of eval/configs/paper.json -> reports/paper/
 #   --resume                           continue an interrupted sweep (its journal under OUT_DIR)
+#   --maskrcnn                         also the paper's Mask R-CNN (a model cached in out/detector/maskrcnn,
+#                                      ~1.4 s per top view on 2 cores) as proposed_200_maskrcnn
 #   --extras                           also the earlier reports: the turntable dataset, the PPF benchmark,
 #                                      the detector's held-out scores and the client-server pipeline
 # Also always: the nine objects (reports/objects.md) and the rig's calibration (reports/calibration.md),
@@ -14,13 +16,15 @@ cd "$(dirname "$0")/.."
 MODE=quick
 RESUME=()
 EXTRAS=0
+MASKRCNN=0
 OUT=out
 for arg in "$@"; do
   case "$arg" in
     --full) MODE=full ;;
     --resume) RESUME=(--resume) ;;
     --extras) EXTRAS=1 ;;
-    -*) echo "reproduce.sh: unknown option $arg (expected --full, --resume, --extras)" >&2; exit 2 ;;
+    --maskrcnn) MASKRCNN=1 ;;
+    -*) echo "reproduce.sh: unknown option $arg (expected --full, --resume, --maskrcnn, --extras)" >&2; exit 2 ;;
     *) OUT=$arg ;;
   esac
 done
@@ -61,6 +65,15 @@ if [[ $MODE == quick ]]; then
   DEST=reports/paper_quick
 fi
 SWEEP_DIR="$OUT/paper_$MODE"
+# The paper's Mask R-CNN runs in Python on the sweep's own top views (exported with the same seeds); its
+# detections file is what paper.json's proposed_200_maskrcnn reads (skipped, and noted, without it).
+rm -f out/sweep_maskrcnn_detections.json
+if [[ $MASKRCNN == 1 ]]; then
+  [[ -f out/detector/maskrcnn/maskrcnn.pt ]] || { echo "reproduce.sh: --maskrcnn needs a model in out/detector/maskrcnn (python3 -m dlppf.detect train --arch maskrcnn)" >&2; exit 2; }
+  ./build/bin/dlppf sweep --config eval/configs/paper.json --calibration "$OUT/calib_res" --export-top "$OUT/sweep_top_$MODE" "${QUICK[@]}"
+  $PY -m dlppf.detect infer --model out/detector/maskrcnn --dataset "$OUT/sweep_top_$MODE" --split test_top \
+    --out out/sweep_maskrcnn_detections.json
+fi
 ./build/bin/dlppf sweep --config eval/configs/paper.json --out "$SWEEP_DIR" --threads "$(nproc)" \
   --calibration "$OUT/calib_res" --detector "$MODEL" "${QUICK[@]}" "${RESUME[@]}"
 $PY -m dlppf.plots sweep "$SWEEP_DIR"

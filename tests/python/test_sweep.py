@@ -44,7 +44,11 @@ def rows(path):
 
 def test_smoke_sweep_and_plots(dlppf, detector_model, tmp_path):
     out = tmp_path / "sweep"
-    p = dlppf("sweep", "--config", smoke_config(tmp_path), "--out", out, "--threads", "2", "--detector", detector_model)
+    # About two minutes on 2 cores (the baseline's PPF over the whole scene, the peers' model training).
+    p = subprocess.run([str(ROOT / "build" / "bin" / "dlppf"), "sweep", "--config", str(smoke_config(tmp_path)), "--out",
+                        str(out), "--threads", "2", "--detector", str(detector_model)],
+                       capture_output=True, text=True, timeout=1800)
+    assert p.returncode == 0, p.stderr
     assert "2 samples" in p.stdout
     assert "skipped proposed_200_maskrcnn" in p.stdout  # no Mask R-CNN detections file given
     for f in ["table3.md", "table4.md", "table5.md", "ablations.md", "estimators.md", "detectors.md", "failures.md",
@@ -67,6 +71,13 @@ def test_smoke_sweep_and_plots(dlppf, detector_model, tmp_path):
     assert "| paper: Proposed method (ms) |" in (out / "table5.md").read_text()
     r = rows(out / "results" / "proposed_200.csv")
     assert len(r) == 2 and {x["obj_id"] for x in r} == {"3"}
+
+    # The top views for an external detector: a BOP split that dlppf reads back.
+    exported = tmp_path / "top"
+    p = dlppf("sweep", "--config", smoke_config(tmp_path), "--export-top", exported)
+    assert "wrote 2 top views" in p.stdout
+    dlppf("dataset", "check", "--dataset", exported)
+    assert len(list((exported / "test_top" / "000003" / "rgb").glob("*.png"))) == 2
 
     from dlppf.plots.__main__ import main
     assert main(["sweep", str(out)]) == 0

@@ -16,7 +16,8 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: dlppf sweep --config FILE --out DIR [--quick] [--resume] [--threads N]\n"
-    "                   [--calibration DIR|nominal] [--detector MODEL_DIR] [--quiet]\n\n"
+    "                   [--calibration DIR|nominal] [--detector MODEL_DIR] [--quiet]\n"
+    "       dlppf sweep --config FILE --export-top DIR [--quick]\n\n"
     "The distance sweep (Le et al., Tables 3-5, Fig. 20) on the simulated rig: every sample of the turntable\n"
     "protocol (objects x steps x repeats) through each configuration of FILE (eval/configs/paper.json:\n"
     "Vidal et al. at 1.0 and 0.85 m, the proposed pipeline at 0.2 m, ablations, the working-distance curve,\n"
@@ -27,7 +28,10 @@ constexpr const char* kHelp =
     "--quick: each configuration's quick repeats and step stride. --resume: continue DIR's journal after a\n"
     "crash or Ctrl-C (same config and mode); the final files equal an uninterrupted run's. --threads: samples\n"
     "in parallel (default 1). --calibration / --detector override the config's calibration folder and\n"
-    "compact detector model.\n";
+    "compact detector model. --export-top writes the sweep's top views (the same images) as a BOP dataset\n"
+    "(split test_top, scene = object, image = step x repeats + repeat) for an external detector such as the\n"
+    "paper's Mask R-CNN (`python3 -m dlppf.detect infer`), whose detections file a configuration with\n"
+    "\"locate\": \"detections\" reads.\n";
 
 std::string FormatSeconds(double s) {
   char b[32];
@@ -43,11 +47,18 @@ std::string FormatSeconds(double s) {
 int RunSweep(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
-  const Args a(argv, {"config", "out", "threads", "calibration", "detector", "stop-after"}, {"quick", "resume", "quiet"});
+  const Args a(argv, {"config", "out", "threads", "calibration", "detector", "stop-after", "export-top"},
+               {"quick", "resume", "quiet"});
   SweepConfig config = ReadSweepConfig(a.RequiredString("config"));
   if (a.Has("calibration")) config.calibration = a.String("calibration", "");
   if (a.Has("detector")) config.detector_model = a.String("detector", "");
   config.hash = SweepConfigHash(config);
+  if (a.Has("export-top")) {
+    const std::string dir = a.String("export-top", "");
+    const size_t n = ExportSweepTopViews(config, a.Flag("quick"), dir);
+    std::printf("dlppf sweep: wrote %zu top views to %s (split test_top)\n", n, dir.c_str());
+    return 0;
+  }
   SweepOptions o;
   o.out_dir = a.RequiredString("out");
   o.quick = a.Flag("quick");
