@@ -57,6 +57,7 @@ struct Scored {
   double te = 0, re = 0, add = 0;              // vs calibrated GT (mm, deg, mm)
   Eigen::Vector3d t_axis = Eigen::Vector3d::Zero(), r_axis = Eigen::Vector3d::Zero();
   bool p5 = false, p3 = false, padd = false;   // 5cm5deg, 3cm3deg, ADD(-S) < 0.1 d
+  bool p5s = false, p3s = false;               // n cm n deg modulo the object's symmetries (BOP's S_M)
   double te_true = 0, re_true = 0;
   bool p5_true = false, p3_true = false, padd_true = false;
 };
@@ -125,6 +126,7 @@ class Writer {
       diameter_[obj] = info.at(obj).diameter;
       char name[32];
       std::snprintf(name, sizeof(name), "obj_%06d.ply", obj);
+      syms_[obj] = GetSymmetryTransformations(info.at(obj), 0.05);
       const TriangleMesh mesh = ReadPly((fs::path(in.models_dir).parent_path() / "models_eval" / name).string());
       std::vector<Eigen::Vector3d> pts;
       for (const Eigen::Vector3f& v : mesh.vertices) pts.push_back(v.cast<double>());
@@ -172,6 +174,10 @@ class Writer {
         x.add = AddOrAdds(T, G, *points_.at(s.obj), symmetric_.at(s.obj));
         x.p5 = CmDegCorrect(T, G, 5, 5);
         x.p3 = CmDegCorrect(T, G, 3, 3);
+        for (const Pose& S : syms_.at(s.obj)) {
+          x.p5s |= CmDegCorrect(T, G * S, 5, 5);
+          x.p3s |= CmDegCorrect(T, G * S, 3, 3);
+        }
         x.padd = x.add < 0.1 * d;
         x.te_true = TranslationErrorMm(T.translation(), s.T_base_obj_true.translation());
         x.re_true = RotationErrorDeg(T.linear(), s.T_base_obj_true.linear());
@@ -255,7 +261,7 @@ class Writer {
     csv +=
         "obj_id,step,rep,located,estimated,te_mm,re_deg,te_x_mm,te_y_mm,te_z_mm,re_x_deg,re_y_deg,re_z_deg,add_mm,"
         "pass_5cm5deg,pass_3cm3deg,pass_add,te_true_mm,re_true_deg,pass_5cm5deg_true,pass_3cm3deg_true,pass_add_true,"
-        "score,kept_points,error\n";
+        "pass_5cm5deg_sym,pass_3cm3deg_sym,score,kept_points,error\n";
     std::string tcsv = "# " + stamp_ + "\nobj_id,step,rep,detect_ms,mapping_ms,capture_ms,removal_ms,ppf_ms,total_ms\n";
     char b[1024];
     for (const Scored& x : scored_.at(c.name)) {
@@ -263,10 +269,10 @@ class Writer {
       std::replace(err.begin(), err.end(), ',', ';');
       std::replace(err.begin(), err.end(), '"', '\'');
       std::snprintf(b, sizeof(b),
-                    "%d,%d,%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%.4f,%.4f,%d,%d,%d,%.5f,%zu,%s\n",
+                    "%d,%d,%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%.4f,%.4f,%d,%d,%d,%d,%d,%.5f,%zu,%s\n",
                     x.s->obj, x.s->step, x.s->rep, x.r->located, x.estimated, x.te, x.re, x.t_axis.x(), x.t_axis.y(),
                     x.t_axis.z(), x.r_axis.x(), x.r_axis.y(), x.r_axis.z(), x.add, x.p5, x.p3, x.padd, x.te_true,
-                    x.re_true, x.p5_true, x.p3_true, x.padd_true, x.r->score, x.r->kept_points, err.c_str());
+                    x.re_true, x.p5_true, x.p3_true, x.padd_true, x.p5s, x.p3s, x.r->score, x.r->kept_points, err.c_str());
       csv += b;
       std::snprintf(b, sizeof(b), "%d,%d,%d,%.2f,%.3f,%.2f,%.2f,%.2f,%.2f\n", x.s->obj, x.s->step, x.s->rep,
                     x.r->detect_ms, x.r->mapping_ms, x.r->capture_ms, x.r->removal_ms, x.r->ppf_ms, x.r->total_ms);
@@ -280,7 +286,8 @@ class Writer {
     std::string md = "# Table 3: pose estimation accuracy per object (5cm5deg and ADD, %)\n\n" + stamp_ + "\n\n";
     md += "Ours: the sweep on the simulated rig, scored against the calibrated GT (as the paper does: the turntable's\n"
           "calibrated axis and encoder reading x the target's placement calibrated from eye-in-hand views). ADD for\n"
-          "objects without a symmetry annotation, ADD-S for the others (threshold 10 % of the diameter). The paper's\n"
+          "objects without a symmetry annotation, ADD-S for the others (threshold 10 % of the diameter); \"mod symmetry\":\n"
+          "5cm5deg against the nearest symmetric equivalent of the GT (Box, Glue: half turns). The paper's\n"
           "rows are quoted from its Table 3 (2700 detections per method on the real rig); \"-\" = no pose found.\n\n";
     for (int m = 0; m < 2; ++m) {
       md += m == 0 ? "## 5cm5deg\n\n" : "\n## ADD\n\n";
@@ -289,6 +296,8 @@ class Writer {
       for (int i = 0; i < 3; ++i) {
         md += PaperLine(rows[i]);
         if (Has(rows[i].ours)) md += OursLine(rows[i].ours, PerObject(rows[i].ours, m == 0 ? &Scored::p5 : &Scored::padd));
+        if (Has(rows[i].ours) && m == 0)
+          md += OursLine(std::string(rows[i].ours) + "` mod symmetry `", PerObject(rows[i].ours, &Scored::p5s));
       }
     }
     md += "\n## Against the simulator's true GT (what calibration hides)\n\n" + Header();
@@ -321,6 +330,7 @@ class Writer {
     md += PaperLine(kTable4);
     for (const char* c : {"proposed_200", "oracle_200", "vidal_850", "vidal_1000"})
       if (Has(c)) md += OursLine(c, PerObject(c, &Scored::p3));
+    if (Has("proposed_200")) md += OursLine("proposed_200` mod symmetry `", PerObject("proposed_200", &Scored::p3s));
     if (Has("proposed_200")) md += OursLine("proposed_200` true GT `", PerObject("proposed_200", &Scored::p3_true));
     Write("table4.md", md);
   }
@@ -361,8 +371,8 @@ class Writer {
     md += "Average over objects (%), the share of samples where Step 4 located the target, and medians of the PPF\n"
           "time and of the points PPF got. `crop_1000`: the detector's crop at 1.0 m without the move;\n"
           "`move_200_nocrop`: the move to 0.2 m without the crop; `oracle_200`: the GT box instead of the detector.\n\n";
-    md += "| configuration | samples | located % | 5cm5deg | 3cm3deg | ADD | PPF ms (median) | points (median) |\n"
-          "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    md += "| configuration | samples | located % | 5cm5deg | 5cm5deg mod sym. | 3cm3deg | ADD | PPF ms (median) | points (median) |\n"
+          "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const SweepConfiguration* c : in_.active) {
       if (c->group != "main" && c->group != "ablation") continue;
       md += AblationLine(c->name);
@@ -432,8 +442,9 @@ class Writer {
   std::string AblationLine(const std::string& name) const {
     const CurveRow r = Curve(name);
     const double p5 = PerObject(name, &Scored::p5).back(), p3 = PerObject(name, &Scored::p3).back(),
-                 add = PerObject(name, &Scored::padd).back();
-    return "| `" + name + "` | " + std::to_string(Count(name)) + " | " + Cell(r.located) + " | " + Cell(p5) + " | " + Cell(p3) +
+                 add = PerObject(name, &Scored::padd).back(), p5s = PerObject(name, &Scored::p5s).back();
+    return "| `" + name + "` | " + std::to_string(Count(name)) + " | " + Cell(r.located) + " | " + Cell(p5) + " | " + Cell(p5s) +
+           " | " + Cell(p3) +
            " | " + Cell(add) + " | " + Cell(r.ppf, 0) + " | " + Cell(r.points, 0) + " |\n";
   }
 
@@ -657,6 +668,8 @@ class Writer {
                      {"pass_5cm5deg_pct", arr(PerObject(c->name, &Scored::p5))},
                      {"pass_3cm3deg_pct", arr(PerObject(c->name, &Scored::p3))},
                      {"pass_add_pct", arr(PerObject(c->name, &Scored::padd))},
+                     {"pass_5cm5deg_sym_pct", arr(PerObject(c->name, &Scored::p5s))},
+                     {"pass_3cm3deg_sym_pct", arr(PerObject(c->name, &Scored::p3s))},
                      {"pass_5cm5deg_true_pct", arr(PerObject(c->name, &Scored::p5_true))},
                      {"pass_add_true_pct", arr(PerObject(c->name, &Scored::padd_true))},
                      {"ppf_ms_mean", arr(MsPerObject(c->name, &SweepResult::ppf_ms))},
@@ -702,6 +715,7 @@ class Writer {
   std::map<int, std::string> names_;
   std::map<int, bool> symmetric_;
   std::map<int, double> diameter_;
+  std::map<int, std::vector<Pose>> syms_;  // S_M per object (identity only for the asymmetric ones)
   std::map<int, std::unique_ptr<ModelPoints>> points_;
   std::map<std::string, std::vector<Scored>> scored_;
   std::map<int, std::array<double, 6>> gt_error_;
