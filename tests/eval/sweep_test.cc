@@ -31,9 +31,10 @@ std::string ErrorOf(const std::string& text) {
 // A small config: the duck (obj 3), two turntable steps, one repeat; the target located by its GT box
 // (the oracle) so that no trained detector is needed.
 std::string SmokeConfig(bool with_far = true) {
-  std::string far = with_far ? R"({"name": "vidal_850", "view": "far", "distance_mm": 850},
-    {"name": "crop_850", "group": "ablation", "view": "far", "distance_mm": 850, "locate": "oracle", "crop": "size"},)"
-                             : "";
+  // The far view with the crop (the baseline's PPF over the whole scene takes ~8 s: tests/python runs it).
+  std::string far = with_far
+                        ? R"({"name": "crop_850", "group": "ablation", "view": "far", "distance_mm": 850, "locate": "oracle", "crop": "size"},)"
+                        : "";
   return R"({
   "format": "dlppf-sweep-1",
   "protocol": {"objects": [3], "steps": 2, "step_deg": 30, "seed": 3},
@@ -112,7 +113,7 @@ TEST(SweepTest, SmokeSweepWritesEveryReport) {
   ASSERT_EQ(s.skipped.size(), 1u);  // the detections file does not exist
   EXPECT_NE(s.skipped[0].find("maskrcnn_200"), std::string::npos);
   for (const char* f : {"table3.md", "table4.md", "table5.md", "ablations.md", "detectors.md", "failures.md",
-                        "summary.json", "distance_curve.csv", "results/proposed_200.csv", "results/vidal_850.csv",
+                        "summary.json", "distance_curve.csv", "results/proposed_200.csv", "results/crop_850.csv",
                         "results/curve_300.csv", "timings/proposed_200.csv", "failures/proposed_200_obj3.png"})
     EXPECT_TRUE(FileExists(dir + "/" + f)) << f;
   // The paper's rows stand beside ours; the stamp names the config hash.
@@ -138,7 +139,7 @@ TEST(SweepTest, SmokeSweepWritesEveryReport) {
   // The crop keeps far fewer points than the whole capture.
   EXPECT_LT(p.at("points_median").get<double>(), j.at("configurations").at("move_200_nocrop").at("points_median").get<double>() / 4);
   // One CSV row per sample, after the stamp and the header.
-  EXPECT_EQ(CsvLines(dir + "/results/vidal_850.csv").size(), 4u);
+  EXPECT_EQ(CsvLines(dir + "/results/crop_850.csv").size(), 4u);
   EXPECT_EQ(CsvLines(dir + "/distance_curve.csv").size(), 4u);
   fs::remove_all(dir);
 }
