@@ -250,8 +250,10 @@ class Writer {
     for (int obj : in_.config->objects) l += " " + Cell(row.v[obj - 1], prec) + " |";
     return l + " " + Cell(row.v[9], prec) + " |\n";
   }
-  std::string OursLine(const std::string& config, const std::vector<double>& v, int prec = 1) const {
-    std::string l = "| ours: `" + config + "` (n=" + std::to_string(Count(config)) + ") |";
+  // "ours: `config` what (n=samples)" and the values.
+  std::string OursLine(const std::string& config, const std::vector<double>& v, int prec = 1,
+                       const std::string& what = "") const {
+    std::string l = "| ours: `" + config + "`" + (what.empty() ? "" : " " + what) + " (n=" + std::to_string(Count(config)) + ") |";
     for (double x : v) l += " " + Cell(x, prec) + " |";
     return l + "\n";
   }
@@ -297,14 +299,14 @@ class Writer {
         md += PaperLine(rows[i]);
         if (Has(rows[i].ours)) md += OursLine(rows[i].ours, PerObject(rows[i].ours, m == 0 ? &Scored::p5 : &Scored::padd));
         if (Has(rows[i].ours) && m == 0)
-          md += OursLine(std::string(rows[i].ours) + "` mod symmetry `", PerObject(rows[i].ours, &Scored::p5s));
+          md += OursLine(rows[i].ours, PerObject(rows[i].ours, &Scored::p5s), 1, "mod symmetry");
       }
     }
     md += "\n## Against the simulator's true GT (what calibration hides)\n\n" + Header();
     for (const char* c : {"vidal_1000", "vidal_850", "proposed_200"}) {
       if (!Has(c)) continue;
-      md += OursLine(std::string(c) + "` 5cm5deg true `", PerObject(c, &Scored::p5_true));
-      md += OursLine(std::string(c) + "` ADD true `", PerObject(c, &Scored::padd_true));
+      md += OursLine(c, PerObject(c, &Scored::p5_true), 1, "5cm5deg true");
+      md += OursLine(c, PerObject(c, &Scored::padd_true), 1, "ADD true");
     }
     md += "\n## GT error: calibrated GT vs true GT of the target, per object\n\n";
     md += "| object | samples | te mean mm | te p90 mm | te max mm | re mean deg | re p90 deg | re max deg |\n"
@@ -330,8 +332,8 @@ class Writer {
     md += PaperLine(kTable4);
     for (const char* c : {"proposed_200", "oracle_200", "vidal_850", "vidal_1000"})
       if (Has(c)) md += OursLine(c, PerObject(c, &Scored::p3));
-    if (Has("proposed_200")) md += OursLine("proposed_200` mod symmetry `", PerObject("proposed_200", &Scored::p3s));
-    if (Has("proposed_200")) md += OursLine("proposed_200` true GT `", PerObject("proposed_200", &Scored::p3_true));
+    if (Has("proposed_200")) md += OursLine("proposed_200", PerObject("proposed_200", &Scored::p3s), 1, "mod symmetry");
+    if (Has("proposed_200")) md += OursLine("proposed_200", PerObject("proposed_200", &Scored::p3_true), 1, "true GT");
     Write("table4.md", md);
   }
 
@@ -346,18 +348,20 @@ class Writer {
     md += PaperLine(kTable5[0], 0);
     md += PaperLine(kTable5[1], 0);
     std::vector<double> vidal, prop;
-    if (Has("vidal_1000")) md += OursLine("vidal_1000` PPF `", vidal = MsPerObject("vidal_1000", &SweepResult::ppf_ms), 0);
+    if (Has("vidal_1000")) md += OursLine("vidal_1000", vidal = MsPerObject("vidal_1000", &SweepResult::ppf_ms), 0, "PPF");
     if (Has("proposed_200")) {
-      md += OursLine("proposed_200` PPF `", prop = MsPerObject("proposed_200", &SweepResult::ppf_ms), 0);
-      md += OursLine("proposed_200` detection `", MsPerObject("proposed_200", &SweepResult::detect_ms), 1);
-      md += OursLine("proposed_200` mapping (eq. 2) `", MsPerObject("proposed_200", &SweepResult::mapping_ms), 2);
-      md += OursLine("proposed_200` cloud removal `", MsPerObject("proposed_200", &SweepResult::removal_ms), 1);
-      md += OursLine("proposed_200` total `", MsPerObject("proposed_200", &SweepResult::total_ms), 0);
+      md += OursLine("proposed_200", prop = MsPerObject("proposed_200", &SweepResult::ppf_ms), 0, "PPF");
+      md += OursLine("proposed_200", MsPerObject("proposed_200", &SweepResult::detect_ms), 1, "detection");
+      md += OursLine("proposed_200", MsPerObject("proposed_200", &SweepResult::mapping_ms), 2, "mapping (eq. 2)");
+      md += OursLine("proposed_200", MsPerObject("proposed_200", &SweepResult::removal_ms), 1, "cloud removal");
+      md += OursLine("proposed_200", MsPerObject("proposed_200", &SweepResult::total_ms), 0, "total");
     }
     if (!vidal.empty() && !prop.empty()) {
       std::vector<double> imp;
       for (size_t i = 0; i < vidal.size(); ++i) imp.push_back(100.0 * (1.0 - prop[i] / vidal[i]));
-      md += OursLine("improvement of PPF (1 - proposed / vidal, %)", imp, 1);
+      std::string ours = "| ours: improvement of PPF (1 - `proposed_200` / `vidal_1000`, %) |";
+      for (double x : imp) ours += " " + Cell(x, 1) + " |";
+      md += ours + "\n";
       std::string l = "| paper: improvement (%) |";
       for (int obj : in_.config->objects) l += " " + Cell(100.0 * (1.0 - kTable5[1].v[obj - 1] / kTable5[0].v[obj - 1]), 1) + " |";
       md += l + " 47.6 |\n";
