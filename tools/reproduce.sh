@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The main job on the built-in default: set-up + build, then the distance sweep of the paper (Tables 3-5,
 # Fig. 20, ablations, distance curve, estimator and detector comparisons) on the simulated rig.
-#   bash tools/reproduce.sh            quick mode -> reports/paper_quick/ (about 30 min on 2 cores from a
-#                                      fresh clone, detector training included)
+#   bash tools/reproduce.sh            quick mode -> reports/paper_quick/ (the sweep ~8 min on 2 cores; from
+#                                      a fresh clone ~35 min with the build and the detector's training)
 #   bash tools/reproduce.sh --full     the full protocol of eval/configs/paper.json -> reports/paper/
+#                                      (70 min on 2 cores)
 #   --resume                           continue an interrupted sweep (its journal under OUT_DIR)
 #   --maskrcnn                         also the paper's Mask R-CNN (a model cached in out/detector/maskrcnn,
 #                                      ~1.4 s per top view on 2 cores) as proposed_200_maskrcnn

@@ -30,6 +30,8 @@ def smoke_config(tmp_path):
     for k in c["configurations"]:
         for key in ("repeats", "quick_repeats", "step_stride", "quick_step_stride"):
             k.pop(key, None)
+        if "detections_file" in k:
+            k["detections_file"] = str(tmp_path / "no_maskrcnn_detections.json")
     c["curve"] = {"from_mm": 200, "to_mm": 300, "step_mm": 100}
     c["estimators"] = {"methods": ["ppf", "opencv-ppf", "pcl-ppf"], "on": ["crop_1000"]}
     path = tmp_path / "smoke.json"
