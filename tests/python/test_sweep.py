@@ -21,8 +21,8 @@ def detector_model():
 
 
 def smoke_config(tmp_path):
-    """paper.json's configurations on the duck, two steps, one repeat; peers on the 1 m crop only (they
-    take ~40 s per 0.2 m cloud) and a two-point curve."""
+    """paper.json's configurations on the duck, two steps, one repeat; a peer on the 1 m crop of one step
+    and a two-point curve."""
     c = json.loads((ROOT / "eval" / "configs" / "paper.json").read_text())
     c["protocol"].update({"objects": [3], "steps": 2})
     c["calibration"] = "nominal"
@@ -33,7 +33,9 @@ def smoke_config(tmp_path):
         if "detections_file" in k:
             k["detections_file"] = str(tmp_path / "no_maskrcnn_detections.json")
     c["curve"] = {"from_mm": 200, "to_mm": 300, "step_mm": 100}
-    c["estimators"] = {"methods": ["ppf", "opencv-ppf", "pcl-ppf"], "on": ["crop_1000"]}
+    # One peer on one sample: building OpenCV's or PCL's model takes 1-2 minutes here (PCL's peer runs in
+    # the full sweep, reports/paper/estimators.md).
+    c["estimators"] = {"methods": ["ppf", "opencv-ppf"], "on": ["crop_1000"], "step_stride": 2}
     path = tmp_path / "smoke.json"
     path.write_text(json.dumps(c))
     return path
@@ -46,7 +48,7 @@ def rows(path):
 
 def test_smoke_sweep_and_plots(dlppf, detector_model, tmp_path):
     out = tmp_path / "sweep"
-    # About two minutes on 2 cores (the baseline's PPF over the whole scene, the peers' model training).
+    # About a minute and a half on 2 cores (the baseline's PPF over the whole scene, OpenCV's PPF).
     p = subprocess.run([str(ROOT / "build" / "bin" / "dlppf"), "sweep", "--config", str(smoke_config(tmp_path)), "--out",
                         str(out), "--threads", "2", "--detector", str(detector_model)],
                        capture_output=True, text=True, timeout=1800)
@@ -59,8 +61,8 @@ def test_smoke_sweep_and_plots(dlppf, detector_model, tmp_path):
     s = json.loads((out / "summary.json").read_text())
     confs = s["configurations"]
     for name in ["vidal_1000", "vidal_850", "proposed_200", "crop_1000", "move_200_nocrop", "oracle_200", "curve_300",
-                 "est_opencv-ppf@crop_1000", "est_pcl-ppf@crop_1000"]:
-        assert confs[name]["samples"] == 2, name
+                 "est_opencv-ppf@crop_1000"]:
+        assert confs[name]["samples"] == (1 if name.startswith("est_") else 2), name
         for v in confs[name]["pass_5cm5deg_pct"] + confs[name]["pass_add_pct"]:
             assert v is None or 0 <= v <= 100
     # The detector finds the duck in the top views; with the move and the crop PPF gets it right.
