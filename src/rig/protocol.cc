@@ -129,6 +129,16 @@ std::vector<SimWorld::PlacedObject> PlaceTurntableScene(SimWorld* world_ptr, int
   return placed;
 }
 
+LightOptions RandomizedLight(uint64_t seed) {
+  LightOptions light;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  light.position_world += Eigen::Vector3d(400 * u(rng), 400 * u(rng), 300 * u(rng));
+  light.ambient = 0.3 + 0.1 * u(rng);
+  light.diffuse = 0.75 + 0.15 * u(rng);
+  return light;
+}
+
 std::string HandSplitName(double distance_mm) {
   return "test_hand_" + std::to_string(static_cast<int>(std::lround(distance_mm)));
 }
@@ -279,11 +289,7 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
           cam.SetSeed(cam_seed);
           LightOptions light;
           if (opt.randomize_light) {
-            std::mt19937_64 lrng(SampleSeed(opt.seed, 6, obj, step, rep, static_cast<int>(si)));
-            std::uniform_real_distribution<double> u(-1.0, 1.0);
-            light.position_world += Eigen::Vector3d(400 * u(lrng), 400 * u(lrng), 300 * u(lrng));
-            light.ambient = 0.3 + 0.1 * u(lrng);
-            light.diffuse = 0.75 + 0.15 * u(lrng);
+            light = RandomizedLight(SampleSeed(opt.seed, 6, obj, step, rep, static_cast<int>(si)));
           }
           cam.SetLight(light);
           const Pose T_base_cam = cam.CurrentPose();

@@ -81,6 +81,10 @@ std::vector<SimWorld::PlacedObject> PlaceTurntableScene(SimWorld* world, int obj
                                                         uint64_t seed, double placement_sigma_mm,
                                                         double placement_sigma_deg);
 
+// The protocol's light for one capture: the default light moved by up to 400 / 400 / 300 mm and its
+// ambient and diffuse terms varied, drawn from `seed` (domain randomisation of the colour images).
+LightOptions RandomizedLight(uint64_t seed);
+
 // Split name of the eye-in-hand captures at `distance_mm` ("test_hand_1000").
 std::string HandSplitName(double distance_mm);
 
