@@ -80,17 +80,6 @@ D435Mode HandMode(const std::string& m) {
   return D435Mode::k320x240;
 }
 
-// The protocol's light randomisation (src/rig/protocol.cc), seeded per capture.
-LightOptions RandomLight(uint64_t seed) {
-  LightOptions light;
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  light.position_world += Eigen::Vector3d(400 * u(rng), 400 * u(rng), 300 * u(rng));
-  light.ambient = 0.3 + 0.1 * u(rng);
-  light.diffuse = 0.75 + 0.15 * u(rng);
-  return light;
-}
-
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -185,11 +174,16 @@ class SweepRig {
     return LookAt(top + Eigen::Vector3d(0, 0, distance_mm), top, {1, 0, 0}) * cal_.T_flange_cam_hand.inverse();
   }
 
-  RgbdFrame CaptureHand(const SampleKey& k, uint64_t key, const Pose& T_base_flange) {
+  // Moves the flange and seeds the eye-in-hand camera for view `key` of sample k: the one place that
+  // does it, so that a re-rendered view (failure overlays) is the capture the configuration got.
+  void PrepareHandCapture(const SampleKey& k, uint64_t key, const Pose& T_base_flange) {
     robot_.Reseed(SweepSeed(config_.seed, 5, k.obj, k.step, k.rep, key));
     robot_.MoveTo(T_base_flange);
     hand_.SetSeed(SweepSeed(config_.seed, 7, k.obj, k.step, k.rep, key));
-    hand_.SetLight(RandomLight(SweepSeed(config_.seed, 8, k.obj, k.step, k.rep, key)));
+    hand_.SetLight(RandomizedLight(SweepSeed(config_.seed, 8, k.obj, k.step, k.rep, key)));
+  }
+  RgbdFrame CaptureHand(const SampleKey& k, uint64_t key, const Pose& T_base_flange) {
+    PrepareHandCapture(k, key, T_base_flange);
     return hand_.Capture();
   }
 
@@ -228,7 +222,7 @@ RgbdFrame SweepRig::CaptureTop(const SampleKey& k, std::vector<SweepBox>* gt_box
                                 std::vector<GtInfo>* infos) {
   SetScene(k.obj, k.step);
   top_.SetSeed(SweepSeed(config_.seed, 4, k.obj, k.step, k.rep, 0));
-  top_.SetLight(RandomLight(SweepSeed(config_.seed, 6, k.obj, k.step, k.rep, 0)));
+  top_.SetLight(RandomizedLight(SweepSeed(config_.seed, 6, k.obj, k.step, k.rep, 0)));
   RgbdFrame top = top_.Capture();
   // The GT boxes: each placed object's visible mask in the colour image (as calc_gt_info.py).
   const Pose T_top_base = layout_.T_base_cam_top.inverse();
@@ -377,11 +371,7 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
     }
     T_base_flange = plan.T_base_flange;
   }
-  const uint64_t key = ViewKey(c);
-  robot_.Reseed(SweepSeed(config_.seed, 5, k.obj, k.step, k.rep, key));
-  robot_.MoveTo(T_base_flange);
-  hand_.SetSeed(SweepSeed(config_.seed, 7, k.obj, k.step, k.rep, key));
-  hand_.SetLight(RandomLight(SweepSeed(config_.seed, 8, k.obj, k.step, k.rep, key)));
+  PrepareHandCapture(k, ViewKey(c), T_base_flange);  // Estimate takes the capture
   r.T_base_flange = robot_.CurrentPose();
   const QueryOutcome q = pipeline.Estimate(k.obj, r.A_base);
   r.capture_ms = q.timing.capture_hand_ms;
