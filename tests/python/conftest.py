@@ -28,3 +28,13 @@ def exported_objects(dlppf, tmp_path_factory):
     out = tmp_path_factory.mktemp("objects")
     dlppf("objects", "export", "--out", out)
     return out
+
+
+@pytest.fixture(scope="session")
+def detector_model():
+    """The default compact detector (trained by tools/detector.sh when missing, then cached)."""
+    p = subprocess.run(["bash", str(ROOT / "tools" / "detector.sh")], capture_output=True, text=True, timeout=3600)
+    assert p.returncode == 0, p.stderr
+    model = pathlib.Path(p.stdout.strip().splitlines()[-1])
+    assert (model / "compact.onnx").exists() and (model / "best.pt").exists()
+    return model

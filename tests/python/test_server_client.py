@@ -20,15 +20,6 @@ sys.path.insert(0, str(ROOT / "tools" / "python"))
 
 
 @pytest.fixture(scope="module")
-def detector_model():
-    p = subprocess.run(["bash", str(ROOT / "tools" / "detector.sh")], capture_output=True, text=True, timeout=3600)
-    assert p.returncode == 0, p.stderr
-    model = pathlib.Path(p.stdout.strip().splitlines()[-1])
-    assert (model / "compact.onnx").exists() and (model / "best.pt").exists()
-    return model
-
-
-@pytest.fixture(scope="module")
 def server(dlppf, tmp_path_factory):
     out = tmp_path_factory.mktemp("serve")
     port_file = out / "port"

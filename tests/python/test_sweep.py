@@ -7,17 +7,9 @@ import pathlib
 import subprocess
 import sys
 
-import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools" / "python"))
-
-
-@pytest.fixture(scope="module")
-def detector_model():
-    p = subprocess.run(["bash", str(ROOT / "tools" / "detector.sh")], capture_output=True, text=True, timeout=3600)
-    assert p.returncode == 0, p.stderr
-    return pathlib.Path(p.stdout.strip().splitlines()[-1])
 
 
 def smoke_config(tmp_path):
