@@ -50,6 +50,19 @@ std::vector<CatalogueEntry> MakeCatalogue() {
   return c;
 }
 
+// Objects beyond Table 1: the banana of the grasp experiment (Section 4.3, Table 2). The duck of
+// Table 2 (100.61 x 91.06 x 89.58 mm) is Table 1's duck.
+std::vector<CatalogueEntry> MakeExtras() {
+  CatalogueEntry banana;
+  banana.obj_id = kBananaId;
+  banana.name = "banana";
+  banana.display_name = "Banana";
+  banana.size_mm = {186.20, 35.03, 115.83};
+  banana.color = {235, 205, 45};
+  banana.symmetry_note = "none (stem at one end)";
+  return {banana};
+}
+
 std::string Lower(std::string s) {
   for (char& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   return s;
@@ -62,20 +75,26 @@ const std::vector<CatalogueEntry>& Catalogue() {
   return catalogue;
 }
 
+const std::vector<CatalogueEntry>& ExtraCatalogue() {
+  static const std::vector<CatalogueEntry> extras = MakeExtras();
+  return extras;
+}
+
 const CatalogueEntry& CatalogueLookup(int obj_id) {
-  for (const CatalogueEntry& e : Catalogue()) {
-    if (e.obj_id == obj_id) return e;
-  }
-  ThrowError("", "obj_id", "no catalogue object " + std::to_string(obj_id) + ", expected 1..9");
+  for (const auto* list : {&Catalogue(), &ExtraCatalogue()})
+    for (const CatalogueEntry& e : *list)
+      if (e.obj_id == obj_id) return e;
+  ThrowError("", "obj_id", "no catalogue object " + std::to_string(obj_id) + ", expected 1..10");
 }
 
 const CatalogueEntry& CatalogueLookup(const std::string& name) {
   std::string names;
-  for (const CatalogueEntry& e : Catalogue()) {
-    if (e.name == Lower(name) || std::to_string(e.obj_id) == name) return e;
-    names += (names.empty() ? "" : ", ") + e.name;
-  }
-  ThrowError("", "object", "unknown object '" + name + "', expected one of " + names + " or 1..9");
+  for (const auto* list : {&Catalogue(), &ExtraCatalogue()})
+    for (const CatalogueEntry& e : *list) {
+      if (e.name == Lower(name) || std::to_string(e.obj_id) == name) return e;
+      names += (names.empty() ? "" : ", ") + e.name;
+    }
+  ThrowError("", "object", "unknown object '" + name + "', expected one of " + names + " or 1..10");
 }
 
 std::string CatalogueOptions::Check() const {
@@ -99,6 +118,7 @@ ObjectModel BuildCatalogueObject(int obj_id, double cell_size_mm) {
   for (Eigen::Vector3f& v : mesh.vertices) v = (v.cast<double>() - c).cwiseProduct(s).cast<float>();
   for (Eigen::Vector3f& n : mesh.normals) n = n.cast<double>().cwiseQuotient(s).normalized().cast<float>();
   model.design_scale = s;
+  model.design_center = c;
   model.info = ComputeModelInfo(mesh, model.entry.symmetries_discrete, model.entry.symmetries_continuous);
   model.mesh = std::move(mesh);
   return model;

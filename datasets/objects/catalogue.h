@@ -19,7 +19,7 @@
 namespace dlppf {
 
 struct CatalogueEntry {
-  int obj_id = 0;                  // 1..9 in Table 1's order
+  int obj_id = 0;                  // 1..9 in Table 1's order; extras from 10
   std::string name;                // lower case: teapot, drill, duck, box, glue, holep, iron, lamp, phone
   std::string display_name;        // as in Table 1
   Eigen::Vector3d size_mm;         // Table 1: x y z extents of the bounding box
@@ -31,7 +31,12 @@ struct CatalogueEntry {
 
 // The nine entries, obj_id 1..9.
 const std::vector<CatalogueEntry>& Catalogue();
-// The entry with this id or (case-insensitive) name; throws dlppf::Error listing the valid ones.
+// Objects beyond Table 1, not part of the nine-object protocol: the grasp experiment's banana
+// (Section 4.3, Table 2), obj_id 10. ExportCatalogue writes them only when asked by id.
+constexpr int kBananaId = 10;
+const std::vector<CatalogueEntry>& ExtraCatalogue();
+// The entry with this id or (case-insensitive) name, Table 1's or an extra; throws dlppf::Error
+// listing the valid ones.
 const CatalogueEntry& CatalogueLookup(int obj_id);
 const CatalogueEntry& CatalogueLookup(const std::string& name);
 
@@ -46,6 +51,9 @@ struct ObjectModel {
   TriangleMesh mesh;       // mm, centred on the bounding-box centre, normals and colours per vertex
   ModelInfo info;          // models_info.json entry
   Eigen::Vector3d design_scale = Eigen::Vector3d::Ones();  // per-axis scale applied to the design
+  Eigen::Vector3d design_center = Eigen::Vector3d::Zero(); // the design's box centre (model origin)
+  // A point of the design (shapes.cc coordinates) in the model frame: (p - design_center) .* scale.
+  Eigen::Vector3d FromDesign(const Eigen::Vector3d& p) const { return (p - design_center).cwiseProduct(design_scale); }
 };
 
 // Generates one object at the given grid size (deterministic: no randomness is involved).

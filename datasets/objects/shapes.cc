@@ -1,4 +1,4 @@
-// The designs of the nine objects of Table 1. Dimensions in mm, z up, x along the object's length.
+// The designs of the nine objects of Table 1 and the grasp experiment's banana (Table 2). Dimensions in mm, z up, x along the object's length.
 // Each design is drawn close to Table 1's box so that the final per-axis scaling stays near 1.
 #include "datasets/objects/shapes.h"
 
@@ -194,7 +194,36 @@ ShapeDesign Phone() {
   return {shape, {-62, -110, -12}, {62, 110, 245}};
 }
 
+
+// 10 Banana (Table 2: 186.20 x 35.03 x 115.83), the grasp experiment's second object (Section 4.3):
+// a curved, tapering tube along an arc in the x-z plane (ends up), with a stem at one end and a dark
+// blossom tip at the other. Capsules chained along the arc, blended into one smooth skin.
+ShapeDesign Banana() {
+  const Color yellow = Rgb(235, 205, 45), stem = Rgb(110, 95, 40), tip = Rgb(60, 45, 25);
+  const int n = 12;
+  const auto arc = BananaArc;
+  auto radius = [](double f) { return 7.0 + 10.5 * std::sin(M_PI * (0.15 + 0.7 * f)); };
+  std::vector<NodePtr> parts;
+  for (int i = 0; i < n; ++i) {
+    const double f0 = double(i) / n, f1 = double(i + 1) / n;
+    parts.push_back(RoundCone(arc(f0), arc(f1), radius(f0), radius(f1), yellow));
+  }
+  NodePtr shape = Union(parts, 3.0);
+  // The stem continues the arc's tangent at f = 1 for 18 mm.
+  const Vector3d end = arc(1.0), tangent = (arc(1.0) - arc(0.97)).normalized();
+  shape = Union({shape, Cylinder(end, end + 18.0 * tangent, 4.5, 1.5, stem)}, 3.0);
+  shape = Paint(shape, Sphere(end + 10.0 * tangent, 9.0, stem), stem);
+  shape = Paint(shape, Sphere(arc(0.0) - 4.0 * (arc(0.03) - arc(0.0)).normalized(), 6.0, tip), tip);
+  return {shape, {-110, -30, -25}, {110, 30, 110}};
+}
+
 }  // namespace
+
+Eigen::Vector3d BananaArc(double f) {
+  const double R = 88.0, half_span = 75.0 * M_PI / 180.0;  // radius and half the angle of the arc
+  const double phi = (2.0 * f - 1.0) * half_span;
+  return Vector3d(R * std::sin(phi), 0.0, R - R * std::cos(phi));
+}
 
 ShapeDesign DesignShape(int obj_id) {
   switch (obj_id) {
@@ -207,7 +236,8 @@ ShapeDesign DesignShape(int obj_id) {
     case 7: return Iron();
     case 8: return Lamp();
     case 9: return Phone();
-    default: ThrowError("", "obj_id", "no catalogue object " + std::to_string(obj_id) + ", expected 1..9");
+    case 10: return Banana();
+    default: ThrowError("", "obj_id", "no catalogue object " + std::to_string(obj_id) + ", expected 1..10");
   }
 }
 

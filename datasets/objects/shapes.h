@@ -15,6 +15,10 @@ struct ShapeDesign {
 
 ShapeDesign DesignShape(int obj_id);
 
+// The banana's centre line in design coordinates, f in [0, 1] from the blossom tip to the stem: an arc
+// in the x-z plane, ends up. Used by the design and by its grasps (src/grasp).
+Eigen::Vector3d BananaArc(double f);
+
 }  // namespace dlppf
 
 #endif  // DLPPF_DATASETS_OBJECTS_SHAPES_H_

@@ -68,8 +68,11 @@ TEST(CatalogueTest, NineObjectsInTableOneOrder) {
     EXPECT_EQ(CatalogueLookup(names[i]).obj_id, static_cast<int>(i) + 1);
   }
   EXPECT_EQ(CatalogueLookup("Drill").obj_id, 2);
-  EXPECT_THROW(CatalogueLookup("banana"), Error);
-  EXPECT_THROW(CatalogueLookup(10), Error);
+  EXPECT_THROW(CatalogueLookup("pear"), Error);
+  EXPECT_THROW(CatalogueLookup(11), Error);
+  // The grasp experiment's banana (Table 2) is an extra, outside the nine.
+  EXPECT_EQ(CatalogueLookup("banana").obj_id, kBananaId);
+  EXPECT_EQ(CatalogueLookup(kBananaId).size_mm, Eigen::Vector3d(186.20, 35.03, 115.83));
   // Table 1, mm.
   EXPECT_EQ(CatalogueLookup(1).size_mm, Eigen::Vector3d(153, 92, 114));
   EXPECT_EQ(CatalogueLookup(9).size_mm, Eigen::Vector3d(95, 191, 231));

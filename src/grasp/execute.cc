@@ -1,0 +1,88 @@
+#include "src/grasp/execute.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "src/core/error.h"
+
+namespace dlppf {
+
+std::string ExecuteOptions::Check() const {
+  if (!(check_step_mm > 0)) return "check_step_mm must be positive";
+  if (!(approach_speed_mm_s > 0 && lift_speed_mm_s > 0)) return "speeds must be positive";
+  if (!(close_s > 0 && hold_s >= 0)) return "close_s must be positive, hold_s >= 0";
+  if (!(lift_mm > 0)) return "lift_mm must be positive";
+  if (!(held_fraction > 0 && held_fraction <= 1)) return "held_fraction must be in (0, 1]";
+  return "";
+}
+
+const char* GraspFailureName(GraspFailure f) {
+  switch (f) {
+    case GraspFailure::kNone: return "none";
+    case GraspFailure::kNotFound: return "not_found";
+    case GraspFailure::kPoseError: return "pose_error";
+    case GraspFailure::kFingerCollision: return "finger_collision";
+    case GraspFailure::kUnreachable: return "unreachable";
+    case GraspFailure::kSlipped: return "slipped";
+  }
+  return "?";
+}
+
+GraspExecution ExecuteGrasp(PhysicsWorld* world, int target, const GraspPlan& plan, const GripperGeometry& gripper,
+                            const ExecuteOptions& options) {
+  if (const std::string e = options.Check(); !e.empty()) ThrowError("", "ExecuteOptions", e);
+  Require(plan.ok, "", "plan", "cannot execute a failed plan: " + plan.error);
+  Require(target >= 0 && target < world->num_objects(), "", "target", "no such object");
+  GraspExecution e;
+  // The approach check on the true scene, from the pre-grasp to the grasp pose.
+  const Eigen::Vector3d p0 = plan.T_base_pregrasp.translation(), p1 = plan.T_base_grip.translation();
+  const double length = (p1 - p0).norm();
+  const int n = std::max(1, int(std::ceil(length / options.check_step_mm)));
+  for (int i = 0; i <= n; ++i) {
+    Pose T = plan.T_base_grip;
+    T.translation() = p0 + (p1 - p0) * (double(i) / n);
+    const GripperContacts c = world->TestGripper(gripper, T, plan.opening_mm);
+    for (int o : c.objects)
+      if (o != target && std::find(e.neighbours_hit.begin(), e.neighbours_hit.end(), o) == e.neighbours_hit.end())
+        e.neighbours_hit.push_back(o);
+    if (e.first_contact == "none" && c.Any()) {
+      const bool neighbour = std::any_of(c.objects.begin(), c.objects.end(), [&](int o) { return o != target; });
+      const bool on_target = std::find(c.objects.begin(), c.objects.end(), target) != c.objects.end();
+      e.first_contact = neighbour ? "neighbour" : on_target ? "target" : "support";
+      e.first_contact_mm = length * double(i) / n;
+    }
+  }
+  std::sort(e.neighbours_hit.begin(), e.neighbours_hit.end());
+  // Carry it out: whatever the fingers hit on the way is pushed (Bullet resolves the contacts).
+  const Eigen::Vector3d start = world->ObjectPose(target).translation();
+  world->AddGripper(gripper, plan.T_base_pregrasp, plan.opening_mm);
+  world->Step(0.1);  // the fingers settle on their limits
+  const double t_approach = length / options.approach_speed_mm_s;
+  world->MoveGripper(plan.T_base_grip, t_approach);
+  e.target_moved_mm = (world->ObjectPose(target).translation() - start).norm();
+  world->CloseGripper(options.close_s);
+  e.opening_closed_mm = world->GripperOpening();
+  const double z_before = world->ObjectPose(target).translation().z();
+  Pose up = plan.T_base_grip;
+  up.translation().z() += options.lift_mm;
+  world->MoveGripper(up, options.lift_mm / options.lift_speed_mm_s);
+  world->Step(options.hold_s);
+  e.simulated_s = 0.1 + t_approach + options.close_s + options.lift_mm / options.lift_speed_mm_s + options.hold_s;
+  const Eigen::Vector3d end = world->ObjectPose(target).translation();
+  e.lifted_mm = end.z() - z_before;
+  e.fingers_touch = world->FingersTouch(target);
+  e.success = e.lifted_mm >= options.held_fraction * options.lift_mm;
+  return e;
+}
+
+GraspFailure ClassifyFailure(const GraspExecution& e, double translation_error_mm, double rotation_error_deg,
+                             double pose_tolerance_mm, double pose_tolerance_deg) {
+  if (e.success) return GraspFailure::kNone;
+  if (e.first_contact == "neighbour") return GraspFailure::kFingerCollision;
+  if (translation_error_mm > pose_tolerance_mm || rotation_error_deg > pose_tolerance_deg || e.first_contact == "target")
+    return GraspFailure::kPoseError;
+  if (e.first_contact == "support") return GraspFailure::kUnreachable;
+  return GraspFailure::kSlipped;
+}
+
+}  // namespace dlppf

@@ -1,0 +1,55 @@
+// One grasp carried out in the physics world on the true scene: the collision-checked straight
+// approach, closing the fingers, lifting, holding; and why it failed when it did.
+#ifndef DLPPF_SRC_GRASP_EXECUTE_H_
+#define DLPPF_SRC_GRASP_EXECUTE_H_
+
+#include <string>
+#include <vector>
+
+#include "src/grasp/gripper.h"
+#include "src/grasp/physics.h"
+
+namespace dlppf {
+
+struct ExecuteOptions {
+  double check_step_mm = 2.0;       // the approach's collision check, sampled along the path
+  double approach_speed_mm_s = 100.0;
+  double close_s = 0.8;
+  double lift_mm = 150.0;
+  double lift_speed_mm_s = 100.0;
+  double hold_s = 0.5;
+  double held_fraction = 0.7;       // success: the target rose by this fraction of the lift (held)
+  std::string Check() const;
+};
+
+// The causes of a failed trial (Le et al., Section 4.3: most failures came from fingers hitting the
+// neighbours and moving the target before the fingers closed).
+enum class GraspFailure { kNone, kNotFound, kPoseError, kFingerCollision, kUnreachable, kSlipped };
+const char* GraspFailureName(GraspFailure f);  // "none", "not_found", "pose_error", ...
+
+struct GraspExecution {
+  bool success = false;
+  // The approach check on the true scene, before anything moves: the first thing the open gripper
+  // touches on its way from the pre-grasp to the grasp pose, and where (mm along the path).
+  std::string first_contact = "none";  // none | neighbour | target | support
+  double first_contact_mm = 0.0;
+  std::vector<int> neighbours_hit;     // object indices touched along the path
+  double target_moved_mm = 0.0;        // by the approach, before the fingers closed
+  double lifted_mm = 0.0;              // the target's rise at the end
+  double opening_closed_mm = 0.0;      // between the pads after closing
+  bool fingers_touch = false;          // both fingers on the target at the end
+  double simulated_s = 0.0;
+};
+
+// Approach (straight from T_base_pregrasp to T_base_grip), close, lift straight up, hold. The world
+// keeps its final state (for rendering).
+GraspExecution ExecuteGrasp(PhysicsWorld* world, int target, const GraspPlan& plan, const GripperGeometry& gripper,
+                            const ExecuteOptions& options);
+
+// Why a trial failed, from what is known: the pose error of the estimate and the execution.
+GraspFailure ClassifyFailure(const GraspExecution& e, double translation_error_mm, double rotation_error_deg,
+                             double pose_tolerance_mm, double pose_tolerance_deg);
+
+}  // namespace dlppf
+
+#endif  // DLPPF_SRC_GRASP_EXECUTE_H_
