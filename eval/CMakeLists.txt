@@ -9,3 +9,10 @@ dlppf_library(dlppf_sweep
   PUBLIC_DEPS dlppf_core
   PRIVATE_DEPS dlppf_eval dlppf_pipeline dlppf_rig dlppf_sim dlppf_detect dlppf_ppf dlppf_calibration dlppf_datasets
                dlppf_objects nlohmann_json::nlohmann_json Threads::Threads)
+
+# The pick-and-place trials (Table 6): the pipeline on Bullet piles with a simulated 2F-85.
+dlppf_library(dlppf_grasp_trials
+  SOURCES grasp_trials.cc
+  PUBLIC_DEPS dlppf_core
+  PRIVATE_DEPS dlppf_grasp dlppf_pipeline dlppf_rig dlppf_sim dlppf_detect dlppf_ppf dlppf_datasets dlppf_objects
+               opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)

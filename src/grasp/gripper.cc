@@ -138,18 +138,26 @@ std::string GraspPlanOptions::Check() const {
 
 GraspPlan PlanGrasp(const std::vector<GraspDefinition>& grasps, const Pose& T_base_obj, double support_z_mm,
                     const GripperGeometry& gripper, const GraspPlanOptions& options,
-                    const std::vector<Eigen::Vector3f>* model_points) {
+                    const std::vector<Eigen::Vector3f>* model_points, const std::vector<Eigen::Vector3d>* obstacles_base) {
   if (const std::string e = gripper.Check(); !e.empty()) ThrowError("", "GripperGeometry", e);
   if (const std::string e = options.Check(); !e.empty()) ThrowError("", "GraspPlanOptions", e);
-  GraspPlan best;
-  best.error = "no grasp fits the stroke";
-  double best_tilt = 1e9;
+  GraspPlan out;
+  out.error = "no grasp fits the stroke";
+  // Every approach within the tilt limit whose fingertips clear the support, most vertical first.
+  struct Candidate {
+    double tilt;
+    size_t def;
+    double opening;
+    Pose T_base_grip;
+  };
+  std::vector<Candidate> candidates;
   const Eigen::Matrix3d R = T_base_obj.linear();
   const int n = std::max(1, int(std::lround(360.0 / options.approach_step_deg)));
-  for (const GraspDefinition& d : grasps) {
-    const double opening = std::min(gripper.stroke_mm, d.width_mm + 2.0 * gripper.clearance_mm);
+  for (size_t di = 0; di < grasps.size(); ++di) {
+    const GraspDefinition& d = grasps[di];
     if (d.width_mm >= gripper.stroke_mm - 2.0) continue;
-    if (best.error == "no grasp fits the stroke") best.error = "no approach within the tilt limit clears the support and the object";
+    out.error = "no approach within the tilt limit clears the support and the object";
+    const double opening = std::min(gripper.stroke_mm, d.width_mm + 2.0 * gripper.clearance_mm);
     const Eigen::Vector3d x = (R * d.closing_obj).normalized();
     // Two unit vectors spanning the plane of approaches (perpendicular to the closing axis).
     const Eigen::Vector3d ref = std::abs(x.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
@@ -158,7 +166,7 @@ GraspPlan PlanGrasp(const std::vector<GraspDefinition>& grasps, const Pose& T_ba
       const double a = 2.0 * M_PI * k / n;
       const Eigen::Vector3d z = (std::cos(a) * u + std::sin(a) * v).normalized();
       const double tilt = std::acos(std::clamp(-z.z(), -1.0, 1.0)) / kDeg;
-      if (tilt > options.max_tilt_deg + 1e-9 || tilt >= best_tilt - 1e-9) continue;
+      if (tilt > options.max_tilt_deg + 1e-9) continue;
       Eigen::Matrix3d R_base_grip;
       R_base_grip.col(0) = x;
       R_base_grip.col(1) = z.cross(x).normalized();
@@ -181,24 +189,44 @@ GraspPlan PlanGrasp(const std::vector<GraspDefinition>& grasps, const Pose& T_ba
         if (back > 0.5 * gripper.pad_length_mm) continue;
         tcp -= back * z;
       }
-      if (model_points) {
-        const Pose T_grip_obj = MakePose(R_base_grip, tcp).inverse() * T_base_obj;
-        std::vector<Eigen::Vector3d> pts;
-        pts.reserve(model_points->size());
-        for (const Eigen::Vector3f& p : *model_points) pts.push_back(T_grip_obj * p.cast<double>());
-        if (HitsItself(pts, gripper, opening, d.width_mm, options)) continue;
-      }
-      best_tilt = tilt;
-      best.ok = true;
-      best.error.clear();
-      best.grasp = d.name;
-      best.opening_mm = opening;
-      best.tilt_deg = tilt;
-      best.T_base_grip = MakePose(R_base_grip, tcp);
-      best.T_base_pregrasp = MakePose(R_base_grip, tcp - options.pregrasp_mm * z);
+      candidates.push_back({tilt, di, opening, MakePose(R_base_grip, tcp)});
     }
   }
-  return best;
+  std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.tilt < b.tilt - 1e-9; });
+  const Candidate* chosen = nullptr;
+  for (const Candidate& c : candidates) {
+    const Pose T_grip_base = c.T_base_grip.inverse();
+    if (model_points) {
+      const Pose T_grip_obj = T_grip_base * T_base_obj;
+      std::vector<Eigen::Vector3d> pts;
+      pts.reserve(model_points->size());
+      for (const Eigen::Vector3f& p : *model_points) pts.push_back(T_grip_obj * p.cast<double>());
+      if (HitsItself(pts, gripper, c.opening, grasps[c.def].width_mm, options)) continue;
+    }
+    if (!chosen) chosen = &c;  // the best grasp that clears the object itself
+    if (!obstacles_base) break;
+    // The observed clutter near the grasp, in the grip frame.
+    std::vector<Eigen::Vector3d> pts;
+    const double reach = options.pregrasp_mm + gripper.housing_mm.norm();
+    for (const Eigen::Vector3d& p : *obstacles_base)
+      if ((p - c.T_base_grip.translation()).norm() < reach) pts.push_back(T_grip_base * p);
+    if (!HitsItself(pts, gripper, c.opening, grasps[c.def].width_mm, options)) {
+      chosen = &c;
+      out.clear_of_obstacles = true;
+      break;
+    }
+  }
+  if (!chosen) return out;
+  const GraspDefinition& d = grasps[chosen->def];
+  out.ok = true;
+  out.error.clear();
+  out.grasp = d.name;
+  out.opening_mm = chosen->opening;
+  out.tilt_deg = chosen->tilt;
+  out.T_base_grip = chosen->T_base_grip;
+  out.T_base_pregrasp = chosen->T_base_grip * MakePose(Eigen::Matrix3d::Identity(), {0, 0, -options.pregrasp_mm});
+  out.clear_of_obstacles = out.clear_of_obstacles || obstacles_base == nullptr;
+  return out;
 }
 
 }  // namespace dlppf

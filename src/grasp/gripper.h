@@ -80,16 +80,20 @@ struct GraspPlan {
   Pose T_base_pregrasp = Pose::Identity();
   double opening_mm = 0.0;
   double tilt_deg = 0.0;                // approach vs straight down
+  bool clear_of_obstacles = false;      // the gripper misses every observed obstacle point (or none given)
 };
 
 // The best grasp of an object at T_base_obj (an estimate): among its definitions and sampled approaches,
 // the most vertical one within max_tilt whose fingertips stay above the support plane z = support_z_mm
 // (the TCP is lifted along the approach, by at most half the pad, to keep them there) and, given the
 // model's points (model frame, mm), whose gripper does not run into the object itself on the way in or
-// while closing. Deterministic.
+// while closing. Given the observed scene (base frame, mm, the target's own points removed), the most
+// vertical of those that also misses every obstacle point is taken; where none does, the best one
+// regardless (the robot tries it: clear_of_obstacles = false). Deterministic.
 GraspPlan PlanGrasp(const std::vector<GraspDefinition>& grasps, const Pose& T_base_obj, double support_z_mm,
                     const GripperGeometry& gripper, const GraspPlanOptions& options,
-                    const std::vector<Eigen::Vector3f>* model_points = nullptr);
+                    const std::vector<Eigen::Vector3f>* model_points = nullptr,
+                    const std::vector<Eigen::Vector3d>* obstacles_base = nullptr);
 
 }  // namespace dlppf
 

@@ -31,6 +31,14 @@ def test_objects_show_prints_table(dlppf):
     (["objects", "frobnicate"], "frobnicate"),
     (["dataset", "check", "--dataset", "{tmp}/missing"], "missing"),
     (["nosuchcommand"], "nosuchcommand"),
+    (["grasp", "--objects", "duck"], "--out"),
+    (["grasp", "--out", "{tmp}/x", "--objects", "teapot"], "no grasps are defined for object 1"),
+    (["grasp", "--out", "{tmp}/x", "--objects", "pear"], "pear"),
+    (["grasp", "--out", "{tmp}/x", "--trials", "0"], "--trials"),
+    (["grasp", "--out", "{tmp}/x", "--pile", "2.5"], "--pile"),
+    (["grasp", "--out", "{tmp}/x", "--distance", "nan"], "--distance"),
+    (["grasp", "--out", "{tmp}/x", "--locate", "detector"], "--detector"),
+    (["grasp", "--out", "{tmp}/x", "--locate", "nearby"], "locate"),
 ])
 def test_bad_input_is_one_line_exit_2_nothing_written(dlppf, tmp_path, args, needle):
     args = [a.replace("{tmp}", str(tmp_path)) for a in args]

@@ -27,6 +27,7 @@ int RunCalibrate(const std::vector<std::string>& args);
 int RunDetect(const std::vector<std::string>& args);
 int RunServe(const std::vector<std::string>& args);
 int RunSweep(const std::vector<std::string>& args);
+int RunGrasp(const std::vector<std::string>& args);
 
 }  // namespace dlppf
 

@@ -23,6 +23,7 @@ const dlppf::Command kCommands[] = {
     {"serve", "the XML-RPC vision server of the paper's client-server interface (Steps 1-7)", dlppf::RunServe},
     {"sweep", "the distance sweep: the paper's Tables 3-5 and Fig. 20 with ablations, on the simulated rig",
      dlppf::RunSweep},
+    {"grasp", "pick-and-place trials on simulated piles with a 2F-85 gripper: the paper's Table 6", dlppf::RunGrasp},
     {"eval", "score pose results (BOP CSV): 5cm5deg, 3cm3deg, ADD(-S), VSD, MSSD, MSPD, AR", dlppf::RunEval},
     {"estimate", "run a pose estimator on a BOP split, write BOP results (CSV)", dlppf::RunEstimate},
     {"bench", "pose estimators side by side on a BOP split: time per target and recall", dlppf::RunBench},

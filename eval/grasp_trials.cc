@@ -1,0 +1,566 @@
+#include "eval/grasp_trials.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "datasets/objects/catalogue.h"
+#include "datasets/visibility.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+#include "src/core/kdtree.h"
+#include "src/detect/detector.h"
+#include "src/detect/ooidh.h"
+#include "src/grasp/execute.h"
+#include "src/grasp/gripper.h"
+#include "src/grasp/physics.h"
+#include "src/pipeline/pipeline.h"
+#include "src/ppf/estimator.h"
+#include "src/rig/protocol.h"
+#include "src/rig/sim_rig.h"
+#include "src/sim/renderer.h"
+#include "src/sim/set_pieces.h"
+
+namespace dlppf {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+constexpr double kDeg = M_PI / 180.0;
+
+// The paper's Table 6 (Section 4.3): trials, successes, failures per object.
+struct PaperRow {
+  const char* name;
+  int total, success;
+};
+const std::map<int, PaperRow>& PaperTable6() {
+  static const std::map<int, PaperRow> rows = {{3, {"Yellow rubber duck", 30, 26}}, {kBananaId, {"Yellow banana", 30, 28}}};
+  return rows;
+}
+
+uint64_t Mix(uint64_t h, uint64_t v) {  // splitmix64 of the running hash and a value
+  uint64_t z = h ^ (v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2));
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+// One seed per (what, object, trial): piles, cameras, light and robot noise are independent draws.
+uint64_t TrialSeed(uint64_t seed, int what, int obj, int trial) {
+  return Mix(Mix(Mix(Mix(seed, 0x67726173ULL), what), obj), trial);
+}
+
+std::string GitRevision() {
+  std::string rev = "unknown";
+  if (FILE* p = ::popen("git rev-parse --short=12 HEAD 2>/dev/null", "r")) {
+    char b[64] = {0};
+    if (std::fgets(b, sizeof(b), p)) {
+      rev = b;
+      while (!rev.empty() && (rev.back() == '\n' || rev.back() == '\r')) rev.pop_back();
+    }
+    ::pclose(p);
+  }
+  return rev;
+}
+
+std::string Fixed(double v, int digits) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+
+// The simulated rig of the trials: the standard layout (table, turntable, clutter, cameras) with a bin
+// on the disc, the pile's objects placed where Bullet left them, and boxes for drawing the gripper.
+class GraspRig {
+ public:
+  explicit GraspRig(const GraspTrialsOptions& o)
+      : world_(layout_, 2.0),
+        robot_(SimNoiseOptions(), o.seed),
+        top_("top", &world_, RcVisardDepth(RcVisardMode::k640x480), 2, [this]() { return layout_.T_base_cam_top; }),
+        hand_("hand", &world_, D435Depth(D435Mode::k320x240), 2,
+              [this]() { return robot_.TruePose() * layout_.T_flange_cam_hand; }) {
+    support_.disc_center_mm = layout_.T_base_table.translation();
+    support_.disc_center_mm.z() = 0.0;
+    support_.table_z_mm = 0.0;
+    support_.disc_radius_mm = layout_.turntable_radius_mm;
+    support_.disc_height_mm = layout_.turntable_height_mm;
+    support_.bin = o.bin;
+    Material bin_material;
+    bin_material.kind = Material::Kind::kUniform;
+    bin_material.color = Eigen::Vector3d(0.30, 0.42, 0.58);
+    for (const SupportGeometry::Box& b : support_.BinBoxes()) {
+      const int mesh = world_.scene().AddMesh(BoxMesh(b.half_mm), bin_material);
+      world_.scene().AddInstance(mesh, b.T_base_box, -1);
+    }
+    Material gripper_material;
+    gripper_material.kind = Material::Kind::kUniform;
+    gripper_material.color = Eigen::Vector3d(0.15, 0.15, 0.17);
+    for (const GripperBox& b : GripperBoxes(gripper_, 40.0)) {
+      const int mesh = world_.scene().AddMesh(BoxMesh(b.half_mm), gripper_material);
+      gripper_instances_.push_back(world_.scene().AddInstance(mesh, Pose::Identity(), -1));
+      world_.scene().SetInstanceEnabled(gripper_instances_.back(), false);
+    }
+    calibration_.T_base_cam_top = layout_.T_base_cam_top;
+    calibration_.T_flange_cam_hand = layout_.T_flange_cam_hand;
+    calibration_.support_z_mm = support_.FloorZ();
+  }
+
+  SimWorld& world() { return world_; }
+  const RigLayout& layout() const { return layout_; }
+  const SupportGeometry& support() const { return support_; }
+  const GripperGeometry& gripper() const { return gripper_; }
+  const RigCalibration& calibration() const { return calibration_; }
+  SimRobot& robot() { return robot_; }
+  SimStereoCamera& top() { return top_; }
+  SimStereoCamera& hand() { return hand_; }
+
+  // Puts the pile's objects into the rendered world.
+  void Place(const std::vector<int>& ids, const std::vector<Pose>& T_base_obj) {
+    world_.RemoveObjects();
+    for (size_t k = 0; k < ids.size(); ++k) world_.AddObject(ids[k], T_base_obj[k], false, static_cast<int>(k));
+  }
+  void HideGripper() {
+    for (int i : gripper_instances_) world_.scene().SetInstanceEnabled(i, false);
+  }
+  // Moves the rendered objects and gripper to the physics world's state (for a picture; HideGripper
+  // before the next capture).
+  void Sync(const PhysicsWorld& physics, bool with_gripper) {
+    const std::vector<SimWorld::PlacedObject>& placed = world_.objects();
+    for (size_t k = 0; k < placed.size(); ++k) world_.scene().SetInstancePose(placed[k].instance, physics.ObjectPose(k));
+    const std::vector<GripperBox> boxes = GripperBoxes(gripper_, 40.0);
+    for (size_t b = 0; b < gripper_instances_.size(); ++b) {
+      world_.scene().SetInstanceEnabled(gripper_instances_[b], with_gripper);
+      if (!with_gripper) continue;
+      const Pose T = b < 2 ? physics.FingerPose(b == 0 ? -1 : 1) : physics.GripperPose() * boxes[b].T_grip_box;
+      world_.scene().SetInstancePose(gripper_instances_[b], T);
+    }
+  }
+
+ private:
+  RigLayout layout_;
+  SimWorld world_;
+  SimRobot robot_;
+  SimStereoCamera top_, hand_;
+  SupportGeometry support_;
+  GripperGeometry gripper_;
+  RigCalibration calibration_;
+  std::vector<int> gripper_instances_;
+};
+
+// Each placed object's visible box in the top view (as calc_gt_info.py), scored by its visible
+// fraction: what a perfect detector reports.
+std::vector<Detection2D> OracleBoxes(GraspRig* rig, const RgbdFrame& top, double min_visible) {
+  std::vector<Detection2D> out;
+  const Pose T_top_base = rig->layout().T_base_cam_top.inverse();
+  const PinholeIntrinsics big = BigCanvasIntrinsics(top.K);
+  for (const SimWorld::PlacedObject& o : rig->world().objects()) {
+    const Pose T_cam_obj = T_top_base * rig->world().scene().InstancePose(o.instance);
+    const ObjectModel& model = rig->world().Model(o.obj_id);
+    const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
+    const DepthImage depth_big =
+        RenderInstanceDepth(rig->world().scene(), o.instance, big, rig->layout().T_base_cam_top, window, 1);
+    MaskImage mask, mask_visib;
+    const GtInfo info = ComputeGtInfo(top.depth, depth_big, top.K, 15.0, &mask, &mask_visib);
+    if (info.px_count_visib <= 0 || info.visib_fract < min_visible) continue;
+    Detection2D d;
+    d.category_id = o.obj_id;
+    d.score = info.visib_fract;
+    d.bbox = {double(info.bbox_visib[0]), double(info.bbox_visib[1]), double(info.bbox_visib[2]), double(info.bbox_visib[3])};
+    out.push_back(d);
+  }
+  return out;
+}
+
+// Draws the model's points at a pose into an image (every `step`-th vertex).
+void DrawModel(cv::Mat* img, const TriangleMesh& mesh, const Pose& T_cam_obj, const PinholeIntrinsics& K,
+               const cv::Scalar& color, int step) {
+  for (size_t i = 0; i < mesh.vertices.size(); i += step) {
+    const Eigen::Vector3d p = T_cam_obj * mesh.vertices[i].cast<double>();
+    if (p.z() <= 1.0) continue;
+    const Eigen::Vector2d uv = K.Project(p);
+    cv::circle(*img, cv::Point(int(uv.x()), int(uv.y())), 1, color, cv::FILLED);
+  }
+}
+
+void DrawBox(cv::Mat* img, const Pose& T_cam_box, const Eigen::Vector3d& half, const PinholeIntrinsics& K,
+             const cv::Scalar& color) {
+  std::vector<cv::Point> c;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d p = T_cam_box * Eigen::Vector3d((i & 1 ? 1 : -1) * half.x(), (i & 2 ? 1 : -1) * half.y(),
+                                                          (i & 4 ? 1 : -1) * half.z());
+    const Eigen::Vector2d uv = K.Project(p);
+    c.emplace_back(int(uv.x()), int(uv.y()));
+  }
+  const int edges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  for (const auto& e : edges) cv::line(*img, c[e[0]], c[e[1]], color, 2, cv::LINE_AA);
+}
+
+cv::Mat ToMat(const RgbImage& rgb) {
+  cv::Mat m(rgb.height, rgb.width, CV_8UC3, const_cast<uint8_t*>(rgb.data.data()));
+  cv::Mat bgr;
+  cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+  return bgr;
+}
+
+// The observed scene around the target for the grasp planner: the top view's points (every
+// `stride`-th pixel) in the base frame, less the support (within 5 mm of the floor: the planner keeps
+// the fingertips above it anyway) and less the target's own points (within 6 mm of its model at the
+// estimate).
+std::vector<Eigen::Vector3d> ObservedObstacles(const RgbdFrame& top, const Pose& T_base_cam_top, const KdTree3& model,
+                                               const Pose& T_base_obj_est, double floor_z_mm, int stride) {
+  std::vector<Eigen::Vector3d> out;
+  const Pose T_obj_base = T_base_obj_est.inverse();
+  for (int v = 0; v < top.depth.height; v += stride)
+    for (int u = 0; u < top.depth.width; u += stride) {
+      const float z = top.depth.at(u, v);
+      if (!(z > 0)) continue;
+      const Eigen::Vector3d p_cam((u - top.K.cx) * z / top.K.fx, (v - top.K.cy) * z / top.K.fy, z);
+      const Eigen::Vector3d p = T_base_cam_top * p_cam;
+      if (p.z() < floor_z_mm + 5.0) continue;
+      if (model.NearestWithin((T_obj_base * p).cast<float>(), 12.0f).index >= 0) continue;
+      out.push_back(p);
+    }
+  return out;
+}
+
+}  // namespace
+
+std::string GraspTrialsOptions::Check() const {
+  if (objects.empty()) return "objects: give at least one object";
+  for (int id : objects)
+    if (!HasGraspDefinitions(id)) return "objects: no grasps are defined for object " + std::to_string(id) + " (only duck and banana)";
+  if (trials < 1 || trials > 10000) return "trials must be in 1..10000";
+  if (pile_size < 1 || pile_size > 12) return "pile_size must be in 1..12";
+  if (locate != "oracle" && locate != "detector") return "locate: expected oracle or detector, got '" + locate + "'";
+  if (locate == "detector") {
+    if (detector_model.empty()) return "locate detector needs the compact model folder (--detector)";
+    for (int id : objects)
+      if (id > 9) return "locate detector: the compact detector knows Table 1's nine objects, not " + std::to_string(id);
+  }
+  if (!(working_distance_mm >= 150 && working_distance_mm <= 1500)) return "working_distance_mm must be in [150, 1500]";
+  if (!(min_visible_fraction >= 0 && min_visible_fraction <= 1)) return "min_visible_fraction must be in [0, 1]";
+  if (!(pose_tolerance_mm > 0 && pose_tolerance_deg > 0)) return "pose tolerances must be positive";
+  if (images < 0) return "images must be >= 0";
+  if (max_views < 1 || max_views > 16) return "max_views must be in 1..16";
+  if (out_dir.empty()) return "out_dir: give the output folder";
+  return "";
+}
+
+GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
+                                  const std::function<void(int, int, const GraspTrialRecord&)>& progress) {
+  if (const std::string e = o.Check(); !e.empty()) ThrowError("", "grasp options", e);
+  const auto t_start = std::chrono::steady_clock::now();
+  MakeDirectories(o.out_dir);
+  MakeDirectories((fs::path(o.out_dir) / "images").string());
+  GraspTrialsSummary summary;
+
+  // The models the estimator matches (BOP models/ of the listed objects, a work folder removed at the
+  // end) and their grasps.
+  const std::string work_dir = (fs::path(o.out_dir) / ".work").string();
+  const std::string models_dir = (fs::path(work_dir) / "models").string();
+  ExportCatalogue(work_dir, CatalogueOptions(), o.objects);
+  const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator("ppf", models_dir);
+  const std::map<int, double> diameters = DiametersFromModelsInfo((fs::path(models_dir) / "models_info.json").string());
+  std::unique_ptr<Detector2D> detector;
+  if (o.locate == "detector") detector = LoadCompactDetector(o.detector_model);
+
+  GraspRig rig(o);
+  std::map<int, std::vector<GraspDefinition>> grasps;
+  std::map<int, std::unique_ptr<KdTree3>> model_trees;  // to tell the target's points from the clutter
+  for (int id : o.objects) {
+    grasps[id] = GraspDefinitions(rig.world().Model(id));
+    model_trees[id] = std::make_unique<KdTree3>(rig.world().Model(id).mesh.vertices);
+  }
+  PipelineOptions po;
+  po.move.working_distance_mm = o.working_distance_mm;
+  HybridPipeline pipeline(&rig.robot(), &rig.top(), &rig.hand(), estimator.get(), diameters, rig.calibration(), po);
+  const int total = static_cast<int>(o.objects.size()) * o.trials;
+
+  std::string csv =
+      "object,trial,seed,pile,located,views,estimated,error,target,t_err_mm,r_err_deg,grasp,tilt_deg,clear_of_obstacles,"
+      "first_contact,neighbours_hit,target_moved_mm,lifted_mm,success,failure\n";
+  std::vector<std::string> images;
+  for (int obj : o.objects) {
+    for (int t = 0; t < o.trials; ++t) {
+      GraspTrialRecord r;
+      r.index = t;
+      r.obj_id = obj;
+      r.seed = TrialSeed(o.seed, 1, obj, t);
+      // The pile: the target's class first, then the other objects in turn.
+      std::vector<int> others;
+      for (int id : o.objects)
+        if (id != obj) others.push_back(id);
+      for (int k = 0; k < o.pile_size; ++k)
+        r.pile.push_back(others.empty() || k % 2 == 0 ? obj : others[(k / 2) % others.size()]);
+      PhysicsWorld physics(PhysicsOptions(), rig.support());
+      PileOptions pile;
+      pile.obj_ids = r.pile;
+      pile.seed = r.seed;
+      std::vector<const TriangleMesh*> meshes;
+      for (int id : r.pile) meshes.push_back(&rig.world().Model(id).mesh);
+      const PileResult settled = DropPile(&physics, pile, meshes);
+      rig.Place(settled.obj_ids, settled.T_base_obj);
+
+      // Steps 1-3: the top view, the boxes, OoIDH's query list of the target's class.
+      rig.top().SetSeed(TrialSeed(o.seed, 4, obj, t));
+      rig.top().SetLight(RandomizedLight(TrialSeed(o.seed, 6, obj, t)));
+      const RgbdFrame top = rig.top().Capture();
+      std::vector<Detection2D> dets;
+      if (detector) {
+        DetectOptions dopt;
+        dets = detector->Detect(top.rgb, dopt);
+      } else {
+        dets = OracleBoxes(&rig, top, o.min_visible_fraction);
+      }
+      const OoidhResult list = BuildQueryList(dets, {obj});
+      // Step 4: eq. 2 + min-Z for each instance; the picks are tried from the highest down (the top of
+      // the pile first): Steps 5-7 and the grasp plan for each, until one plan misses the clutter seen
+      // from above, at most `max_views` of them. If none does, the first one is tried anyway.
+      std::vector<std::pair<double, TargetLocation>> located;
+      for (const PoseQuery& q : list.queries) {
+        const TargetLocation loc = pipeline.LocateIn(top, BoxQuery{q.u, q.v, std::hypot(q.bbox[2], q.bbox[3])});
+        if (loc.ok) located.emplace_back(-(rig.calibration().T_base_cam_top * loc.A_cam).z(), loc);
+      }
+      std::stable_sort(located.begin(), located.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      if (list.queries.empty()) r.error = "no " + CatalogueLookup(obj).name + " in the top view";
+      else if (located.empty()) r.error = "locate: no valid disparity at any instance";
+      r.located = !located.empty();
+      struct Attempt {
+        Pose T_est;
+        GraspPlan plan;
+        double ppf_ms;
+      };
+      std::vector<Attempt> attempts;
+      for (size_t i = 0; i < located.size() && int(i) < o.max_views; ++i) {
+        // Step 5: the one-stage move; Steps 6-7: capture, crop and PPF with the class.
+        const MovePlan move = pipeline.PlanMove(located[i].second);
+        if (!move.ok) {
+          r.error = "move: " + move.error;
+          continue;
+        }
+        rig.robot().Reseed(TrialSeed(o.seed, 5, obj, t * 16 + int(i)));
+        rig.robot().MoveTo(move.T_base_flange);
+        rig.hand().SetSeed(TrialSeed(o.seed, 7, obj, t * 16 + int(i)));
+        rig.hand().SetLight(RandomizedLight(TrialSeed(o.seed, 8, obj, t * 16 + int(i))));
+        const QueryOutcome q = pipeline.Estimate(obj, rig.calibration().T_base_cam_top * located[i].second.A_cam);
+        if (!q.estimated) {
+          r.error = q.error;
+          continue;
+        }
+        const std::vector<Eigen::Vector3d> obstacles = ObservedObstacles(
+            top, rig.calibration().T_base_cam_top, *model_trees.at(obj), q.T_base_obj, rig.support().FloorZ(), 3);
+        const GraspPlan plan = PlanGrasp(grasps[obj], q.T_base_obj, rig.support().FloorZ(), rig.gripper(), GraspPlanOptions(),
+                                         &rig.world().Model(obj).mesh.vertices, &obstacles);
+        attempts.push_back({q.T_base_obj, plan, q.timing.ppf_ms});
+        if (plan.ok && plan.clear_of_obstacles) break;
+      }
+      r.views = static_cast<int>(attempts.size());
+      const Attempt* pick = nullptr;
+      for (const Attempt& at : attempts)
+        if (at.plan.ok && at.plan.clear_of_obstacles) pick = &at;
+      if (!pick)
+        for (const Attempt& at : attempts)
+          if (at.plan.ok && !pick) pick = &at;
+      if (!pick && !attempts.empty()) pick = &attempts.front();
+      r.estimated = pick != nullptr;
+      GraspExecution exec;
+      GraspPlan plan;
+      Pose T_est = Pose::Identity();
+      if (pick) {
+        T_est = pick->T_est;
+        plan = pick->plan;
+        r.ppf_ms = pick->ppf_ms;
+        r.error.clear();
+        // The estimate belongs to the nearest instance of its class (it may be a neighbour of the
+        // instance the move aimed at).
+        double nearest = 1e18;
+        for (int k = 0; k < physics.num_objects(); ++k) {
+          if (physics.ObjectId(k) != obj) continue;
+          const double d = (settled.T_base_obj[k].translation() - T_est.translation()).norm();
+          if (d < nearest) {
+            nearest = d;
+            r.target = k;
+          }
+        }
+        const Pose& T_true = settled.T_base_obj[r.target];
+        r.t_err_mm = (T_true.translation() - T_est.translation()).norm();
+        r.r_err_deg = RotationAngleBetween(T_true.linear(), T_est.linear()) / kDeg;
+        r.clear_of_obstacles = plan.clear_of_obstacles;
+        if (plan.ok) {
+          r.grasp = plan.grasp;
+          r.tilt_deg = plan.tilt_deg;
+          exec = ExecuteGrasp(&physics, r.target, plan, rig.gripper(), ExecuteOptions());
+          r.first_contact = exec.first_contact;
+          r.neighbours_hit = static_cast<int>(exec.neighbours_hit.size());
+          r.target_moved_mm = exec.target_moved_mm;
+          r.lifted_mm = exec.lifted_mm;
+          r.physics_s = exec.simulated_s;
+          r.success = exec.success;
+          r.failure = GraspFailureName(ClassifyFailure(exec, r.t_err_mm, r.r_err_deg, o.pose_tolerance_mm, o.pose_tolerance_deg));
+        } else {
+          r.failure = GraspFailureName(GraspFailure::kUnreachable);
+          r.error = "grasp: " + plan.error;
+        }
+      } else {
+        r.failure = GraspFailureName(GraspFailure::kNotFound);
+      }
+
+      // The first trials of each object as pictures: the top view with the estimate (red), the truth
+      // (green) and the planned fingers (yellow); beside it the scene after the lift.
+      if (t < o.images) {
+        cv::Mat left = ToMat(top.rgb);
+        const Pose T_top_base = rig.layout().T_base_cam_top.inverse();
+        if (r.estimated) {
+          const TriangleMesh& mesh = rig.world().Model(obj).mesh;
+          DrawModel(&left, mesh, T_top_base * settled.T_base_obj[r.target], top.K, cv::Scalar(60, 200, 60), 40);
+          DrawModel(&left, mesh, T_top_base * T_est, top.K, cv::Scalar(40, 40, 230), 40);
+        }
+        if (plan.ok)
+          for (const GripperBox& b : GripperBoxes(rig.gripper(), plan.opening_mm))
+            if (b.part != "housing") DrawBox(&left, T_top_base * plan.T_base_grip * b.T_grip_box, b.half_mm, top.K, cv::Scalar(0, 220, 255));
+        rig.Sync(physics, plan.ok && r.estimated);
+        const PinholeIntrinsics K = RcVisardColor();
+        const Eigen::Vector3d c = rig.support().disc_center_mm + Eigen::Vector3d(0, 0, 120);
+        RenderOptions ro;
+        ro.light = RandomizedLight(TrialSeed(o.seed, 6, obj, t));
+        const RenderedFrame view = Render(rig.world().scene(), K, LookAt(c + Eigen::Vector3d(-420, -380, 330), c, {0, 0, 1}), ro);
+        rig.HideGripper();
+        cv::Mat right = ToMat(view.rgb);
+        cv::resize(left, left, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
+        cv::resize(right, right, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
+        const std::string label = CatalogueLookup(obj).name + " trial " + std::to_string(t) + ": " +
+                                  (r.success ? std::string("success") : r.failure);
+        cv::putText(left, label, cv::Point(10, 25), cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(255, 255, 255), 2);
+        cv::Mat both;
+        cv::hconcat(left, right, both);
+        const std::string rel = "images/trial_" + CatalogueLookup(obj).name + "_" + std::to_string(t) + ".png";
+        std::vector<uchar> png;
+        cv::imencode(".png", both, png);
+        WriteFileAtomic((fs::path(o.out_dir) / rel).string(), std::string(png.begin(), png.end()));
+        images.push_back(rel);
+      }
+
+      std::string pile_ids;
+      for (int id : r.pile) pile_ids += (pile_ids.empty() ? "" : " ") + std::to_string(id);
+      csv += CatalogueLookup(obj).name + "," + std::to_string(t) + "," + std::to_string(r.seed) + "," + pile_ids + "," +
+             (r.located ? "1" : "0") + "," + std::to_string(r.views) + "," + (r.estimated ? "1" : "0") + ",\"" + r.error + "\"," + std::to_string(r.target) +
+             "," + Fixed(r.t_err_mm, 2) + "," + Fixed(r.r_err_deg, 2) + "," + r.grasp + "," + Fixed(r.tilt_deg, 1) + "," +
+             (r.clear_of_obstacles ? "1" : "0") + "," + r.first_contact + "," + std::to_string(r.neighbours_hit) + "," + Fixed(r.target_moved_mm, 2) + "," +
+             Fixed(r.lifted_mm, 1) + "," + (r.success ? "1" : "0") + "," + r.failure + "\n";
+      ++summary.total[obj];
+      summary.success[obj] += r.success;
+      summary.trials.push_back(r);
+      if (progress) progress(static_cast<int>(summary.trials.size()), total, r);
+    }
+  }
+
+  // Table 6 with the paper's rows beside ours, the failure breakdown, the raw trials.
+  const std::string stamp = "Made by `" + (o.command.empty() ? std::string("dlppf grasp") : o.command) + "` · git " +
+                            GitRevision() + " · seed " + std::to_string(o.seed);
+  std::string md = "# Table 6: pick-up success rate with a 2-finger gripper (simulated)\n\n" + stamp +
+                   "\n\nPiles of " + std::to_string(o.pile_size) + " objects (the target's class and the others in turn) "
+                   "dropped into " + (o.bin ? "a bin" : "the turntable") + " by Bullet; boxes: " +
+                   (o.locate == "oracle" ? "each object's visible box in the top view (a perfect detector)" : "the compact detector") +
+                   "; one-stage move to " + Fixed(o.working_distance_mm, 0) + " mm; PPF with the class; a Robotiq 2F-85 "
+                   "model closes on the true pile and lifts 150 mm.\n\n"
+                   "| | Total trials | Success | Fail | Success rate (%) |\n|---|---:|---:|---:|---:|\n";
+  int paper_total = 0, paper_success = 0, our_total = 0, our_success = 0;
+  for (int obj : o.objects) {
+    const auto p = PaperTable6().find(obj);
+    if (p != PaperTable6().end()) {
+      md += "| " + std::string(p->second.name) + ", paper | " + std::to_string(p->second.total) + " | " +
+            std::to_string(p->second.success) + " | " + std::to_string(p->second.total - p->second.success) + " | " +
+            Fixed(100.0 * p->second.success / p->second.total, 2) + " |\n";
+      paper_total += p->second.total;
+      paper_success += p->second.success;
+    }
+    const int n = summary.total[obj], s = summary.success[obj];
+    md += "| " + CatalogueLookup(obj).display_name + ", ours | " + std::to_string(n) + " | " + std::to_string(s) + " | " +
+          std::to_string(n - s) + " | " + Fixed(100.0 * s / n, 2) + " |\n";
+    our_total += n;
+    our_success += s;
+  }
+  if (paper_total > 0)
+    md += "| Average, paper | " + std::to_string(paper_total) + " | " + std::to_string(paper_success) + " | " +
+          std::to_string(paper_total - paper_success) + " | " + Fixed(100.0 * paper_success / paper_total, 2) + " |\n";
+  md += "| Average, ours | " + std::to_string(our_total) + " | " + std::to_string(our_success) + " | " +
+        std::to_string(our_total - our_success) + " | " + Fixed(100.0 * our_success / our_total, 2) + " |\n";
+
+  // Failures by cause, and how often the open fingers touched a neighbour on the way in.
+  const std::vector<std::string> causes = {"not_found", "pose_error", "finger_collision", "unreachable", "slipped"};
+  std::string fmd = "# Grasp failures by cause\n\n" + stamp +
+                    "\n\nCauses, in the order they are assigned: `finger_collision` (the open gripper's first contact on "
+                    "its way in was a neighbour), `pose_error` (the estimate is off by more than " +
+                    Fixed(o.pose_tolerance_mm, 0) + " mm or " + Fixed(o.pose_tolerance_deg, 0) +
+                    " deg, or the fingers came down on the target), `unreachable` (no grasp within the wrist's tilt "
+                    "limit clears the object and the support, or the fingers hit the bin), `slipped` (none of these, "
+                    "yet the object fell). `not_found`: the vision steps gave no pose.\n\n| object | trials | failures |";
+  for (const std::string& c : causes) fmd += " " + c + " |";
+  fmd += " neighbour touched on approach (all trials) | median t err mm | median r err deg |\n|---|---:|---:|";
+  for (size_t i = 0; i < causes.size(); ++i) fmd += "---:|";
+  fmd += "---:|---:|---:|\n";
+  for (int obj : o.objects) {
+    std::map<std::string, int> n;
+    int touched = 0;
+    std::vector<double> te, re;
+    for (const GraspTrialRecord& r : summary.trials) {
+      if (r.obj_id != obj) continue;
+      if (!r.success) ++n[r.failure];
+      touched += r.first_contact == "neighbour";
+      if (r.estimated) {
+        te.push_back(r.t_err_mm);
+        re.push_back(r.r_err_deg);
+      }
+    }
+    auto median = [](std::vector<double> v) {
+      if (v.empty()) return std::string("-");
+      std::sort(v.begin(), v.end());
+      return Fixed(v[v.size() / 2], 1);
+    };
+    fmd += "| " + CatalogueLookup(obj).display_name + " | " + std::to_string(summary.total[obj]) + " | " +
+           std::to_string(summary.total[obj] - summary.success[obj]) + " |";
+    for (const std::string& c : causes) fmd += " " + std::to_string(n[c]) + " |";
+    fmd += " " + std::to_string(touched) + " | " + median(te) + " | " + median(re) + " |\n";
+  }
+  fmd += "\n## Trials drawn\n\nLeft: the top view with the estimate (red points), the truth (green) and the planned fingers "
+         "(yellow). Right: the scene after the lift.\n\n";
+  for (const std::string& rel : images) fmd += "![](" + rel + ")\n\n";
+
+  Json js;
+  js["format"] = "dlppf-grasp-1";
+  js["command"] = o.command;
+  js["seed"] = o.seed;
+  js["pile_size"] = o.pile_size;
+  js["bin"] = o.bin;
+  js["locate"] = o.locate;
+  for (int obj : o.objects) {
+    Json e;
+    e["total"] = summary.total[obj];
+    e["success"] = summary.success[obj];
+    e["rate"] = double(summary.success[obj]) / summary.total[obj];
+    js["objects"][CatalogueLookup(obj).name] = e;
+  }
+  js["overall_rate"] = double(our_success) / our_total;
+  WriteFileAtomic((fs::path(o.out_dir) / "table6.md").string(), md);
+  WriteFileAtomic((fs::path(o.out_dir) / "failures.md").string(), fmd);
+  WriteFileAtomic((fs::path(o.out_dir) / "trials.csv").string(), csv);
+  WriteFileAtomic((fs::path(o.out_dir) / "summary.json").string(), js.dump(2) + "\n");
+  std::error_code ec;
+  fs::remove_all(work_dir, ec);
+  summary.files = {"table6.md", "failures.md", "trials.csv", "summary.json"};
+  summary.files.insert(summary.files.end(), images.begin(), images.end());
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return summary;
+}
+
+}  // namespace dlppf

@@ -1,0 +1,74 @@
+// Pick-and-place trials in simulation (Le et al., Section 4.3 and Table 6): piles of ducks and bananas
+// settled by Bullet in a bin, the hybrid pipeline's Steps 1-7 on the rig's simulated cameras (top view,
+// target choice, eq. 2 + min-Z, one-stage move to 200 mm, D435 capture, size crop, PPF with the class),
+// a grasp planned on the estimated pose, and the grasp carried out by a 2F-85 on the true pile.
+#ifndef DLPPF_EVAL_GRASP_TRIALS_H_
+#define DLPPF_EVAL_GRASP_TRIALS_H_
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "src/core/pose.h"
+
+namespace dlppf {
+
+struct GraspTrialsOptions {
+  std::vector<int> objects = {3, 10};  // catalogue ids with grasps: duck, banana; `trials` of each
+  int trials = 30;                     // per object (the paper's 30)
+  int pile_size = 5;                   // objects per pile: the target's class first, then the others in turn
+  bool bin = true;                     // an open bin on the turntable (false: the bare disc)
+  // Step 2's boxes: "oracle" (each object's visible box in the top view, as a perfect detector would
+  // give; the compact detector has no banana class) or "detector" (the compact model, duck-only piles).
+  std::string locate = "oracle";
+  std::string detector_model;          // the compact model folder, for locate = detector
+  double working_distance_mm = 200.0;  // the one-stage move (Section 3.3, Step 5)
+  double min_visible_fraction = 0.5;   // candidates for the pick: at least this much of them in view
+  int max_views = 3;                   // instances looked at (move + PPF + plan) before giving up on a clear grasp
+  double pose_tolerance_mm = 10.0;     // a failure with a larger pose error is a pose error
+  double pose_tolerance_deg = 15.0;
+  uint64_t seed = 1;
+  int images = 4;                      // trials drawn as PNG (the first ones of each object)
+  std::string out_dir;
+  std::string command;                 // stamped into the reports
+  std::string Check() const;
+};
+
+struct GraspTrialRecord {
+  int index = 0;                 // within its object's trials
+  int obj_id = 0;
+  uint64_t seed = 0;
+  std::vector<int> pile;         // obj ids, in drop order
+  bool located = false, estimated = false;
+  int views = 0;                 // instances looked at with the eye-in-hand camera
+  std::string error;             // the vision step that failed
+  int target = -1;               // the pile index the estimate belongs to (nearest of the class)
+  double t_err_mm = -1, r_err_deg = -1;
+  std::string grasp;             // the definition used
+  double tilt_deg = 0;
+  bool clear_of_obstacles = false;  // the plan misses the clutter seen in the top view
+  std::string first_contact = "none";
+  int neighbours_hit = 0;
+  double target_moved_mm = 0, lifted_mm = 0;
+  bool success = false;
+  std::string failure = "none";  // GraspFailureName
+  double ppf_ms = 0, physics_s = 0;
+};
+
+struct GraspTrialsSummary {
+  std::vector<GraspTrialRecord> trials;
+  std::map<int, int> total, success;  // per object
+  std::vector<std::string> files;     // written, relative to out_dir
+  double seconds = 0;
+};
+
+// Runs every trial and writes OUT/table6.md, failures.md, trials.csv, summary.json and
+// images/trial_<object>_<k>.png. Deterministic per seed (the CSV and tables; timings aside).
+GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& options,
+                                  const std::function<void(int done, int total, const GraspTrialRecord&)>& progress = {});
+
+}  // namespace dlppf
+
+#endif  // DLPPF_EVAL_GRASP_TRIALS_H_

@@ -1,0 +1,86 @@
+// The pick-and-place trials end to end: a small run writes Table 6 with the paper's rows, the failure
+// breakdown and the per-trial CSV, the same seed gives the same files, bad options are refused.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "eval/grasp_trials.h"
+#include "src/core/error.h"
+#include "src/core/file_io.h"
+
+namespace dlppf {
+namespace {
+
+namespace fs = std::filesystem;
+
+GraspTrialsOptions Small(const std::string& out) {
+  GraspTrialsOptions o;
+  o.trials = 1;
+  o.pile_size = 2;  // the target and one of the other object
+  o.images = 1;
+  o.seed = 3;
+  o.out_dir = out;
+  return o;
+}
+
+TEST(GraspTrials, SmallRunWritesTable6AndIsDeterministic) {
+  const std::string a = (fs::path(::testing::TempDir()) / "grasp_a").string();
+  const std::string b = (fs::path(::testing::TempDir()) / "grasp_b").string();
+  fs::remove_all(a);
+  fs::remove_all(b);
+  const GraspTrialsSummary s = RunGraspTrials(Small(a));
+  ASSERT_EQ(s.trials.size(), 2u);
+  for (const GraspTrialRecord& r : s.trials) {
+    EXPECT_EQ(r.pile.size(), 2u);
+    EXPECT_EQ(r.pile[0], r.obj_id);  // the target's class first
+    EXPECT_NE(r.pile[1], r.obj_id);
+    EXPECT_TRUE(r.located) << r.error;
+    EXPECT_TRUE(r.estimated) << r.error;
+    // PPF on the 200 mm view finds the object to a few mm (the sweep's proposed_200 accuracy); the
+    // banana lying flat is nearly symmetric under a half turn (only the stem tells its ends apart), so
+    // only its position is asserted.
+    EXPECT_LT(r.t_err_mm, 15.0) << r.obj_id;
+    if (r.obj_id == 3) {
+      EXPECT_LT(r.r_err_deg, 10.0);
+    }
+    EXPECT_EQ(r.success, r.failure == "none");
+    if (r.success) {
+      EXPECT_GT(r.lifted_mm, 100.0);
+    }
+  }
+  for (const char* f : {"table6.md", "failures.md", "trials.csv", "summary.json", "images/trial_duck_0.png",
+                        "images/trial_banana_0.png"})
+    EXPECT_TRUE(FileExists((fs::path(a) / f).string())) << f;
+  EXPECT_FALSE(fs::exists(fs::path(a) / ".work"));  // the models' work folder is removed
+  const std::string table = ReadFileToString((fs::path(a) / "table6.md").string());
+  EXPECT_NE(table.find("| Yellow rubber duck, paper | 30 | 26 | 4 | 86.67 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| Yellow banana, paper | 30 | 28 | 2 | 93.33 |"), std::string::npos);
+  EXPECT_NE(table.find("| Average, paper | 60 | 54 | 6 | 90.00 |"), std::string::npos);
+  EXPECT_NE(table.find("| Duck, ours | 1 |"), std::string::npos);
+  // The same seed gives the same trials.
+  RunGraspTrials(Small(b));
+  EXPECT_EQ(ReadFileToString((fs::path(a) / "trials.csv").string()), ReadFileToString((fs::path(b) / "trials.csv").string()));
+  EXPECT_EQ(table, ReadFileToString((fs::path(b) / "table6.md").string()));
+}
+
+TEST(GraspTrials, OptionsAreChecked) {
+  GraspTrialsOptions o = Small("/tmp/unused");
+  EXPECT_TRUE(o.Check().empty());
+  o.objects = {1};
+  EXPECT_NE(o.Check().find("no grasps are defined for object 1"), std::string::npos);
+  o = Small("/tmp/unused");
+  o.locate = "detector";
+  EXPECT_NE(o.Check().find("--detector"), std::string::npos);
+  o.detector_model = "/some/model";
+  EXPECT_NE(o.Check().find("not 10"), std::string::npos);  // the compact detector has no banana
+  o = Small("");
+  EXPECT_NE(o.Check().find("out_dir"), std::string::npos);
+  o = Small("/tmp/unused");
+  o.trials = 0;
+  EXPECT_FALSE(o.Check().empty());
+  EXPECT_THROW(RunGraspTrials(o), Error);
+}
+
+}  // namespace
+}  // namespace dlppf

@@ -1,0 +1,86 @@
+// dlppf grasp
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "datasets/objects/catalogue.h"
+#include "eval/grasp_trials.h"
+#include "src/core/error.h"
+#include "tools/dlppf/args.h"
+#include "tools/dlppf/commands.h"
+#include "tools/dlppf/progress.h"
+
+namespace dlppf {
+namespace {
+
+constexpr const char* kHelp =
+    "usage: dlppf grasp --out DIR [--objects duck,banana] [--trials 30] [--pile 5] [--seed S]\n"
+    "                   [--no-bin] [--locate oracle|detector] [--detector MODEL_DIR] [--distance MM]\n"
+    "                   [--images K] [--quiet]\n\n"
+    "Pick-and-place trials in simulation (Le et al., Section 4.3, Table 6). Each trial drops a pile of\n"
+    "--pile objects (the target's class first, then the other objects in turn) into a bin on the turntable\n"
+    "with Bullet, runs the pipeline on the rig's simulated cameras (top view, boxes, OoIDH, eq. 2 + min-Z,\n"
+    "one-stage move to --distance mm, D435 capture, size crop, PPF with the class) on the highest instance of\n"
+    "the target's class, plans a Robotiq 2F-85 grasp on the estimated pose that misses the clutter seen from\n"
+    "above (else looks at the next instance, up to 3; else tries the best anyway) and carries it out on the\n"
+    "true pile (approach, close with the grip force, lift 150 mm). Boxes come from each object's visible mask (--locate oracle:\n"
+    "the compact detector has no banana class) or from the compact detector (duck-only runs).\n"
+    "Writes DIR/table6.md (with the paper's rows), failures.md (causes, drawn trials), trials.csv,\n"
+    "summary.json and images/. Deterministic per --seed (default 1).\n";
+
+std::vector<int> ParseObjects(const std::string& list) {
+  std::vector<int> ids;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) ids.push_back(CatalogueLookup(item).obj_id);
+  if (ids.empty()) ThrowError("", "--objects", "expected a comma-separated list of objects, e.g. duck,banana");
+  return ids;
+}
+
+int Integer(const Args& a, const char* name, double fallback, double lo, double hi) {
+  const double v = a.Double(name, fallback);
+  if (v < lo || v > hi || v != std::floor(v))
+    ThrowError("", std::string("--") + name,
+               "expected an integer in [" + std::to_string(int64_t(lo)) + ", " + std::to_string(int64_t(hi)) + "]");
+  return static_cast<int>(v);
+}
+
+}  // namespace
+
+int RunGrasp(const std::vector<std::string>& argv) {
+  int code = 0;
+  if (HelpRequested(argv, kHelp, &code)) return code;
+  const Args a(argv, {"out", "objects", "trials", "pile", "seed", "locate", "detector", "distance", "images"},
+               {"no-bin", "quiet"});
+  GraspTrialsOptions o;
+  o.out_dir = a.RequiredString("out");
+  if (a.Has("objects")) o.objects = ParseObjects(a.String("objects", ""));
+  o.trials = Integer(a, "trials", 30, 1, 10000);
+  o.pile_size = Integer(a, "pile", 5, 1, 12);
+  o.seed = static_cast<uint64_t>(Integer(a, "seed", 1, 0, 2147483647));
+  o.images = Integer(a, "images", 4, 0, 10000);
+  o.locate = a.String("locate", "oracle");
+  o.detector_model = a.String("detector", "");
+  o.working_distance_mm = a.Double("distance", 200.0);
+  o.bin = !a.Flag("no-bin");
+  o.command = "dlppf grasp";
+  for (const std::string& s : argv) o.command += " " + s;
+  if (const std::string e = o.Check(); !e.empty()) ThrowError("", "dlppf grasp", e);
+  ProgressBar bar("grasp", a.Flag("quiet"));
+  const GraspTrialsSummary s = RunGraspTrials(o, [&](int done, int total, const GraspTrialRecord&) { bar.Update(done, total); });
+  bar.Finish();
+  int n = 0, ok = 0;
+  for (const auto& [obj, total] : s.total) {
+    n += total;
+    ok += s.success.at(obj);
+    std::printf("%-8s %d/%d picked (%.1f %%)\n", CatalogueLookup(obj).name.c_str(), s.success.at(obj), total,
+                100.0 * s.success.at(obj) / total);
+  }
+  std::printf("overall  %d/%d (%.1f %%) in %.0f s; wrote %s/table6.md\n", ok, n, 100.0 * ok / n, s.seconds, o.out_dir.c_str());
+  return 0;
+}
+
+}  // namespace dlppf
