@@ -83,9 +83,17 @@ struct SweepOptions {
   bool resume = false;   // continue the journal in out_dir (its config hash must match)
   int threads = 1;       // samples in parallel, one simulated rig each
   size_t stop_after = 0;  // stop (as if killed) after this many samples were journalled in this run; 0: never
-  std::string command;   // the command line, for the stamps
+  std::string command;   // the command, for the stamps (the CLI gives the canonical sweep command)
+  // Sharding (a cluster's job array): shard_count > 0 runs only the samples whose index in the config's
+  // sample list is shard_index modulo shard_count, journalled in out_dir/shards/ (ShardJournalPath);
+  // no reports until MergeSweepShards. A shard resumes its own journal when it exists.
+  int shard_index = 0, shard_count = 0;
+  bool require_complete = false;  // refuse to run samples: every one must be in the journal already
   std::string Check() const;
 };
+
+// out_dir/shards/shard_<K>_of_<N>.jsonl
+std::string ShardJournalPath(const std::string& out_dir, int shard_index, int shard_count);
 
 struct SweepProgress {
   struct Row {
@@ -111,6 +119,27 @@ struct SweepSummary {
 // Runs (or resumes) the sweep and, once every sample is done, writes the reports (sweep_report.h).
 SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
                       const std::function<void(const SweepProgress&)>& progress = {});
+
+// Merges out_dir/shards/ (every shard of one N, same config hash, mode and git revision, each complete)
+// into out_dir/journal.jsonl and writes the reports: the same files as a single-machine run. Refuses a
+// missing, duplicated, incomplete or foreign shard with an error naming it.
+SweepSummary MergeSweepShards(const SweepConfig& config, const SweepOptions& options);
+
+// The sharded sweep as a Slurm job array plus a merge job (afterok), scripts under out_dir/slurm/.
+struct SlurmOptions {
+  int array_size = 8;         // shards = array tasks
+  std::string partition;      // empty: the cluster's default
+  std::string time_limit;     // sbatch --time (e.g. 02:00:00); empty: the partition's default
+  int cpus_per_task = 2;      // also the sweep's --threads in each task
+  std::string dlppf_binary;   // absolute path of dlppf on the shared filesystem
+  std::string workdir;        // where the jobs run (config and model paths are relative to it)
+  std::string extra_args;     // the sweep options every task repeats (--quick, --detector, ...)
+  std::string Check() const;
+};
+struct SlurmScripts {
+  std::string array_script, merge_script;  // paths written
+};
+SlurmScripts WriteSlurmScripts(const SweepConfig& config, const std::string& out_dir, const SlurmOptions& options);
 
 // Writes the top views the sweep captures (same seeds, so the same images) as a BOP dataset under
 // out_dir: split test_top, scene_id = obj, im_id = step x repeats (full mode) + repeat, with GT poses

@@ -208,6 +208,9 @@ int SweepConfig::MaxRepeats(bool quick) const {
 std::string SweepOptions::Check() const {
   if (out_dir.empty()) return "out_dir is required";
   if (threads < 1 || threads > 256) return "threads must be in [1, 256]";
+  if (shard_count < 0 || shard_count > 100000) return "shard count must be in [0, 100000]";
+  if (shard_count > 0 && (shard_index < 0 || shard_index >= shard_count))
+    return "shard index must be in [0, " + std::to_string(shard_count) + ")";
   return "";
 }
 

@@ -483,7 +483,40 @@ class Journal {
   int fd_ = -1;
 };
 
+std::string GitRevision() {
+  std::string rev = "unknown";
+  if (FILE* p = ::popen("git rev-parse --short=12 HEAD 2>/dev/null", "r")) {
+    char b[64] = {0};
+    if (std::fgets(b, sizeof(b), p)) {
+      rev = b;
+      while (!rev.empty() && (rev.back() == '\n' || rev.back() == '\r')) rev.pop_back();
+    }
+    ::pclose(p);
+  }
+  return rev;
+}
+
+std::string JournalHeader(const SweepConfig& config, bool quick) {
+  return Json({{"format", "dlppf-sweep-journal-1"}, {"config_hash", config.hash}, {"quick", quick}}).dump();
+}
+// A shard's journal also names its shard, the code's revision and the command the merge stamps.
+std::string ShardHeader(const SweepConfig& config, const SweepOptions& o) {
+  return Json({{"format", "dlppf-sweep-shard-1"},
+               {"config_hash", config.hash},
+               {"quick", o.quick},
+               {"shard", {o.shard_index, o.shard_count}},
+               {"revision", GitRevision()},
+               {"config_path", config.path},
+               {"command", o.command}})
+      .dump();
+}
+
 }  // namespace
+
+std::string ShardJournalPath(const std::string& out_dir, int shard_index, int shard_count) {
+  return (fs::path(out_dir) / "shards" / ("shard_" + std::to_string(shard_index) + "_of_" + std::to_string(shard_count) + ".jsonl"))
+      .string();
+}
 
 uint64_t SweepSeed(uint64_t seed, int what, int obj, int step, int rep, uint64_t key) {
   uint64_t h = Mix(seed, static_cast<uint64_t>(what));
@@ -644,17 +677,27 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   summary.samples = keys.size();
 
   std::map<size_t, SweepSample> done;
-  const std::string header =
-      Json({{"format", "dlppf-sweep-journal-1"}, {"config_hash", config.hash}, {"quick", options.quick}}).dump();
-  Journal journal((fs::path(options.out_dir) / "journal.jsonl").string(), header, options.resume, &done);
+  const bool sharded = options.shard_count > 0;
+  const std::string header = sharded ? ShardHeader(config, options) : JournalHeader(config, options.quick);
+  const std::string journal_path = sharded ? ShardJournalPath(options.out_dir, options.shard_index, options.shard_count)
+                                           : (fs::path(options.out_dir) / "journal.jsonl").string();
+  if (sharded) MakeDirectories(fs::path(journal_path).parent_path().string());
+  Journal journal(journal_path, header, options.resume || sharded, &done);
   summary.resumed_samples = done.size();
+  auto mine = [&](size_t i) { return !sharded || i % size_t(options.shard_count) == size_t(options.shard_index); };
   for (const auto& [i, s] : done)
-    Require(i < keys.size() && s.obj == keys[i].obj && s.step == keys[i].step && s.rep == keys[i].rep,
-            (fs::path(options.out_dir) / "journal.jsonl").string(), "sample " + std::to_string(i),
-            "does not match the config's sample list");
+    Require(i < keys.size() && mine(i) && s.obj == keys[i].obj && s.step == keys[i].step && s.rep == keys[i].rep,
+            journal_path, "sample " + std::to_string(i), "does not match the config's sample list");
   std::vector<size_t> pending;
-  for (size_t i = 0; i < keys.size(); ++i)
+  size_t owned = 0;
+  for (size_t i = 0; i < keys.size(); ++i) {
+    if (!mine(i)) continue;
+    ++owned;
     if (!done.count(i)) pending.push_back(i);
+  }
+  Require(!options.require_complete || pending.empty(), journal_path, "samples",
+          std::to_string(pending.size()) + " of " + std::to_string(owned) + " samples are missing (sample " +
+              (pending.empty() ? std::string() : std::to_string(pending.front())) + " first): a shard is incomplete");
 
   // Progress per configuration.
   std::map<std::string, size_t> total_of, done_of;
@@ -727,8 +770,9 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   for (int t = 0; t < options.threads; ++t) pool.emplace_back(worker);
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
-  if (done.size() < keys.size()) {
-    summary.complete = false;
+  if (done.size() < owned || sharded) {
+    // A shard writes no reports: `dlppf sweep merge` does, once every shard is complete.
+    summary.complete = done.size() == owned;
     summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     return summary;
   }
@@ -736,7 +780,7 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   // Every sample is journalled: the reports come from the journal as read back, so an interrupted and
   // resumed sweep writes exactly what an uninterrupted one does.
   std::map<size_t, SweepSample> all;
-  { Journal reread((fs::path(options.out_dir) / "journal.jsonl").string(), header, true, &all); }
+  { Journal reread(journal_path, header, true, &all); }
 
   // The GT of each object: its placement calibrated from eye-in-hand views (cached per object).
   const std::string gt_dir = (fs::path(options.out_dir) / "gt").string();
@@ -868,6 +912,94 @@ size_t ExportSweepTopViews(const SweepConfig& config, bool quick, const std::str
   fs::rename(work, out_dir);
   fs::remove_all(old, ec);
   return n;
+}
+
+}  // namespace dlppf
+
+namespace dlppf {
+
+SweepSummary MergeSweepShards(const SweepConfig& config, const SweepOptions& options) {
+  if (const std::string e = options.Check(); !e.empty()) ThrowError("", "sweep options", e);
+  const fs::path dir = fs::path(options.out_dir) / "shards";
+  Require(DirectoryExists(dir.string()), dir.string(), "", "no shards here (run `dlppf sweep ... --shard K/N` first)");
+  std::vector<std::string> files;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.is_regular_file() && entry.path().extension() == ".jsonl") files.push_back(entry.path().string());
+  std::sort(files.begin(), files.end());
+  Require(!files.empty(), dir.string(), "", "no shard journals (*.jsonl)");
+  // Every shard's header: one N, the config's hash and mode, one revision (this binary's), each k once.
+  int n = -1;
+  std::string revision, command;
+  std::map<int, std::string> by_index;
+  for (const std::string& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    std::string line;
+    Require(static_cast<bool>(std::getline(in, line)), f, "header", "empty shard journal");
+    Json h;
+    try {
+      h = Json::parse(line);
+    } catch (const std::exception& e) {
+      ThrowError(f, "header", std::string("not JSON: ") + e.what());
+    }
+    Require(h.value("format", "") == "dlppf-sweep-shard-1", f, "header.format", "expected dlppf-sweep-shard-1");
+    Require(h.value("config_hash", "") == config.hash, f, "header.config_hash",
+            "written for another config (hash " + h.value("config_hash", "") + ", this config's is " + config.hash + ")");
+    Require(h.value("quick", !options.quick) == options.quick, f, "header.quick",
+            std::string("written in ") + (options.quick ? "full" : "quick") + " mode");
+    Require(h.contains("shard") && h["shard"].is_array() && h["shard"].size() == 2, f, "header.shard", "expected [k, n]");
+    const int k = h["shard"][0].get<int>(), nn = h["shard"][1].get<int>();
+    if (n < 0) {
+      n = nn;
+      revision = h.value("revision", "");
+      command = h.value("command", "");
+    }
+    Require(nn == n, f, "header.shard", "a shard of " + std::to_string(nn) + ", the others are of " + std::to_string(n));
+    Require(h.value("revision", "") == revision, f, "header.revision",
+            "from revision " + h.value("revision", "") + ", the others from " + revision);
+    const auto dup = by_index.find(k);
+    if (dup != by_index.end())
+      ThrowError(f, "header.shard", "shard " + std::to_string(k) + "/" + std::to_string(n) + " duplicated (also " + dup->second + ")");
+    by_index[k] = f;
+  }
+  Require(revision == GitRevision(), files.front(), "header.revision",
+          "the shards are from revision " + revision + ", this dlppf from " + GitRevision() + ": merge with the binary that ran them");
+  for (int k = 0; k < n; ++k)
+    Require(by_index.count(k), dir.string(), "shards", "shard " + std::to_string(k) + "/" + std::to_string(n) + " is missing");
+
+  std::map<size_t, std::string> lines;
+  for (const auto& [k, f] : by_index) {
+    std::map<size_t, SweepSample> samples;
+    {
+      std::ifstream in(f, std::ios::binary);
+      std::string first;
+      std::getline(in, first);
+      Journal j(f, first, true, &samples);
+    }
+    for (const auto& [i, s] : samples) {
+      Require(i % size_t(n) == size_t(k), f, "sample " + std::to_string(i), "belongs to shard " + std::to_string(i % n));
+      Require(!lines.count(i), f, "sample " + std::to_string(i), "duplicated across shards");
+      lines[i] = SampleToJson(s).dump();
+    }
+  }
+  // The merged journal (samples in order) is what a single run leaves; RunSweep then finds nothing to do
+  // and writes the reports from it, exactly as after an uninterrupted run.
+  std::string journal = JournalHeader(config, options.quick) + "\n";
+  for (const auto& [i, line] : lines) journal += line + "\n";
+  const std::string journal_path = (fs::path(options.out_dir) / "journal.jsonl").string();
+  WriteFileAtomic(journal_path, journal);
+  SweepOptions ro = options;
+  ro.resume = true;
+  ro.shard_count = 0;
+  ro.command = command;
+  ro.stop_after = 0;
+  ro.require_complete = true;
+  try {
+    return RunSweep(config, ro);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(journal_path, ec);  // nothing half-merged stays behind
+    throw;
+  }
 }
 
 }  // namespace dlppf

@@ -187,5 +187,95 @@ TEST(SweepTest, ResumeAfterKillGivesIdenticalResults) {
   fs::remove_all(b);
 }
 
+// Shards of N = 1, 2, 3, 7 merged give the unsharded run's files: byte-identical scores and tables
+// (every file but the measured timings, whose rows match).
+TEST(SweepTest, ShardsMergeIntoTheSingleRunsFiles) {
+  const SweepConfig config = ParseSweepConfig(R"({
+  "format": "dlppf-sweep-1",
+  "protocol": {"objects": [3], "steps": 4, "step_deg": 30, "seed": 5},
+  "calibration": "nominal",
+  "defaults": {"repeats": 2, "quick_repeats": 2},
+  "configurations": [{"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"}]
+})", "shards.json");
+  const std::string single = TempDir("single");
+  SweepOptions o;
+  o.out_dir = single;
+  o.threads = 2;
+  o.command = "dlppf sweep --config shards.json";
+  const SweepSummary ref = RunSweep(config, o);
+  ASSERT_TRUE(ref.complete);
+  ASSERT_EQ(ref.samples, 8u);
+  // (ablations.md and table5.md hold medians of measured times.)
+  const std::vector<std::string> same = {"results/proposed_200.csv", "table3.md", "table4.md", "failures.md"};
+  for (int n : {1, 2, 3, 7}) {
+    const std::string dir = TempDir("n" + std::to_string(n));
+    for (int k = n - 1; k >= 0; --k) {  // any order; each shard on its own
+      SweepOptions so = o;
+      so.out_dir = dir;
+      so.threads = 1;
+      so.shard_index = k;
+      so.shard_count = n;
+      const SweepSummary s = RunSweep(config, so);
+      EXPECT_TRUE(s.complete);
+      EXPECT_TRUE(s.files.empty());  // no reports from a shard
+      EXPECT_TRUE(FileExists(ShardJournalPath(dir, k, n)));
+    }
+    // The GT placement is cached per config: reuse the single run's rather than fit it again.
+    fs::copy(single + "/gt", dir + "/gt", fs::copy_options::recursive);
+    SweepOptions mo;
+    mo.out_dir = dir;
+    mo.threads = 2;
+    const SweepSummary m = MergeSweepShards(config, mo);
+    EXPECT_TRUE(m.complete);
+    EXPECT_EQ(m.resumed_samples, 8u) << "N=" << n;
+    for (const std::string& f : same)
+      EXPECT_EQ(ReadFileToString(single + "/" + f), ReadFileToString(dir + "/" + f)) << f << " N=" << n;
+    EXPECT_EQ(CsvLines(single + "/timings/proposed_200.csv").size(), CsvLines(dir + "/timings/proposed_200.csv").size());
+    if (n == 3) {
+      // Refusals: a missing shard, a duplicated one, one from another config; nothing half-merged stays.
+      const std::string bad = TempDir("bad");
+      fs::create_directories(bad + "/shards");
+      fs::copy(dir + "/shards", bad + "/shards", fs::copy_options::recursive);
+      fs::remove(ShardJournalPath(bad, 1, 3));
+      auto error = [&](const SweepConfig& c) {
+        try {
+          SweepOptions bo = mo;
+          bo.out_dir = bad;
+          MergeSweepShards(c, bo);
+        } catch (const Error& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      };
+      EXPECT_NE(error(config).find("shard 1/3 is missing"), std::string::npos) << error(config);
+      fs::copy_file(ShardJournalPath(bad, 0, 3), bad + "/shards/copy_of_0.jsonl");
+      fs::copy_file(ShardJournalPath(dir, 1, 3), ShardJournalPath(bad, 1, 3));
+      EXPECT_NE(error(config).find("duplicated"), std::string::npos) << error(config);
+      fs::remove(bad + "/shards/copy_of_0.jsonl");
+      SweepConfig other = config;
+      other.seed = 6;
+      other.hash = SweepConfigHash(other);
+      EXPECT_NE(error(other).find("written for another config"), std::string::npos) << error(other);
+      // An incomplete shard: its last sample cut off.
+      std::vector<std::string> lines = CsvLines(ShardJournalPath(bad, 2, 3));
+      lines.pop_back();
+      std::string cut;
+      for (const std::string& l : lines) cut += l + "\n";
+      WriteFileAtomic(ShardJournalPath(bad, 2, 3), cut);
+      EXPECT_NE(error(config).find("a shard is incomplete"), std::string::npos) << error(config);
+      EXPECT_FALSE(FileExists(bad + "/journal.jsonl"));
+      EXPECT_FALSE(FileExists(bad + "/table3.md"));
+      fs::remove_all(bad);
+    }
+    fs::remove_all(dir);
+  }
+  // Option checks.
+  SweepOptions bad_shard = o;
+  bad_shard.shard_count = 3;
+  bad_shard.shard_index = 3;
+  EXPECT_FALSE(bad_shard.Check().empty());
+  fs::remove_all(single);
+}
+
 }  // namespace
 }  // namespace dlppf
