@@ -221,8 +221,8 @@ int RunSweep(const std::vector<std::string>& argv) {
   });
   for (const std::string& k : s.skipped) std::printf("skipped %s\n", k.c_str());
   if (o.shard_count > 0) {
-    std::printf("dlppf sweep: shard %d/%d %s (%zu samples from its journal); merge with `dlppf sweep merge %s`\n",
-                o.shard_index, o.shard_count, s.complete ? "complete" : "stopped", s.resumed_samples, o.out_dir.c_str());
+    std::printf("dlppf sweep: shard %d/%d %s in %.1f s; merge with `dlppf sweep merge %s`\n", o.shard_index, o.shard_count,
+                s.complete ? "complete" : "stopped (resume by running it again)", s.seconds, o.out_dir.c_str());
     return s.complete ? 0 : 3;
   }
   if (!s.complete) {
