@@ -2,17 +2,26 @@
 # The default compact detector, cached: prints its folder. Trains it when missing (the training data from
 # the simulated rig, then python3 -m dlppf.detect train on 2 threads), so that the pipeline's tests and
 # tools/reproduce.sh use one model. DLPPF_DETECTOR_MODEL points at another model folder instead.
-#   bash tools/detector.sh [--minutes M]
+#   bash tools/detector.sh [--minutes M] [--images N] [--cache DIR]
+# (--cache: a folder of its own for a model trained with other settings, e.g. tools/test.sh's smaller one.)
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 MINUTES=12
-if [[ "${1:-}" == "--minutes" ]]; then MINUTES="$2"; fi
+IMAGES=1200
+CACHE="$ROOT/out/detector"
+while (($#)); do
+  case "$1" in
+    --minutes) MINUTES="$2"; shift 2 ;;
+    --images) IMAGES="$2"; shift 2 ;;
+    --cache) CACHE="$2"; shift 2 ;;
+    *) echo "detector.sh: unknown option $1 (expected --minutes, --images, --cache)" >&2; exit 2 ;;
+  esac
+done
 if [[ -n "${DLPPF_DETECTOR_MODEL:-}" ]]; then
   [[ -f "$DLPPF_DETECTOR_MODEL/compact.onnx" ]] || { echo "detector.sh: $DLPPF_DETECTOR_MODEL has no compact.onnx" >&2; exit 2; }
   echo "$DLPPF_DETECTOR_MODEL"
   exit 0
 fi
-CACHE="$ROOT/out/detector"
 MODEL="$CACHE/compact"
 if [[ -f "$MODEL/compact.onnx" && -f "$MODEL/best.pt" ]]; then
   echo "$MODEL"
@@ -21,7 +30,7 @@ fi
 DATA="$CACHE/data"
 if [[ ! -f "$DATA/train_pbr/000001/scene_gt.json" ]]; then
   echo "detector.sh: simulating the training data ($DATA)" >&2
-  "$ROOT/build/bin/dlppf" simulate detector-train --out "$DATA" --images 1200 --seed 1 --quiet >&2
+  "$ROOT/build/bin/dlppf" simulate detector-train --out "$DATA" --images "$IMAGES" --seed 1 --quiet >&2
 fi
 echo "detector.sh: training the compact detector for $MINUTES min ($MODEL)" >&2
 rm -rf "$MODEL.partial"

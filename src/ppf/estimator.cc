@@ -47,6 +47,8 @@ EstimateOutput PpfEstimator::Estimate(const PointCloud& scene, int obj_id) const
 
 std::string EstimateSplitOptions::Check() const {
   if (threads < 0) return "threads must be >= 0";
+  if (shard_count < 0 || (shard_count > 0 && (shard_index < 0 || shard_index >= shard_count)))
+    return "shard must be K/N with 0 <= K < N";
   return "";
 }
 
@@ -63,6 +65,12 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
     std::vector<TestTarget> subset;
     for (size_t k = 0; k < opt.max_targets; ++k) subset.push_back(targets[k * targets.size() / opt.max_targets]);
     targets = subset;
+  }
+  if (opt.shard_count > 0) {
+    std::vector<TestTarget> mine;
+    for (size_t k = 0; k < targets.size(); ++k)
+      if (k % size_t(opt.shard_count) == size_t(opt.shard_index)) mine.push_back(targets[k]);
+    targets = mine;
   }
   const ModelsInfo info = ReadModelsInfo(paths.ModelsInfo());
   std::map<int, SceneAnnotations> scenes;

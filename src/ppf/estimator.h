@@ -56,6 +56,9 @@ struct EstimateSplitOptions {
   CropMode crop = CropMode::kNone;
   int threads = 0;            // over targets; each target single-threaded
   size_t max_targets = 0;     // 0: every target; else this many, evenly spaced over the targets file
+  // Sharding (a cluster's job array): shard_count > 0 keeps the targets whose index (after max_targets)
+  // is shard_index modulo shard_count; `dlppf results merge` joins the shards' files.
+  int shard_index = 0, shard_count = 0;
   std::string Check() const;
 };
 

@@ -166,3 +166,23 @@ def test_estimate_ppf_on_the_close_split_writes_valid_bop_results(dlppf, small_s
     proc = dlppf("estimate", "--dataset", small_split, "--split", "test_hand_200", "--method", "magic",
                  "--out", tmp_path / "x.csv", check=False)
     assert proc.returncode == 2 and "--method" in proc.stderr and not (tmp_path / "x.csv").exists()
+
+    # Sharded (3 shards over the 4 targets) and merged: the unsharded file's rows, bar the measured times.
+    shards = []
+    for k in (2, 0, 1):
+        shard = tmp_path / f"ppf_{k}.csv"
+        dlppf("estimate", "--dataset", small_split, "--split", "test_hand_200", "--method", "ppf",
+              "--crop", "gt-sphere", "--targets", targets, "--out", shard, "--shard", f"{k}/3")
+        assert json.loads((tmp_path / f"ppf_{k}.csv.shard.json").read_text())["shard"] == [k, 3]
+        shards.append(shard)
+    merged = tmp_path / "merged.csv"
+    dlppf("results", "merge", "--out", merged, *shards)
+    strip = lambda path: [l.rsplit(",", 1)[0] for l in path.read_text().splitlines()]
+    assert strip(merged) == strip(out)
+    proc = dlppf("results", "merge", "--out", tmp_path / "bad.csv", shards[0], shards[1], check=False)
+    assert proc.returncode == 2 and "shard 1/3 is missing" in proc.stderr and not (tmp_path / "bad.csv").exists()
+    proc = dlppf("results", "merge", "--out", tmp_path / "bad.csv", *shards, shards[0], check=False)
+    assert proc.returncode == 2 and "given twice" in proc.stderr
+    proc = dlppf("estimate", "--dataset", small_split, "--split", "test_hand_200", "--out", tmp_path / "x.csv",
+                 "--shard", "3/3", check=False)
+    assert proc.returncode == 2 and "--shard" in proc.stderr and not (tmp_path / "x.csv").exists()

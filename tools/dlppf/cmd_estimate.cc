@@ -1,6 +1,10 @@
 // dlppf estimate
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+
+#include "src/core/file_io.h"
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -20,7 +24,7 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: dlppf estimate --dataset DIR --split S --method ppf|opencv-ppf|pcl-ppf --out results.csv\n"
-    "                      [--targets FILE] [--crop none|gt-mask|gt-sphere] [--threads N]\n\n"
+    "                      [--targets FILE] [--crop none|gt-mask|gt-sphere] [--threads N] [--shard K/N]\n\n"
     "Runs a pose estimator on every target of a BOP split and writes a BOP19 results CSV (the time of each\n"
     "image filled in). The scene cloud comes from the depth image with organized normals; --crop gt-mask\n"
     "keeps the target's visible mask, --crop gt-sphere the points within the object's radius of its GT\n"
@@ -32,7 +36,7 @@ constexpr const char* kHelp =
 int RunEstimate(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
-  const Args a(argv, {"dataset", "split", "method", "out", "targets", "crop", "threads"}, {});
+  const Args a(argv, {"dataset", "split", "method", "out", "targets", "crop", "threads", "shard"}, {});
   const std::string dataset = a.RequiredString("dataset");
   const std::string split = a.RequiredString("split");
   const std::string out = a.RequiredString("out");
@@ -49,11 +53,30 @@ int RunEstimate(const std::vector<std::string>& argv) {
   const double threads = a.Double("threads", 0);
   if (threads < 0 || threads > 256 || threads != std::floor(threads)) ThrowError("", "--threads", "expected an integer in [0, 256]");
   o.threads = static_cast<int>(threads);
+  if (a.Has("shard")) {
+    const std::string sh = a.String("shard", "");
+    const size_t slash = sh.find('/');
+    char* end = nullptr;
+    const long k = slash == std::string::npos ? -1 : std::strtol(sh.c_str(), &end, 10);
+    const bool k_ok = end == sh.c_str() + slash;
+    const long n = slash == std::string::npos ? 0 : std::strtol(sh.c_str() + slash + 1, &end, 10);
+    if (!k_ok || *end != '\0' || n < 1 || k < 0 || k >= n)
+      ThrowError("", "--shard", "expected K/N with integers 0 <= K < N, got '" + sh + "'");
+    o.shard_index = static_cast<int>(k);
+    o.shard_count = static_cast<int>(n);
+  }
   const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator(method, BopPaths(dataset).ModelsDir());
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<PoseEstimate> results = EstimateSplit(dataset, split, *estimator, o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   WriteBopResults(out, results);
+  if (o.shard_count > 0) {
+    // The shard's identity beside its results, for `dlppf results merge`.
+    const nlohmann::json side = {{"format", "dlppf-results-shard-1"}, {"shard", {o.shard_index, o.shard_count}},
+                                 {"dataset", dataset}, {"split", split}, {"method", method}, {"crop", crop},
+                                 {"targets", o.targets_file}};
+    WriteFileAtomic(out + ".shard.json", side.dump(1) + "\n");
+  }
   std::printf("wrote %zu estimates to %s (%s, crop %s) in %.1f s\n", results.size(), out.c_str(), method.c_str(),
               crop.c_str(), s);
   return 0;
