@@ -113,9 +113,9 @@ std::vector<GraspDefinition> GraspDefinitions(const ObjectModel& model) {
     add("head_y", {20, 0, 70}, Eigen::Vector3d::UnitY());
     add("body_z", {-5, 0, 29}, Eigen::Vector3d::UnitZ());
   } else {
-    // Banana: across the tube at 35, 50 and 65 % of its length, in the arc's plane (along its normal)
-    // and across it (y).
-    for (double f : {0.5, 0.35, 0.65}) {
+    // Banana: across the tube at 20 to 80 % of its length, in the arc's plane (along its normal) and
+    // across it (y). Off-centre grasps keep the housing clear of a banana that lies tilted on the pile.
+    for (double f : {0.5, 0.35, 0.65, 0.2, 0.8}) {
       const Eigen::Vector3d p = BananaArc(f), t = (BananaArc(f + 0.01) - BananaArc(f - 0.01)).normalized();
       const Eigen::Vector3d n = Eigen::Vector3d::UnitY().cross(t).normalized();
       const std::string at = std::to_string(int(std::lround(100 * f)));

@@ -53,7 +53,7 @@ struct GraspDefinition {
   double width_mm = 0.0;
 };
 // The grasps of the experiment's objects: the duck (obj 3) by its head or across its body's height, the
-// banana (obj 10) across its tube at three places along its arc, either way round. Centres are drawn on
+// banana (obj 10) across its tube at five places along its arc, either way round. Centres are drawn on
 // the design and mapped through the model's scaling; each width is measured on the mesh across the
 // centre. Throws dlppf::Error for an object without grasps.
 std::vector<GraspDefinition> GraspDefinitions(const ObjectModel& model);
