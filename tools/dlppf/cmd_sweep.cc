@@ -186,6 +186,8 @@ int RunSweep(const std::vector<std::string>& argv) {
         while (std::fgets(b, sizeof(b), p)) out += b;
         const int rc = ::pclose(p);
         while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+        for (char& c : out)
+          if (c == '\n' || c == '\r') c = ' ';  // one line of error
         if (rc != 0) ThrowError("", "sbatch", "failed (" + out + "); the scripts are written and can be submitted by hand");
       }
       const std::string id = out.substr(0, out.find(';'));  // "jobid[;cluster]"
