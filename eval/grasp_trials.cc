@@ -15,6 +15,7 @@
 #include "datasets/objects/catalogue.h"
 #include "datasets/visibility.h"
 #include "src/core/error.h"
+#include "src/core/provenance.h"
 #include "src/core/file_io.h"
 #include "src/core/kdtree.h"
 #include "src/detect/detector.h"
@@ -56,19 +57,6 @@ uint64_t Mix(uint64_t h, uint64_t v) {  // splitmix64 of the running hash and a 
 // One seed per (what, object, trial): piles, cameras, light and robot noise are independent draws.
 uint64_t TrialSeed(uint64_t seed, int what, int obj, int trial) {
   return Mix(Mix(Mix(Mix(seed, 0x67726173ULL), what), obj), trial);
-}
-
-std::string GitRevision() {
-  std::string rev = "unknown";
-  if (FILE* p = ::popen("git rev-parse --short=12 HEAD 2>/dev/null", "r")) {
-    char b[64] = {0};
-    if (std::fgets(b, sizeof(b), p)) {
-      rev = b;
-      while (!rev.empty() && (rev.back() == '\n' || rev.back() == '\r')) rev.pop_back();
-    }
-    ::pclose(p);
-  }
-  return rev;
 }
 
 std::string Fixed(double v, int digits) {

@@ -18,6 +18,7 @@
 #include "eval/metrics.h"
 #include "eval/sweep_internal.h"
 #include "src/core/error.h"
+#include "src/core/provenance.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
 
@@ -81,27 +82,6 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? kNone : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
 }
 
-std::string GitRevision() {
-  std::string rev = "unknown";
-  if (FILE* p = ::popen("git rev-parse --short=12 HEAD 2>/dev/null", "r")) {
-    char b[64] = {0};
-    if (std::fgets(b, sizeof(b), p)) {
-      rev = b;
-      while (!rev.empty() && (rev.back() == '\n' || rev.back() == '\r')) rev.pop_back();
-    }
-    ::pclose(p);
-  }
-  return rev;
-}
-std::string Today() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char b[16];
-  std::strftime(b, sizeof(b), "%Y-%m-%d", &tm);
-  return b;
-}
-
 double IoU(const std::array<double, 4>& a, const std::array<double, 4>& b) {
   const double x0 = std::max(a[0], b[0]), y0 = std::max(a[1], b[1]);
   const double x1 = std::min(a[0] + a[2], b[0] + b[2]), y1 = std::min(a[1] + a[3], b[1] + b[3]);
@@ -115,7 +95,7 @@ class Writer {
   explicit Writer(const SweepReportInput& in) : in_(in), dir_(in.options->out_dir) {
     stamp_ = "Made by `" + (in.options->command.empty() ? std::string("dlppf sweep") : in.options->command) +
              "` · config `" + in.config->path + "` (hash " + in.config->hash + ") · git " + GitRevision() + " · " +
-             Today() + (in.options->quick ? " · quick mode" : " · full protocol");
+             TodayUtc() + (in.options->quick ? " · quick mode" : " · full protocol");
     for (int obj : in.config->objects) {
       const CatalogueEntry& e = CatalogueLookup(obj);
       names_[obj] = e.display_name;

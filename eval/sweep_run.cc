@@ -23,6 +23,7 @@
 #include "datasets/visibility.h"
 #include "eval/sweep_internal.h"
 #include "src/core/error.h"
+#include "src/core/provenance.h"
 #include "src/core/file_io.h"
 #include "src/core/mesh.h"
 #include "src/detect/detector.h"
@@ -482,19 +483,6 @@ class Journal {
   std::string path_;
   int fd_ = -1;
 };
-
-std::string GitRevision() {
-  std::string rev = "unknown";
-  if (FILE* p = ::popen("git rev-parse --short=12 HEAD 2>/dev/null", "r")) {
-    char b[64] = {0};
-    if (std::fgets(b, sizeof(b), p)) {
-      rev = b;
-      while (!rev.empty() && (rev.back() == '\n' || rev.back() == '\r')) rev.pop_back();
-    }
-    ::pclose(p);
-  }
-  return rev;
-}
 
 std::string JournalHeader(const SweepConfig& config, bool quick) {
   return Json({{"format", "dlppf-sweep-journal-1"}, {"config_hash", config.hash}, {"quick", quick}}).dump();
