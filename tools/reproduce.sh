@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the built-in default: set-up + build, then the distance sweep of the paper (Tables 3-5,
-# Fig. 20, ablations, distance curve, estimator and detector comparisons) on the simulated rig.
+# Fig. 20, ablations, distance curve, estimator and detector comparisons) on the simulated rig, and the
+# pick-and-place trials of Table 6.
 #   bash tools/reproduce.sh            quick mode -> reports/paper_quick/ (the sweep ~8 min on 2 cores; from
 #                                      a fresh clone ~35 min with the build and the detector's training)
 #   bash tools/reproduce.sh --full     the full protocol of eval/configs/paper.json -> reports/paper/
@@ -84,6 +85,14 @@ mkdir -p "$DEST.tmp"
 rm -rf "$DEST"
 mv "$DEST.tmp" "$DEST"
 echo "reproduce: the $MODE sweep in $SWEEP_DIR, its reports in $DEST/"
+
+# Table 6: the pick-and-place trials on simulated piles (quick: 5 trials per object, ~2.5 min; full: the
+# paper's 30, ~17 min, into reports/grasp/).
+if [[ $MODE == quick ]]; then
+  ./build/bin/dlppf grasp --objects duck,banana --trials 5 --images 2 --out "$DEST/grasp" --seed 1 --quiet
+else
+  ./build/bin/dlppf grasp --objects duck,banana --trials 30 --out reports/grasp --seed 1 --quiet
+fi
 [[ $EXTRAS == 1 ]] || exit 0
 
 SIM="./build/bin/dlppf simulate turntable --out $OUT/tt --repeats 1 --calibration $OUT/calib_res --placement-noise 2,2 --quiet"
