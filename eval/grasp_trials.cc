@@ -248,6 +248,9 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
                                   const std::function<void(int, int, const GraspTrialRecord&)>& progress) {
   if (const std::string e = o.Check(); !e.empty()) ThrowError("", "grasp options", e);
   const auto t_start = std::chrono::steady_clock::now();
+  // The detector first: a bad model folder is refused before anything is written.
+  std::unique_ptr<Detector2D> detector;
+  if (o.locate == "detector") detector = LoadCompactDetector(o.detector_model);
   MakeDirectories(o.out_dir);
   MakeDirectories((fs::path(o.out_dir) / "images").string());
   GraspTrialsSummary summary;
@@ -259,8 +262,6 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   ExportCatalogue(work_dir, CatalogueOptions(), o.objects);
   const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator("ppf", models_dir);
   const std::map<int, double> diameters = DiametersFromModelsInfo((fs::path(models_dir) / "models_info.json").string());
-  std::unique_ptr<Detector2D> detector;
-  if (o.locate == "detector") detector = LoadCompactDetector(o.detector_model);
 
   GraspRig rig(o);
   std::map<int, std::vector<GraspDefinition>> grasps;

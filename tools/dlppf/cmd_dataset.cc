@@ -1,5 +1,6 @@
 // dlppf dataset check
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -66,8 +67,12 @@ int RunDataset(const std::vector<std::string>& argv) {
   }
   size_t scenes = 0, images = 0, instances = 0;
   const std::string split = a.String("split", "");
+  if (models == 0 && split.empty())
+    ThrowError(paths.ModelsInfo(type), "", "missing: nothing to check (no models; name a split with --split)");
   if (!split.empty()) {
-    for (int scene_id : paths.ListScenes(split)) {
+    const std::vector<int> listed = paths.ListScenes(split);
+    if (listed.empty()) ThrowError((std::filesystem::path(paths.root()) / split).string(), "--split", "no scenes in this split");
+    for (int scene_id : listed) {
       const SceneAnnotations s = ReadScene(paths, split, scene_id);
       ++scenes;
       images += s.cameras.size();

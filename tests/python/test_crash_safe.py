@@ -1,0 +1,60 @@
+"""A sweep killed with SIGKILL at random moments, again and again, and resumed each time, ends with the
+same results as an uninterrupted run; no report exists until the journal is complete."""
+import json
+import random
+import signal
+import subprocess
+import time
+
+from conftest import DLPPF
+
+CONFIG = {
+    "format": "dlppf-sweep-1",
+    "protocol": {"objects": [3], "steps": 6, "step_deg": 30, "seed": 11},
+    "calibration": "nominal",
+    "defaults": {"repeats": 2, "quick_repeats": 2},
+    "configurations": [
+        {"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"}
+    ],
+}
+DETERMINISTIC = ["results/proposed_200.csv", "table3.md", "table4.md", "failures.md"]
+
+
+def sweep(work, out, *extra):
+    return [str(DLPPF), "sweep", "--config", "kill.json", "--out", out, "--quiet", *extra]
+
+
+def test_sigkill_at_random_points_then_resume_gives_identical_results(tmp_path):
+    work = tmp_path
+    (work / "kill.json").write_text(json.dumps(CONFIG))
+    t0 = time.time()
+    ref = subprocess.run(sweep(work, "ref"), cwd=work, capture_output=True, text=True, timeout=900)
+    ref_s = time.time() - t0
+    assert ref.returncode == 0, ref.stderr
+    rng = random.Random(12)
+    kills = 0
+    journal = work / "killed" / "journal.jsonl"
+    for attempt in range(100):
+        p = subprocess.Popen(sweep(work, "killed", "--resume"), cwd=work, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.PIPE, text=True)
+        try:
+            p.wait(timeout=rng.uniform(0.1, 0.45) * ref_s)  # at random points, mostly before the end
+        except subprocess.TimeoutExpired:
+            p.send_signal(signal.SIGKILL)
+            p.wait()
+            kills += 1
+            # Killed mid-run: never a report next to an incomplete journal.
+            samples = len(journal.read_text().splitlines()) - 1 if journal.exists() else 0
+            if samples < 12:
+                assert not (work / "killed" / "table3.md").exists()
+            continue
+        assert p.returncode == 0, p.stderr.read()
+        break
+    else:
+        raise AssertionError("the sweep never finished")
+    assert kills >= 10, f"only {kills} kills: the sweep finished too fast to test"
+    for f in DETERMINISTIC:
+        assert (work / "killed" / f).read_bytes() == (work / "ref" / f).read_bytes(), f
+    lines = journal.read_text().splitlines()
+    assert len(lines) == 1 + 12 and all(l.startswith("{") for l in lines)
+    print(f"{kills} SIGKILLs, resumed each time: results identical to the uninterrupted run")
