@@ -84,14 +84,17 @@ struct SweepOptions {
   int threads = 1;       // samples in parallel, one simulated rig each
   size_t stop_after = 0;  // stop (as if killed) after this many samples were journalled in this run; 0: never
   std::string command;   // the command, for the stamps (the CLI gives the canonical sweep command)
-  // Sharding (a cluster's job array): shard_count > 0 runs only the samples whose index in the config's
-  // sample list is shard_index modulo shard_count, journalled in out_dir/shards/ (ShardJournalPath);
-  // no reports until MergeSweepShards. A shard resumes its own journal when it exists.
+  // Sharding (a cluster's job array): shard_count > 0 runs only the samples that SweepShardOf gives to
+  // shard_index, journalled in out_dir/shards/ (ShardJournalPath); no reports until MergeSweepShards. A
+  // shard resumes its own journal when it exists.
   int shard_index = 0, shard_count = 0;
   bool require_complete = false;  // refuse to run samples: every one must be in the journal already
   std::string Check() const;
 };
 
+// The shard of sample (obj, step, rep) among shard_count: a stable hash of the sample's id, so shards get
+// the same share of every configuration whatever the sample list's order.
+int SweepShardOf(int obj, int step, int rep, int shard_count);
 // out_dir/shards/shard_<K>_of_<N>.jsonl
 std::string ShardJournalPath(const std::string& out_dir, int shard_index, int shard_count);
 

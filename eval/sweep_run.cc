@@ -501,6 +501,13 @@ std::string ShardHeader(const SweepConfig& config, const SweepOptions& o) {
 
 }  // namespace
 
+int SweepShardOf(int obj, int step, int rep, int shard_count) {
+  // A hash of the sample's id, not its index: the expensive samples (the far views' whole-scene PPF, one
+  // repeat in every few steps) fall at regular indices, which index modulo N would give to one shard.
+  uint64_t h = Mix(Mix(Mix(0x73686172ULL, uint64_t(obj)), uint64_t(step)), uint64_t(rep));
+  return static_cast<int>(h % static_cast<uint64_t>(shard_count));
+}
+
 std::string ShardJournalPath(const std::string& out_dir, int shard_index, int shard_count) {
   return (fs::path(out_dir) / "shards" / ("shard_" + std::to_string(shard_index) + "_of_" + std::to_string(shard_count) + ".jsonl"))
       .string();
@@ -672,7 +679,9 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   if (sharded) MakeDirectories(fs::path(journal_path).parent_path().string());
   Journal journal(journal_path, header, options.resume || sharded, &done);
   summary.resumed_samples = done.size();
-  auto mine = [&](size_t i) { return !sharded || i % size_t(options.shard_count) == size_t(options.shard_index); };
+  auto mine = [&](size_t i) {
+    return !sharded || SweepShardOf(keys[i].obj, keys[i].step, keys[i].rep, options.shard_count) == options.shard_index;
+  };
   for (const auto& [i, s] : done)
     Require(i < keys.size() && mine(i) && s.obj == keys[i].obj && s.step == keys[i].step && s.rep == keys[i].rep,
             journal_path, "sample " + std::to_string(i), "does not match the config's sample list");
@@ -964,7 +973,8 @@ SweepSummary MergeSweepShards(const SweepConfig& config, const SweepOptions& opt
       Journal j(f, first, true, &samples);
     }
     for (const auto& [i, s] : samples) {
-      Require(i % size_t(n) == size_t(k), f, "sample " + std::to_string(i), "belongs to shard " + std::to_string(i % n));
+      const int owner = SweepShardOf(s.obj, s.step, s.rep, n);
+      Require(owner == k, f, "sample " + std::to_string(i), "belongs to shard " + std::to_string(owner));
       Require(!lines.count(i), f, "sample " + std::to_string(i), "duplicated across shards");
       lines[i] = SampleToJson(s).dump();
     }

@@ -58,7 +58,7 @@ SlurmScripts WriteSlurmScripts(const SweepConfig& config, const std::string& out
   WriteFileAtomic(s.array_script,
                   SbatchHeader(name, o, (slurm / "shard_%a.out").string()) + "#SBATCH --array=0-" + std::to_string(o.array_size - 1) +
                       "\n"
-                      "# One shard of the sweep per array task: the samples whose index is the task id modulo " + n + ",\n"
+                      "# One shard of the sweep per array task: the samples a hash of their id gives to shard <task id> of " + n + ",\n"
                       "# journalled in " + (out / "shards").string() + "/shard_<id>_of_" + n + ".jsonl. A task that failed\n"
                       "# or was killed resumes its journal when re-submitted alone: sbatch --array=<id> " + s.array_script + "\n"
                       "# Config " + config.path + " (hash " + config.hash + ").\n"

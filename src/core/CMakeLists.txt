@@ -5,3 +5,13 @@ dlppf_library(dlppf_core
   PRIVATE_DEPS nanoflann::nanoflann ${PCL_LIBRARIES})
 target_include_directories(dlppf_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(dlppf_core PRIVATE ${PCL_DEFINITIONS})
+
+# The revision the binaries are built from (provenance.cc), regenerated at every build.
+set(DLPPF_REVISION_HEADER ${CMAKE_BINARY_DIR}/generated/dlppf_revision.h)
+add_custom_target(dlppf_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${DLPPF_REVISION_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/Revision.cmake
+  BYPRODUCTS ${DLPPF_REVISION_HEADER}
+  COMMENT "git revision")
+add_dependencies(dlppf_core dlppf_revision)
+target_include_directories(dlppf_core PRIVATE ${CMAKE_BINARY_DIR}/generated)

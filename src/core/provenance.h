@@ -1,5 +1,5 @@
-// Where a report came from: the git revision of the working directory's checkout and today's date,
-// for the stamps of generated tables.
+// Where a report came from: the git revision the binary was built from and today's date, for the stamps
+// of generated tables and the provenance checks of sharded runs.
 #ifndef DLPPF_SRC_CORE_PROVENANCE_H_
 #define DLPPF_SRC_CORE_PROVENANCE_H_
 
@@ -7,7 +7,8 @@
 
 namespace dlppf {
 
-// `git rev-parse --short=12 HEAD` in the current directory, or "unknown" outside a checkout.
+// The checkout's `git rev-parse --short=12 HEAD` at build time ("-dirty" with uncommitted changes,
+// "unknown" when built outside a checkout): committing after the build does not change it.
 std::string GitRevision();
 // YYYY-MM-DD (UTC).
 std::string TodayUtc();

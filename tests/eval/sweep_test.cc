@@ -256,12 +256,16 @@ TEST(SweepTest, ShardsMergeIntoTheSingleRunsFiles) {
       other.seed = 6;
       other.hash = SweepConfigHash(other);
       EXPECT_NE(error(other).find("written for another config"), std::string::npos) << error(other);
-      // An incomplete shard: its last sample cut off.
-      std::vector<std::string> lines = CsvLines(ShardJournalPath(bad, 2, 3));
+      // An incomplete shard: the last sample of the fullest shard cut off.
+      int fullest = 0;
+      for (int k = 1; k < 3; ++k)
+        if (CsvLines(ShardJournalPath(bad, k, 3)).size() > CsvLines(ShardJournalPath(bad, fullest, 3)).size()) fullest = k;
+      std::vector<std::string> lines = CsvLines(ShardJournalPath(bad, fullest, 3));
+      ASSERT_GE(lines.size(), 2u);
       lines.pop_back();
       std::string cut;
       for (const std::string& l : lines) cut += l + "\n";
-      WriteFileAtomic(ShardJournalPath(bad, 2, 3), cut);
+      WriteFileAtomic(ShardJournalPath(bad, fullest, 3), cut);
       EXPECT_NE(error(config).find("a shard is incomplete"), std::string::npos) << error(config);
       EXPECT_FALSE(FileExists(bad + "/journal.jsonl"));
       EXPECT_FALSE(FileExists(bad + "/table3.md"));

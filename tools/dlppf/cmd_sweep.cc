@@ -38,7 +38,7 @@ constexpr const char* kHelp =
     "(split test_top, scene = object, image = step x repeats + repeat) for an external detector such as the\n"
     "paper's Mask R-CNN (`python3 -m dlppf.detect infer`), whose detections file a configuration with\n"
     "\"locate\": \"detections\" reads.\n\n"
-    "On a cluster: --shard K/N runs only the samples whose index is K modulo N (journalled in\n"
+    "On a cluster: --shard K/N runs only the samples a hash of their id gives to shard K of N (journalled in\n"
     "DIR/shards/shard_K_of_N.jsonl, resumed when re-run) and writes no reports; `dlppf sweep merge DIR`\n"
     "checks that every shard of one N is there, complete, from this config, mode and revision, and writes\n"
     "the same files as a single run. --slurm writes DIR/slurm/shards.sbatch (a job array of --array-size\n"
