@@ -10,7 +10,7 @@ from conftest import DLPPF
 
 CONFIG = {
     "format": "dlppf-sweep-1",
-    "protocol": {"objects": [3], "steps": 6, "step_deg": 30, "seed": 11},
+    "protocol": {"objects": [3], "steps": 8, "step_deg": 30, "seed": 11},
     "calibration": "nominal",
     "defaults": {"repeats": 2, "quick_repeats": 2},
     "configurations": [
@@ -32,20 +32,29 @@ def test_sigkill_at_random_points_then_resume_gives_identical_results(tmp_path):
     ref_s = time.time() - t0
     assert ref.returncode == 0, ref.stderr
     rng = random.Random(12)
+    samples = 16
+    per_sample = ref_s / samples
     kills = 0
     journal = work / "killed" / "journal.jsonl"
-    for attempt in range(100):
+
+    def journalled():
+        return len(journal.read_text().splitlines()) - 1 if journal.exists() else 0
+
+    for attempt in range(3 * samples):
         p = subprocess.Popen(sweep(work, "killed", "--resume"), cwd=work, stdout=subprocess.DEVNULL,
                              stderr=subprocess.PIPE, text=True)
-        try:
-            p.wait(timeout=rng.uniform(0.1, 0.45) * ref_s)  # at random points, mostly before the end
-        except subprocess.TimeoutExpired:
+        # Wait for one more journalled sample, then kill at a random point of the next one.
+        before, deadline = journalled(), time.time() + 300
+        while p.poll() is None and journalled() <= before and time.time() < deadline:
+            time.sleep(0.02)
+        if p.poll() is None:
+            time.sleep(rng.uniform(0.0, 0.6) * per_sample)
+        if p.poll() is None:
             p.send_signal(signal.SIGKILL)
             p.wait()
             kills += 1
             # Killed mid-run: never a report next to an incomplete journal.
-            samples = len(journal.read_text().splitlines()) - 1 if journal.exists() else 0
-            if samples < 12:
+            if journalled() < samples:
                 assert not (work / "killed" / "table3.md").exists()
             continue
         assert p.returncode == 0, p.stderr.read()
@@ -56,5 +65,5 @@ def test_sigkill_at_random_points_then_resume_gives_identical_results(tmp_path):
     for f in DETERMINISTIC:
         assert (work / "killed" / f).read_bytes() == (work / "ref" / f).read_bytes(), f
     lines = journal.read_text().splitlines()
-    assert len(lines) == 1 + 12 and all(l.startswith("{") for l in lines)
+    assert len(lines) == 1 + samples and all(l.startswith("{") for l in lines)
     print(f"{kills} SIGKILLs, resumed each time: results identical to the uninterrupted run")
