@@ -16,6 +16,7 @@
 #include "datasets/visibility.h"
 #include "src/core/error.h"
 #include "src/core/provenance.h"
+#include "src/core/seed.h"
 #include "src/core/file_io.h"
 #include "src/core/kdtree.h"
 #include "src/detect/detector.h"
@@ -48,15 +49,9 @@ const std::map<int, PaperRow>& PaperTable6() {
   return rows;
 }
 
-uint64_t Mix(uint64_t h, uint64_t v) {  // splitmix64 of the running hash and a value
-  uint64_t z = h ^ (v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2));
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 // One seed per (what, object, trial): piles, cameras, light and robot noise are independent draws.
 uint64_t TrialSeed(uint64_t seed, int what, int obj, int trial) {
-  return Mix(Mix(Mix(Mix(seed, 0x67726173ULL), what), obj), trial);
+  return MixSeed(MixSeed(MixSeed(MixSeed(seed, 0x67726173ULL), what), obj), trial);
 }
 
 std::string Fixed(double v, int digits) {

@@ -24,6 +24,7 @@
 #include "eval/sweep_internal.h"
 #include "src/core/error.h"
 #include "src/core/provenance.h"
+#include "src/core/seed.h"
 #include "src/core/file_io.h"
 #include "src/core/mesh.h"
 #include "src/detect/detector.h"
@@ -39,14 +40,6 @@ namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
 namespace {
-
-uint64_t Mix(uint64_t h, uint64_t v) {
-  // splitmix64 of the running hash and the value
-  uint64_t z = h ^ (v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2));
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 Json PoseJ(const Pose& T) { return Json(PoseToRowMajor(T)); }
 Pose PoseFromJ(const Json& j) {
@@ -504,7 +497,7 @@ std::string ShardHeader(const SweepConfig& config, const SweepOptions& o) {
 int SweepShardOf(int obj, int step, int rep, int shard_count) {
   // A hash of the sample's id, not its index: the expensive samples (the far views' whole-scene PPF, one
   // repeat in every few steps) fall at regular indices, which index modulo N would give to one shard.
-  uint64_t h = Mix(Mix(Mix(0x73686172ULL, uint64_t(obj)), uint64_t(step)), uint64_t(rep));
+  uint64_t h = MixSeed(MixSeed(MixSeed(0x73686172ULL, uint64_t(obj)), uint64_t(step)), uint64_t(rep));
   return static_cast<int>(h % static_cast<uint64_t>(shard_count));
 }
 
@@ -514,8 +507,8 @@ std::string ShardJournalPath(const std::string& out_dir, int shard_index, int sh
 }
 
 uint64_t SweepSeed(uint64_t seed, int what, int obj, int step, int rep, uint64_t key) {
-  uint64_t h = Mix(seed, static_cast<uint64_t>(what));
-  for (uint64_t v : {uint64_t(obj + 1000), uint64_t(step + 1000), uint64_t(rep + 1000), key}) h = Mix(h, v);
+  uint64_t h = MixSeed(seed, static_cast<uint64_t>(what));
+  for (uint64_t v : {uint64_t(obj + 1000), uint64_t(step + 1000), uint64_t(rep + 1000), key}) h = MixSeed(h, v);
   return h;
 }
 
@@ -523,7 +516,7 @@ uint64_t ViewKey(const SweepConfiguration& c) {
   uint64_t h = 0;
   const std::string s = c.view + "|" + std::to_string(std::lround(c.distance_mm * 10)) + "|" +
                         (c.view == "far" ? std::string("-") : c.locate + "|" + c.detections_file);
-  for (unsigned char ch : s) h = Mix(h, ch);
+  for (unsigned char ch : s) h = MixSeed(h, ch);
   return h;
 }
 

@@ -38,3 +38,17 @@ def detector_model():
     model = pathlib.Path(p.stdout.strip().splitlines()[-1])
     assert (model / "compact.onnx").exists() and (model / "best.pt").exists()
     return model
+
+
+def oracle_sweep_config(steps, repeats, seed):
+    """A small sweep config: the duck, `steps` turntable steps x `repeats`, proposed_200 located by its GT
+    box (no trained detector needed), on the nominal calibration."""
+    return {
+        "format": "dlppf-sweep-1",
+        "protocol": {"objects": [3], "steps": steps, "step_deg": 30, "seed": seed},
+        "calibration": "nominal",
+        "defaults": {"repeats": repeats, "quick_repeats": repeats},
+        "configurations": [
+            {"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"}
+        ],
+    }

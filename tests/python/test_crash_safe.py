@@ -6,17 +6,9 @@ import signal
 import subprocess
 import time
 
-from conftest import DLPPF
+from conftest import DLPPF, oracle_sweep_config
 
-CONFIG = {
-    "format": "dlppf-sweep-1",
-    "protocol": {"objects": [3], "steps": 8, "step_deg": 30, "seed": 11},
-    "calibration": "nominal",
-    "defaults": {"repeats": 2, "quick_repeats": 2},
-    "configurations": [
-        {"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"}
-    ],
-}
+CONFIG = oracle_sweep_config(8, 2, 11)
 DETERMINISTIC = ["results/proposed_200.csv", "table3.md", "table4.md", "failures.md"]
 
 

@@ -16,17 +16,9 @@ import time
 
 import pytest
 
-from conftest import DLPPF
+from conftest import DLPPF, oracle_sweep_config
 
-CONFIG = {
-    "format": "dlppf-sweep-1",
-    "protocol": {"objects": [3], "steps": 3, "step_deg": 30, "seed": 7},
-    "calibration": "nominal",
-    "defaults": {"repeats": 1, "quick_repeats": 1},
-    "configurations": [
-        {"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"}
-    ],
-}
+CONFIG = oracle_sweep_config(3, 1, 7)
 
 NEEDED = ["slurmctld", "slurmd", "sbatch", "squeue", "scontrol", "munged", "mungekey"]
 

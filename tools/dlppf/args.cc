@@ -79,6 +79,23 @@ double Args::Double(const std::string& name, double fallback) const {
   return v;
 }
 
+bool Args::Shard(const std::string& name, int* k, int* n) const {
+  const auto it = values_.find(name);
+  if (it == values_.end()) return false;
+  const std::string& text = it->second;
+  const std::string what = "expected K/N with integers 0 <= K < N, got '" + text + "'";
+  const size_t slash = text.find('/');
+  if (slash == std::string::npos || slash == 0 || slash + 1 == text.size()) ThrowError("", "--" + name, what);
+  char* end = nullptr;
+  const long kk = std::strtol(text.c_str(), &end, 10);
+  if (end != text.c_str() + slash) ThrowError("", "--" + name, what);
+  const long nn = std::strtol(text.c_str() + slash + 1, &end, 10);
+  if (*end != '\0' || nn < 1 || nn > 100000 || kk < 0 || kk >= nn) ThrowError("", "--" + name, what);
+  *k = static_cast<int>(kk);
+  *n = static_cast<int>(nn);
+  return true;
+}
+
 std::vector<int> Args::IntList(const std::string& name) const {
   std::vector<int> out;
   auto it = values_.find(name);

@@ -1,7 +1,6 @@
 // dlppf estimate
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include "src/core/file_io.h"
@@ -53,18 +52,7 @@ int RunEstimate(const std::vector<std::string>& argv) {
   const double threads = a.Double("threads", 0);
   if (threads < 0 || threads > 256 || threads != std::floor(threads)) ThrowError("", "--threads", "expected an integer in [0, 256]");
   o.threads = static_cast<int>(threads);
-  if (a.Has("shard")) {
-    const std::string sh = a.String("shard", "");
-    const size_t slash = sh.find('/');
-    char* end = nullptr;
-    const long k = slash == std::string::npos ? -1 : std::strtol(sh.c_str(), &end, 10);
-    const bool k_ok = end == sh.c_str() + slash;
-    const long n = slash == std::string::npos ? 0 : std::strtol(sh.c_str() + slash + 1, &end, 10);
-    if (!k_ok || *end != '\0' || n < 1 || k < 0 || k >= n)
-      ThrowError("", "--shard", "expected K/N with integers 0 <= K < N, got '" + sh + "'");
-    o.shard_index = static_cast<int>(k);
-    o.shard_count = static_cast<int>(n);
-  }
+  a.Shard("shard", &o.shard_index, &o.shard_count);
   const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator(method, BopPaths(dataset).ModelsDir());
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<PoseEstimate> results = EstimateSplit(dataset, split, *estimator, o);

@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -116,22 +115,6 @@ int RunSweepMerge(const std::vector<std::string>& argv) {
   return 0;
 }
 
-// Parses K/N.
-void ParseShard(const std::string& text, int* k, int* n) {
-  const size_t slash = text.find('/');
-  try {
-    size_t used = 0;
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    *k = std::stoi(text.substr(0, slash), &used);
-    if (used != slash) throw std::invalid_argument("k");
-    *n = std::stoi(text.substr(slash + 1), &used);
-    if (used != text.size() - slash - 1) throw std::invalid_argument("n");
-  } catch (const std::exception&) {
-    ThrowError("", "--shard", "expected K/N with integers 0 <= K < N, got '" + text + "'");
-  }
-  if (*n < 1 || *k < 0 || *k >= *n) ThrowError("", "--shard", "expected K/N with integers 0 <= K < N, got '" + text + "'");
-}
-
 }  // namespace
 
 int RunSweep(const std::vector<std::string>& argv) {
@@ -160,7 +143,7 @@ int RunSweep(const std::vector<std::string>& argv) {
   if (stop_after < 0 || stop_after != std::floor(stop_after)) ThrowError("", "--stop-after", "expected a non-negative integer");
   o.stop_after = static_cast<size_t>(stop_after);
   o.command = CanonicalCommand(config, a);
-  if (a.Has("shard")) ParseShard(a.String("shard", ""), &o.shard_index, &o.shard_count);
+  a.Shard("shard", &o.shard_index, &o.shard_count);
   if (a.Flag("slurm")) {
     if (a.Has("shard")) ThrowError("", "--slurm", "--shard is what each array task gets: give --array-size instead");
     SlurmOptions so;
