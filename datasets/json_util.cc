@@ -14,7 +14,8 @@ namespace json_util {
 Json ParseString(const std::string& text, const std::string& name) {
   try {
     return Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double's range (e.g. 1E999; found by fuzzing).
     ThrowError(name, "", std::string("invalid JSON: ") + e.what());
   }
 }

@@ -255,7 +255,9 @@ std::string SerializeDetections(const std::vector<Detection2D>& dets) {
     e["score"] = ju::Finite(d.score, "", "score");
     e["bbox"] = Json::array();
     for (double v : d.bbox) e["bbox"].push_back(ju::Finite(v, "", "bbox"));
-    e["time"] = ju::Finite(d.time, "", "time");
+    // A negative time is BOP's "unknown": left out, as it was read (a detection without "time"), so a
+    // file mixing timed and untimed detections of one image reads back (found by fuzzing).
+    if (d.time >= 0) e["time"] = ju::Finite(d.time, "", "time");
     if (d.segmentation) {
       e["segmentation"] = {{"counts", d.segmentation->counts},
                            {"size", {d.segmentation->height, d.segmentation->width}}};

@@ -245,6 +245,9 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
       else if (n == "texture_v" || n == "t" || n == "v") iv = ik;
     }
     if (is_vertex) {
+      // A second vertex element would index the first one's attribute arrays with its own property
+      // layout (found by fuzz_ply: normals read through property index -1).
+      Require(!have_vertices, name, "element vertex", "more than one 'element vertex'");
       Require(ix >= 0 && iy >= 0 && iz >= 0, name, "element vertex", "missing property x, y or z");
       have_vertices = true;
       mesh.vertices.resize(e.count);
@@ -298,7 +301,8 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
         }
         if (!mesh.normals.empty()) mesh.normals[i] = Eigen::Vector3f(vals[inx], vals[iny], vals[inz]);
         if (!mesh.colors.empty()) {
-          auto c8 = [](double c) { return static_cast<uint8_t>(std::clamp(c, 0.0, 255.0)); };
+          // Clamped to [0, 255]; NaN reads as 0 (casting NaN is undefined: found by fuzz_ply).
+          auto c8 = [](double c) { return static_cast<uint8_t>(c >= 0.0 ? std::min(c, 255.0) : 0.0); };
           mesh.colors[i] = {c8(vals[ir]), c8(vals[ig]), c8(vals[ib])};
         }
         if (!mesh.texcoords.empty()) mesh.texcoords[i] = Eigen::Vector2f(vals[iu], vals[iv]);

@@ -233,7 +233,7 @@ class Reader {
     const uint64_t n = Get<uint64_t>(field);
     if (n > (b_.size() - pos_) / sizeof(T)) ThrowError(path_, field, "array longer than the file (corrupt or truncated)");
     std::vector<T> v(n);
-    std::memcpy(static_cast<void*>(v.data()), b_.data() + pos_, n * sizeof(T));
+    if (n > 0) std::memcpy(static_cast<void*>(v.data()), b_.data() + pos_, n * sizeof(T));  // data() may be null when empty
     pos_ += n * sizeof(T);
     return v;
   }

@@ -196,6 +196,19 @@ TEST(PlyTest, BigEndianBytesAreReallyBigEndian) {
   EXPECT_EQ(le_body.substr(0, 4), std::string("\x00\x00\x80\x3f", 4));
 }
 
+// Found by fuzz_ply: colours are clamped to [0, 255] and a NaN colour reads as 0 (the cast was undefined).
+TEST(PlyTest, OutOfRangeAndNanColoursAreClamped) {
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "property float red\nproperty float green\nproperty float blue\nend_header\n"
+      "0 0 0 nan 300 -4\n1 0 0 1 2 3\n0 1 0 255 254.5 0\n";
+  const TriangleMesh m = ParsePly(ply, "colours.ply");
+  ASSERT_EQ(m.colors.size(), 3u);
+  EXPECT_EQ(m.colors[0], (std::array<uint8_t, 3>{0, 255, 0}));
+  EXPECT_EQ(m.colors[1], (std::array<uint8_t, 3>{1, 2, 3}));
+  EXPECT_EQ(m.colors[2][0], 255);
+}
+
 TEST(PlyTest, WriterRejectsInconsistentMeshes) {
   TriangleMesh m = FullMesh();
   m.faces.emplace_back(0, 1, 4);

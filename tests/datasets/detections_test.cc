@@ -144,6 +144,24 @@ TEST(DetectionsTest, FileRoundTrip) {
   EXPECT_EQ(SerializeDetections(back), ReadFileToString(path));
 }
 
+// Found by fuzz_detections_json: an image whose detections are partly timed read fine, but the untimed
+// one was written back with time -1, which the reader then refused as inconsistent. Unknown times stay
+// unwritten.
+TEST(DetectionsTest, UntimedDetectionBesideTimedOneRoundTrips) {
+  const std::string text =
+      "[{\"scene_id\": 1, \"image_id\": 0, \"category_id\": 5, \"score\": 0.9, \"bbox\": [1, 2, 3, 4], \"time\": 0.06},"
+      " {\"scene_id\": 1, \"image_id\": 0, \"category_id\": 6, \"score\": 0.8, \"bbox\": [5, 6, 7, 8]}]";
+  const std::vector<Detection2D> dets = ParseDetections(text, "mixed.json");
+  ASSERT_EQ(dets.size(), 2u);
+  EXPECT_EQ(dets[1].time, -1.0);
+  const std::string again = SerializeDetections(dets);
+  EXPECT_EQ(again.find("\"time\": -1"), std::string::npos) << again;
+  const std::vector<Detection2D> back = ParseDetections(again, "again.json");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[0].time, 0.06);
+  EXPECT_EQ(back[1].time, -1.0);
+}
+
 TEST(DetectionsTest, ParsesDefaultDetectionStyle) {
   // Integer score, no time, null segmentation, another key order, extra keys ignored.
   const std::vector<Detection2D> d = ParseDetections(

@@ -80,6 +80,12 @@ std::vector<BrokenInput> BrokenInputs() {
        kPly,
        {"face 3", "truncated"}},
       {"PlyWrongVertexCount", ".ply", more_vertices, kPly, {"face"}},
+      // Found by fuzz_ply.
+      {"PlyTwoVertexElements", ".ply",
+       "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\n"
+       "property float ny\nproperty float nz\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+       "end_header\n0 0 0 0 0 1\n1 1 1\n",
+       kPly, {"more than one 'element vertex'"}},
       {"PlyUnknownPropertyType",
        ".ply",
        "ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n0\n",
@@ -247,6 +253,8 @@ std::vector<BrokenInput> BrokenInputs() {
            ", \"symmetries_discrete\": [[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0]]}}",
        kModelsInfo,
        {"[\"1\"].symmetries_discrete[0]", "expected 16 numbers, got 15"}},
+      // Found by fuzz_bop_json: nlohmann throws out_of_range, not parse_error, for a number beyond double.
+      {"ModelsInfoNumberOverflow", ".json", "{\"1\": {\"diameter\": 77.5E992}}", kModelsInfo, {"invalid JSON", "number overflow"}},
       {"ModelsInfoSymmetryNotRotation",
        ".json",
        "{\"1\": {" + model_ok +

@@ -61,6 +61,12 @@ TEST(PpfTest, ModelFileRoundTripAndCorruption) {
   }
   WriteFileAtomic(path, "not a model");
   EXPECT_THROW(LoadPpfModel(path), Error);
+  // Found by fuzz_ppf_model (UBSan: memcpy from an empty vector's null data()): a model whose arrays
+  // are empty is refused cleanly.
+  std::string empty = bytes.substr(0, 8 + 4 + 8 + 4 + 4 + 8 + 8 + 8 + 8 + 8 + 1 + 4 + 8 + 8 + 8 + 8 + 4);
+  for (int i = 0; i < 6; ++i) empty += std::string(8, '\0');
+  WriteFileAtomic(path, empty);
+  EXPECT_THROW(LoadPpfModel(path), Error);
   PpfModelOptions bad;
   bad.alpha_bins = 40;
   EXPECT_NE(bad.Check(), "");
