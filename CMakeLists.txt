@@ -21,6 +21,17 @@ endif()
 
 option(DLPPF_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(DLPPF_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# The libFuzzer build (tools/fuzz.sh makes it in build-fuzz/): clang, every translation unit with
+# AddressSanitizer + UndefinedBehaviorSanitizer (any finding aborts) and libFuzzer's coverage hooks.
+option(DLPPF_FUZZ "Build the fuzz targets with libFuzzer, ASan and UBSan (clang only)" OFF)
+if(DLPPF_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DLPPF_FUZZ needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
@@ -45,6 +56,9 @@ add_subdirectory(tools/dlppf)
 if(DLPPF_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DLPPF_BUILD_TESTS OR DLPPF_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 if(DLPPF_BUILD_BENCHMARKS)
   add_subdirectory(bench)

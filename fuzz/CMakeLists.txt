@@ -1,0 +1,30 @@
+# One fuzz target per parser (issue 11). With DLPPF_FUZZ=ON (clang; the whole tree is built with
+# ASan + UBSan, see the top-level CMakeLists.txt) each links libFuzzer and is run by tools/fuzz.sh.
+# Otherwise each is linked with replay_main.cc and ctest replays the committed seed corpus
+# (fuzz/corpus/TARGET) and every input that once crashed a fuzzer (fuzz/regressions/TARGET).
+set(DLPPF_FUZZ_TARGETS ply bop_json results_csv detections_json ppf_model calibration_json xmlrpc)
+set(DLPPF_FUZZ_DEPS_ply dlppf_core)
+set(DLPPF_FUZZ_DEPS_bop_json dlppf_datasets)
+set(DLPPF_FUZZ_DEPS_results_csv dlppf_datasets)
+set(DLPPF_FUZZ_DEPS_detections_json dlppf_datasets)
+set(DLPPF_FUZZ_DEPS_ppf_model dlppf_ppf)
+set(DLPPF_FUZZ_DEPS_calibration_json dlppf_calibration)
+set(DLPPF_FUZZ_DEPS_xmlrpc dlppf_server dlppf_objects)
+
+foreach(target ${DLPPF_FUZZ_TARGETS})
+  set(exe fuzz_${target})
+  if(DLPPF_FUZZ)
+    add_executable(${exe} fuzz_${target}.cc)
+    target_link_options(${exe} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_executable(${exe} fuzz_${target}.cc replay_main.cc)
+    set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${target})
+      list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${target})
+    endif()
+    add_test(NAME fuzz_replay_${target} COMMAND ${exe} ${inputs})
+    set_tests_properties(fuzz_replay_${target} PROPERTIES TIMEOUT 300)
+  endif()
+  target_link_libraries(${exe} PRIVATE ${DLPPF_FUZZ_DEPS_${target}})
+  target_compile_options(${exe} PRIVATE -Wall -Wextra)
+endforeach()

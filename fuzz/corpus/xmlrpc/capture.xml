@@ -1,0 +1,1 @@
+<?xml version="1.0"?><methodCall><methodName>capture</methodName><params><param><value><struct><member><name>msg_id</name><value><int>1</int></value></member></struct></value></param></params></methodCall>

@@ -1,0 +1,1 @@
+<?xml version="1.0"?><methodCall><methodName>capture</methodName><params><param><value><struct><member><name>msg_id</name><value><int>1</int></value></member><member><name>session</name><value><string>s1</string></value></member><member><name>inline_image</name><value><boolean>0</boolean></value></member></struct></value></param></params></methodCall>

@@ -1,0 +1,1 @@
+<?xml version="1.0"?><methodCall><methodName>estimate</methodName><params><param><value><struct><member><name>msg_id</name><value><int>5</int></value></member><member><name>session</name><value><string>s1</string></value></member><member><name>class_id</name><value><int>3</int></value></member></struct></value></param></params></methodCall>

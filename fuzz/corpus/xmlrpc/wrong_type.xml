@@ -1,0 +1,1 @@
+<?xml version="1.0"?><methodCall><methodName>locate</methodName><params><param><value><struct><member><name>msg_id</name><value><string>three</string></value></member><member><name>session</name><value><string>s1</string></value></member><member><name>u</name><value><string>x</string></value></member></struct></value></param></params></methodCall>
