@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -461,15 +462,22 @@ class Journal {
   ~Journal() {
     if (fd_ >= 0) ::close(fd_);
   }
+  // One whole line or nothing: a write that fails part way (a full disk) is cut back to the line's
+  // start, so the journal never holds a partial line, and the error names the cause.
   void Append(const std::string& line) {
     const std::string bytes = line + "\n";
+    const off_t start = ::lseek(fd_, 0, SEEK_END);
     size_t off = 0;
     while (off < bytes.size()) {
       const ssize_t n = ::write(fd_, bytes.data() + off, bytes.size() - off);
-      Require(n > 0, path_, "", "write failed");
+      if (n <= 0) {
+        const std::string why = n < 0 ? std::strerror(errno) : "nothing written";
+        const bool cut = start >= 0 && ::ftruncate(fd_, start) == 0;
+        ThrowError(path_, "", "write failed: " + why + (cut ? "" : " (a partial last line is left: --resume drops it)"));
+      }
       off += static_cast<size_t>(n);
     }
-    ::fsync(fd_);
+    if (::fsync(fd_) != 0) ThrowError(path_, "", std::string("write failed: ") + std::strerror(errno));
   }
 
  private:

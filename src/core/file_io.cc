@@ -26,11 +26,15 @@ std::string TempPathFor(const std::string& path) {
   return (p.parent_path() / name).string();
 }
 
-void FsyncPath(const std::string& path) {
+// Flushes a written file to the device; a failure (the last chance to see ENOSPC or EIO on some file
+// systems) is an error.
+void FsyncPath(const std::string& path, const std::string& final_path) {
   FILE* f = std::fopen(path.c_str(), "rb+");
-  if (f == nullptr) return;
-  fsync(fileno(f));
+  if (f == nullptr) ThrowError(final_path, "", std::string("cannot reopen the written file: ") + std::strerror(errno));
+  const int rc = fsync(fileno(f));
+  const int err = errno;
   std::fclose(f);
+  if (rc != 0) ThrowError(final_path, "", std::string("write failed: ") + std::strerror(err));
 }
 
 }  // namespace
@@ -76,7 +80,7 @@ void WriteFileAtomicWith(const std::string& path,
   const std::string tmp = TempPathFor(path);
   try {
     write_to(tmp);
-    FsyncPath(tmp);
+    FsyncPath(tmp, path);
     fs::rename(tmp, path, ec);
     if (ec) ThrowError(path, "", "cannot rename temporary file into place: " + ec.message());
   } catch (...) {
@@ -92,8 +96,9 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) ThrowError(path, "", std::string("cannot open for writing: ") + std::strerror(errno));
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) ThrowError(path, "", "write failed (disk full?)");
+    out.close();
+    // errno is what the failed write(2) or close(2) set, e.g. "No space left on device".
+    if (!out) ThrowError(path, "", std::string("write failed: ") + std::strerror(errno));
   });
 }
 
