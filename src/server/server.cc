@@ -65,7 +65,9 @@ void ServeXmlRpc(PipelineService* service, const ServerOptions& options, const s
                                    .registryP(registry)
                                    .socketFd(fd)
                                    .maxConn(static_cast<unsigned>(options.threads))
-                                   .keepaliveTimeout(5)
+                                   // An idle keep-alive connection frees its slot after 2 s: a
+                                   // client that went quiet does not starve new ones for long.
+                                   .keepaliveTimeout(2)
                                    .timeout(30)
                                    .serverOwnsSignals(false)
                                    .dontAdvertise(true));

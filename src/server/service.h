@@ -74,7 +74,9 @@ struct ServerOptions {
   std::string bind = "127.0.0.1";  // loopback unless told otherwise
   int port = 8765;                 // 0: any free port
   size_t max_request_bytes = 1 << 20;
-  int threads = 4;                 // concurrent connections
+  // Concurrent connections, one Abyss thread each. A client's HTTP/1.1 keep-alive connection holds its
+  // slot between calls (until 2 s idle), so this bounds the clients served at once: more wait for a slot.
+  int threads = 32;
   std::string Check() const;
 };
 

@@ -38,7 +38,9 @@ constexpr const char* kHelp =
     "  (captures.json with camera \"top\" frames that carry disparity-derived depth, and \"hand\" frames).\n"
     "--calibration: the output of `dlppf calibrate all` (top camera, hand-eye, turntable); without it the\n"
     "  simulated rig's nominal geometry. --models: a BOP models folder (default: the catalogue exported to\n"
-    "  DIR/models). --distance: the working distance of the one-stage move (default 200 mm).\n";
+    "  DIR/models). --distance: the working distance of the one-stage move (default 200 mm).\n"
+    "--threads: connections served at once (default 32). A client's keep-alive connection keeps its slot\n"
+    "  until 2 s idle; further clients wait for a slot. Calls that use the rig run one at a time.\n";
 
 }  // namespace
 
@@ -62,7 +64,7 @@ int RunServe(const std::vector<std::string>& argv) {
   const double max_bytes = a.Double("max-request-bytes", 1 << 20);
   if (max_bytes < 1024 || max_bytes > (1 << 30)) ThrowError("", "--max-request-bytes", "expected 1024 .. 2^30");
   so.max_request_bytes = static_cast<size_t>(max_bytes);
-  const double threads = a.Double("threads", 4);
+  const double threads = a.Double("threads", 32);
   if (threads < 1 || threads > 256 || threads != std::floor(threads)) ThrowError("", "--threads", "expected an integer in [1, 256]");
   so.threads = static_cast<int>(threads);
   if (const std::string e = so.Check(); !e.empty()) ThrowError("", "--bind/--port", e);
