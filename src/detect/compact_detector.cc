@@ -23,6 +23,8 @@ std::string DetectOptions::Check() const {
   if (!(max_vote_px > 0 && max_vote_px <= 1000)) return "max_vote_px must be in (0, 1000]";
   if (peak_radius_px < 1 || peak_radius_px > 10) return "peak_radius_px must be in [1, 10]";
   if (min_pixels < 1) return "min_pixels must be >= 1";
+  if (!(merge_ridge >= 0 && merge_ridge < 1)) return "merge_ridge must be in [0, 1) (0: no merging)";
+  if (!(merge_max_px > 0 && merge_max_px <= 1000)) return "merge_max_px must be in (0, 1000]";
   return "";
 }
 
@@ -99,7 +101,10 @@ class CompactDetector : public Detector2D {
       net_.forward(outs, std::vector<cv::String>{"semantic", "center", "offset"});
     }
     const auto t2 = Clock::now();
-    std::vector<Detection2D> dets = Decode(outs[0], outs[1], outs[2], rgb.width, rgb.height, opt);
+    // The outputs are contiguous N C H W blobs (N = 1).
+    std::vector<Detection2D> dets = DecodeCompactOutputs(outs[0].ptr<float>(), outs[0].size[1], outs[1].ptr<float>(),
+                                                         outs[2].ptr<float>(), outs[0].size[2], outs[0].size[3],
+                                                         rgb.width, rgb.height, opt);
     const auto t3 = Clock::now();
     if (timing) *timing = {Ms(t0, t1), Ms(t1, t2), Ms(t2, t3)};
     for (Detection2D& d : dets) d.time = Ms(t0, t3) / 1000.0;
@@ -107,100 +112,6 @@ class CompactDetector : public Detector2D {
   }
 
  private:
-  std::vector<Detection2D> Decode(const cv::Mat& sem, const cv::Mat& center, const cv::Mat& offset, int W, int H,
-                                  const DetectOptions& opt) const {
-    const int C = sem.size[1], h = sem.size[2], w = sem.size[3];
-    auto at = [](const cv::Mat& m, int c, int y, int x) { return m.ptr<float>(0, c)[y * m.size[3] + x]; };
-    // Class per pixel.
-    std::vector<int> cls(static_cast<size_t>(h) * w, 0);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        int best = 0;
-        float bv = at(sem, 0, y, x);
-        for (int c = 1; c < C; ++c)
-          if (at(sem, c, y, x) > bv) bv = at(sem, c, y, x), best = c;
-        cls[static_cast<size_t>(y) * w + x] = best;
-      }
-    // Peaks: maxima of their (2 peak_radius_px + 1)^2 window above the threshold (ties: every tied
-    // pixel is a peak, as in the Python decoder).
-    struct Peak {
-      int x, y;
-      float score;
-    };
-    std::vector<Peak> peaks;
-    const int r = opt.peak_radius_px;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const float v = at(center, 0, y, x);
-        if (v <= opt.min_score) continue;
-        bool is_max = true;
-        for (int dy = -r; dy <= r && is_max; ++dy)
-          for (int dx = -r; dx <= r; ++dx) {
-            const int yy = y + dy, xx = x + dx;
-            if (yy < 0 || xx < 0 || yy >= h || xx >= w) continue;
-            if (at(center, 0, yy, xx) > v) {
-              is_max = false;
-              break;
-            }
-          }
-        if (is_max) peaks.push_back({x, y, v});
-      }
-    std::vector<Detection2D> out;
-    if (peaks.empty()) return out;
-    std::vector<int> owner(cls.size(), -1);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        if (!cls[static_cast<size_t>(y) * w + x]) continue;
-        const float tx = x + at(offset, 0, y, x), ty = y + at(offset, 1, y, x);
-        int best = 0;
-        float bd = 1e30f;
-        for (size_t k = 0; k < peaks.size(); ++k) {
-          const float d = (tx - peaks[k].x) * (tx - peaks[k].x) + (ty - peaks[k].y) * (ty - peaks[k].y);
-          if (d < bd) bd = d, best = static_cast<int>(k);
-        }
-        // A pixel whose vote lands far from every peak belongs to none (a stray vote would stretch
-        // its instance's box across the image).
-        if (bd <= opt.max_vote_px * opt.max_vote_px) owner[static_cast<size_t>(y) * w + x] = best;
-      }
-    // Masks mapped back to the original image: the output grid is the input (the image resized to
-    // width_ x height_) at 1 / stride, so resizing it to the image size maps it back.
-    for (size_t k = 0; k < peaks.size(); ++k) {
-      cv::Mat m = cv::Mat::zeros(h, w, CV_8UC1);
-      std::vector<int> votes(C, 0);
-      int n = 0;
-      for (size_t p = 0; p < owner.size(); ++p)
-        if (owner[p] == static_cast<int>(k)) {
-          m.data[p] = 255;
-          ++votes[cls[p]];
-          ++n;
-        }
-      if (n < opt.min_pixels) continue;
-      cv::Mat full;
-      cv::resize(m, full, cv::Size(W, H), 0, 0, cv::INTER_LINEAR);
-      cv::threshold(full, full, 127, 255, cv::THRESH_BINARY);
-      MaskImage mask(W, H);
-      std::copy(full.data, full.data + static_cast<size_t>(W) * H, mask.data.begin());
-      const cv::Rect box = cv::boundingRect(full);
-      if (box.area() == 0) continue;
-      Detection2D d;
-      d.category_id = static_cast<int>(std::max_element(votes.begin() + 1, votes.end()) - votes.begin());
-      d.score = peaks[k].score;
-      d.bbox = {static_cast<double>(box.x), static_cast<double>(box.y), static_cast<double>(box.width), static_cast<double>(box.height)};
-      d.segmentation = MaskToRle(mask);
-      out.push_back(d);
-    }
-    // Best first, then by box: a fixed order whatever the network's peak order.
-    std::vector<size_t> order(out.size());
-    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-      if (out[a].score != out[b].score) return out[a].score > out[b].score;
-      return out[a].bbox < out[b].bbox;
-    });
-    std::vector<Detection2D> sorted;
-    for (size_t i : order) sorted.push_back(std::move(out[i]));
-    return sorted;
-  }
-
   int width_ = 0, height_ = 0, stride_ = 4;
   double mean_[3] = {0, 0, 0}, std_[3] = {1, 1, 1};
   mutable cv::dnn::Net net_;
@@ -208,6 +119,135 @@ class CompactDetector : public Detector2D {
 };
 
 }  // namespace
+
+std::vector<Detection2D> DecodeCompactOutputs(const float* sem, int C, const float* center, const float* offset, int h,
+                                             int w, int W, int H, const DetectOptions& opt) {
+  const size_t plane = static_cast<size_t>(h) * w;
+  auto at = [&](const float* m, int c, int y, int x) { return m[c * plane + static_cast<size_t>(y) * w + x]; };
+  // Class per pixel.
+  std::vector<int> cls(static_cast<size_t>(h) * w, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      int best = 0;
+      float bv = at(sem, 0, y, x);
+      for (int c = 1; c < C; ++c)
+        if (at(sem, c, y, x) > bv) bv = at(sem, c, y, x), best = c;
+      cls[static_cast<size_t>(y) * w + x] = best;
+    }
+  // Peaks: maxima of their (2 peak_radius_px + 1)^2 window above the threshold (ties: every tied
+  // pixel is a peak, as in the Python decoder).
+  struct Peak {
+    int x, y;
+    float score;
+  };
+  std::vector<Peak> peaks;
+  const int r = opt.peak_radius_px;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float v = at(center, 0, y, x);
+      if (v <= opt.min_score) continue;
+      bool is_max = true;
+      for (int dy = -r; dy <= r && is_max; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+          const int yy = y + dy, xx = x + dx;
+          if (yy < 0 || xx < 0 || yy >= h || xx >= w) continue;
+          if (at(center, 0, yy, xx) > v) {
+            is_max = false;
+            break;
+          }
+        }
+      if (is_max) peaks.push_back({x, y, v});
+    }
+  std::vector<Detection2D> out;
+  if (peaks.empty()) return out;
+  // Peaks of one object, joined (union-find; the root is the lowest index).
+  std::vector<int> root(peaks.size());
+  for (size_t k = 0; k < peaks.size(); ++k) root[k] = static_cast<int>(k);
+  auto find = [&](int a) {
+    while (root[a] != a) a = root[a] = root[root[a]];
+    return a;
+  };
+  if (opt.merge_ridge > 0) {
+    for (size_t a = 0; a < peaks.size(); ++a)
+      for (size_t b = a + 1; b < peaks.size(); ++b) {
+        const Peak& pa = peaks[a];
+        const Peak& pb = peaks[b];
+        const int ca = cls[static_cast<size_t>(pa.y) * w + pa.x];
+        if (ca == 0 || ca != cls[static_cast<size_t>(pb.y) * w + pb.x]) continue;
+        const double d = std::hypot(pa.x - pb.x, pa.y - pb.y);
+        if (d > opt.merge_max_px) continue;
+        const float floor = static_cast<float>(opt.merge_ridge) * std::min(pa.score, pb.score);
+        const int n = std::max(2, static_cast<int>(std::ceil(d)) + 1);
+        bool ridge = true;
+        for (int i = 0; i < n && ridge; ++i) {
+          const double t = static_cast<double>(i) / (n - 1);
+          const int x = static_cast<int>(std::lround(pa.x + (pb.x - pa.x) * t));
+          const int y = static_cast<int>(std::lround(pa.y + (pb.y - pa.y) * t));
+          ridge = at(center, 0, y, x) >= floor && cls[static_cast<size_t>(y) * w + x] == ca;
+        }
+        if (ridge) {
+          const int ra = find(static_cast<int>(a)), rb = find(static_cast<int>(b));
+          root[std::max(ra, rb)] = std::min(ra, rb);
+        }
+      }
+  }
+  std::vector<int> owner(cls.size(), -1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if (!cls[static_cast<size_t>(y) * w + x]) continue;
+      const float tx = x + at(offset, 0, y, x), ty = y + at(offset, 1, y, x);
+      int best = 0;
+      float bd = 1e30f;
+      for (size_t k = 0; k < peaks.size(); ++k) {
+        const float d = (tx - peaks[k].x) * (tx - peaks[k].x) + (ty - peaks[k].y) * (ty - peaks[k].y);
+        if (d < bd) bd = d, best = static_cast<int>(k);
+      }
+      // A pixel whose vote lands far from every peak belongs to none (a stray vote would stretch
+      // its instance's box across the image).
+      if (bd <= opt.max_vote_px * opt.max_vote_px) owner[static_cast<size_t>(y) * w + x] = find(best);
+    }
+  // Masks mapped back to the original image: the output grid is the input (the image resized to
+  // width_ x height_) at 1 / stride, so resizing it to the image size maps it back.
+  for (size_t k = 0; k < peaks.size(); ++k) {
+    if (find(static_cast<int>(k)) != static_cast<int>(k)) continue;  // part of an earlier peak's instance
+    float score = 0.0f;  // the instance's best peak
+    for (size_t j = 0; j < peaks.size(); ++j)
+      if (find(static_cast<int>(j)) == static_cast<int>(k)) score = std::max(score, peaks[j].score);
+    cv::Mat m = cv::Mat::zeros(h, w, CV_8UC1);
+    std::vector<int> votes(C, 0);
+    int n = 0;
+    for (size_t p = 0; p < owner.size(); ++p)
+      if (owner[p] == static_cast<int>(k)) {
+        m.data[p] = 255;
+        ++votes[cls[p]];
+        ++n;
+      }
+    if (n < opt.min_pixels) continue;
+    cv::Mat full;
+    cv::resize(m, full, cv::Size(W, H), 0, 0, cv::INTER_LINEAR);
+    cv::threshold(full, full, 127, 255, cv::THRESH_BINARY);
+    MaskImage mask(W, H);
+    std::copy(full.data, full.data + static_cast<size_t>(W) * H, mask.data.begin());
+    const cv::Rect box = cv::boundingRect(full);
+    if (box.area() == 0) continue;
+    Detection2D d;
+    d.category_id = static_cast<int>(std::max_element(votes.begin() + 1, votes.end()) - votes.begin());
+    d.score = score;
+    d.bbox = {static_cast<double>(box.x), static_cast<double>(box.y), static_cast<double>(box.width), static_cast<double>(box.height)};
+    d.segmentation = MaskToRle(mask);
+    out.push_back(d);
+  }
+  // Best first, then by box: a fixed order whatever the network's peak order.
+  std::vector<size_t> order(out.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (out[a].score != out[b].score) return out[a].score > out[b].score;
+    return out[a].bbox < out[b].bbox;
+  });
+  std::vector<Detection2D> sorted;
+  for (size_t i : order) sorted.push_back(std::move(out[i]));
+  return sorted;
+}
 
 std::unique_ptr<Detector2D> LoadCompactDetector(const std::string& model_dir) {
   return std::make_unique<CompactDetector>(model_dir);

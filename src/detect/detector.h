@@ -23,10 +23,16 @@ struct DetectOptions {
   int min_pixels = 3;       // at the network's output resolution
   // A foreground pixel joins the peak nearest to where its offset points, if within this distance
   // (output pixels); else no instance.
-  double max_vote_px = 5.0;
+  double max_vote_px = 8.0;
   // Heatmap peaks are maxima of their (2 r + 1) x (2 r + 1) window (output pixels): one peak per object
   // even for the long ones.
   int peak_radius_px = 2;
+  // A long object (the phone, the iron, the lamp) can raise two heatmap maxima. Two peaks within
+  // merge_max_px (output pixels) of each other are one instance when every pixel of the segment between
+  // them has their class and a heatmap value of at least merge_ridge x the lower peak: between two
+  // objects the heatmap falls to the background. 0: no merging.
+  double merge_ridge = 0.2;
+  double merge_max_px = 40.0;
   std::string Check() const;
 };
 
@@ -46,6 +52,15 @@ class Detector2D {
 // Loads MODEL_DIR/compact.onnx and its sidecar compact.json (format dlppf-detector-1, version 1: input
 // size, normalisation, stride). A missing or corrupt model is a dlppf::Error naming the file.
 std::unique_ptr<Detector2D> LoadCompactDetector(const std::string& model_dir);
+
+// The compact network's decoder on its raw outputs over the h x w output grid: semantic logits
+// (C x h x w, class 0 the background), the instance-centre heatmap (h x w) and the centre offsets
+// (2 x h x w: x then y, output pixels), all row-major. Peaks -> instances (DetectOptions) -> detections in
+// a W x H image (masks and boxes scaled up), best first. The Python decoder (dlppf.detect.compact.decode)
+// is the same rule.
+std::vector<Detection2D> DecodeCompactOutputs(const float* semantic, int classes, const float* center,
+                                             const float* offset, int h, int w, int W, int H,
+                                             const DetectOptions& options);
 
 }  // namespace dlppf
 

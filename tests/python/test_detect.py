@@ -37,6 +37,36 @@ def test_average_precision_on_hand_built_cases():
     assert coco_eval.average_precision(g, wrong, coco_eval.box_iou)[1] == 0.0
 
 
+def _long_object(lower_class):
+    """The outputs of tests/detect/compact_decode_test.cc: a bar of class 9 (rows 4-25, columns 10-15 of a
+    40 x 30 grid) with heatmap maxima 0.9 and 0.8 at rows 8 and 20 and a saddle of 0.5 at row 14."""
+    h, w = 30, 40
+    sem, heat, off = np.zeros((10, h, w), np.float32), np.zeros((1, h, w), np.float32), np.zeros((2, h, w), np.float32)
+    for c, (y0, y1, cy) in ((9, (4, 14, 8)), (lower_class, (15, 25, 20))):
+        sem[c, y0:y1 + 1, 10:16] = 5.0
+        for y in range(y0, y1 + 1):
+            off[0, y, 10:16] = 12 - np.arange(10, 16)
+            off[1, y, 10:16] = cy - y
+    sem[0][sem[1:].max(0) <= 0] = 5.0
+    for y in range(6, 23):
+        heat[0, y, 12] = max(np.float32(0.9) - np.float32(0.05) * abs(y - 8), np.float32(0.8) - np.float32(0.05) * abs(y - 20))
+    heat[0, 14, 12] = 0.5
+    return sem, heat, off
+
+
+def test_decoder_merges_peaks_on_one_ridge_as_the_cpp_one_does():
+    merged = compact.decode(*_long_object(9), merge_ridge=0.2)
+    assert len(merged) == 1 and merged[0][0] == 9 and merged[0][1] == pytest.approx(0.9)
+    ys, xs = np.nonzero(merged[0][2])
+    assert (ys.min(), ys.max(), xs.min(), xs.max()) == (4, 25, 10, 15)
+    assert len(compact.decode(*_long_object(9), merge_ridge=0.0)) == 2
+    assert len(compact.decode(*_long_object(9), merge_ridge=0.7)) == 2
+    assert len(compact.decode(*_long_object(7), merge_ridge=0.2)) == 2
+    sem, heat, off = _long_object(9)
+    heat[0, 14, 12] = 0.05
+    assert len(compact.decode(sem, heat, off, merge_ridge=0.2)) == 2
+
+
 def test_rle_round_trip_and_coco_order():
     m = np.zeros((3, 4), bool)
     m[0, 1] = m[1, 1] = m[2, 3] = True

@@ -22,14 +22,17 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: dlppf detect --model DIR --dataset DIR --split S --out detections.json [--roi X,Y,W,H]\n"
-    "                    [--min-score 0.3] [--peak-radius 2] [--max-vote 5] [--queries QUERIES.json]\n"
+    "                    [--min-score 0.3] [--peak-radius 2] [--max-vote 8] [--merge-ridge 0.2]\n"
+    "                    [--queries QUERIES.json]\n"
     "       dlppf detect --from-detections detections.json --queries QUERIES.json\n\n"
     "Runs the compact detector (DIR/compact.onnx + compact.json, trained by python3 -m dlppf.detect\n"
     "train) on every RGB image of a BOP split with OpenCV DNN and writes BOP 2D detections (category =\n"
     "obj_id, box, visible-mask RLE, score, seconds per image). --roi zeroes the pixels outside the work\n"
     "area first (the paper's preprocessing). --queries also writes each image's OoIDH pose query list;\n"
     "with --from-detections only that, from any detector's BOP detections file. --peak-radius and\n"
-    "--max-vote tune the decoder (output pixels: heatmap peak window radius, vote distance).\n";
+    "--max-vote tune the decoder (output pixels: heatmap peak window radius, vote distance); --merge-ridge\n"
+    "joins two peaks of one class when the heatmap between them stays above that fraction of the lower\n"
+    "one (a long object's two maxima; 0: never).\n";
 
 nlohmann::json QueryListJson(int scene, int im, const OoidhResult& q) {
   nlohmann::json list = nlohmann::json::array();
@@ -44,7 +47,8 @@ nlohmann::json QueryListJson(int scene, int im, const OoidhResult& q) {
 int RunDetect(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
-  const Args a(argv, {"model", "dataset", "split", "out", "roi", "min-score", "queries", "from-detections", "peak-radius", "max-vote"}, {});
+  const Args a(argv, {"model", "dataset", "split", "out", "roi", "min-score", "queries", "from-detections", "peak-radius", "max-vote",
+                              "merge-ridge"}, {});
   if (a.Has("from-detections")) {
     // OoIDH only: the query list of every image of a detections file (any detector's).
     const std::vector<Detection2D> dets = ReadDetections(a.RequiredString("from-detections"));
@@ -62,6 +66,7 @@ int RunDetect(const std::vector<std::string>& argv) {
   DetectOptions o;
   o.min_score = a.Double("min-score", o.min_score);
   o.max_vote_px = a.Double("max-vote", o.max_vote_px);
+  o.merge_ridge = a.Double("merge-ridge", o.merge_ridge);
   const double pr = a.Double("peak-radius", o.peak_radius_px);
   if (pr != std::floor(pr)) ThrowError("", "--peak-radius", "expected an integer in [1, 10]");
   o.peak_radius_px = static_cast<int>(pr);
@@ -71,7 +76,7 @@ int RunDetect(const std::vector<std::string>& argv) {
     o.roi = std::array<int, 4>{r[0], r[1], r[2], r[3]};
   }
   const std::string problem = o.Check();
-  if (!problem.empty()) ThrowError("", "--roi/--min-score/--peak-radius/--max-vote", problem);
+  if (!problem.empty()) ThrowError("", "--roi/--min-score/--peak-radius/--max-vote/--merge-ridge", problem);
   const std::unique_ptr<Detector2D> detector = LoadCompactDetector(a.RequiredString("model"));
   const BopPaths paths(dataset);
   std::vector<Detection2D> all;

@@ -118,11 +118,48 @@ def loss(outputs, tgt):
     return l_sem + l_heat + 0.5 * l_off, {"sem": l_sem.item(), "heat": l_heat.item(), "off": l_off.item()}
 
 
-def decode(sem_logits, heat, off, threshold=0.3, min_pixels=3, max_vote=5.0, peak_radius=2):
+def _merge_peaks(peaks, heat, cls, ridge, max_dist):
+    """Union-find roots (the lowest index) of the peaks: two peaks of the same class within `max_dist` are
+    one object when every pixel of the segment between them has their class and a heatmap value of at
+    least `ridge` x the lower peak (a long object raising two maxima; between objects the heatmap falls)."""
+    root = list(range(len(peaks)))
+
+    def find(a):
+        while root[a] != a:
+            root[a] = root[root[a]]
+            a = root[a]
+        return a
+    if ridge <= 0:
+        return root
+    for a in range(len(peaks)):
+        for b in range(a + 1, len(peaks)):
+            (ya, xa), (yb, xb) = peaks[a], peaks[b]
+            ca = cls[ya, xa]
+            if ca == 0 or ca != cls[yb, xb]:
+                continue
+            d = float(np.hypot(xa - xb, ya - yb))
+            if d > max_dist:
+                continue
+            n = max(2, int(np.ceil(d)) + 1)
+            t = np.arange(n) / (n - 1)
+            # Rounded half up (coordinates are >= 0), as std::lround in the C++ decoder.
+            xs = np.floor(xa + (xb - xa) * t + 0.5).astype(int)
+            ys = np.floor(ya + (yb - ya) * t + 0.5).astype(int)
+            floor = np.float32(ridge) * min(heat[ya, xa], heat[yb, xb])
+            if np.all(heat[ys, xs] >= floor) and np.all(cls[ys, xs] == ca):
+                ra, rb = find(a), find(b)
+                root[max(ra, rb)] = min(ra, rb)
+    return [find(k) for k in range(len(peaks))]
+
+
+def decode(sem_logits, heat, off, threshold=0.3, min_pixels=3, max_vote=8.0, peak_radius=2, merge_ridge=0.2,
+           merge_max=40.0):
     """One image's outputs (numpy, C x h x w) -> list of (class id, score, mask h x w bool). The same rule
     as the C++ decoder (src/detect): peaks are maxima of their (2 peak_radius + 1)^2 window above `threshold`; each foreground pixel
     joins the nearest peak to where its offset points, if within `max_vote` output pixels of it (a stray
-    vote would stretch its instance's box across the image); an instance's class is its pixels' majority."""
+    vote would stretch its instance's box across the image); peaks on one ridge of the heatmap are one
+    instance (`_merge_peaks`, merge_ridge 0: off); an instance's class is its pixels' majority and its score
+    its best peak."""
     c = heat[0]
     h, w = c.shape
     r = peak_radius
@@ -137,14 +174,18 @@ def decode(sem_logits, heat, off, threshold=0.3, min_pixels=3, max_vote=5.0, pea
     tx = xs + off[0, ys, xs]
     ty = ys + off[1, ys, xs]
     d2 = (tx[:, None] - peaks[None, :, 1]) ** 2 + (ty[:, None] - peaks[None, :, 0]) ** 2
-    owner = d2.argmin(1)
+    root = np.array(_merge_peaks(peaks, c, cls, merge_ridge, merge_max))
+    owner = root[d2.argmin(1)]
     owner[d2.min(1) > max_vote ** 2] = -1
-    for k, (py, px) in enumerate(peaks):
+    for k in range(len(peaks)):
+        if root[k] != k:
+            continue
         sel = owner == k
         if sel.sum() < min_pixels:
             continue
         mask = np.zeros((h, w), bool)
         mask[ys[sel], xs[sel]] = True
         votes = np.bincount(cls[ys[sel], xs[sel]], minlength=NUM_CLASSES + 1)
-        dets.append((int(votes.argmax()), float(c[py, px]), mask))
+        score = max(float(c[py, px]) for j, (py, px) in enumerate(peaks) if root[j] == k)
+        dets.append((int(votes.argmax()), score, mask))
     return dets

@@ -39,7 +39,7 @@ def detection_record(cls, score, mask, image_size, threshold):
 class CompactRunner:
     """MODEL_DIR/best.pt + compact.json (dlppf.detect train --arch compact)."""
 
-    def __init__(self, model_dir, threads=None, peak_radius=2, max_vote=5.0):
+    def __init__(self, model_dir, threads=None, peak_radius=2, max_vote=8.0):
         model_dir = pathlib.Path(model_dir)
         try:
             self.meta = json.loads((model_dir / "compact.json").read_text())
