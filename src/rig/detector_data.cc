@@ -11,6 +11,7 @@
 #include "datasets/objects/catalogue.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
+#include "src/core/seed.h"
 #include "src/sim/renderer.h"
 #include "src/sim/sensors.h"
 
@@ -23,6 +24,7 @@ std::string DetectorDataOptions::Check() const {
   if (min_objects < 1 || max_objects < min_objects || max_objects > 9) return "need 1 <= min_objects <= max_objects <= 9";
   if (!(scale > 0.1 && scale <= 1.0)) return "scale must be in (0.1, 1]";
   if (heldout_steps < 1 || heldout_occluders > 8) return "heldout_steps must be >= 1 and heldout_occluders <= 8";
+  if (!(protocol_fraction >= 0 && protocol_fraction <= 1)) return "protocol_fraction must be in [0, 1]";
   return "";
 }
 
@@ -55,11 +57,20 @@ void WriteInto(const std::string& dir, const DetectorDataOptions& o, const std::
     }
     world->RemoveObjects();
     world->SetTurntableAngle(2 * M_PI * u(rng));
+    const bool protocol_scene = u(rng) < o.protocol_fraction;
+    if (protocol_scene) {
+      // The protocol's layout (the held-out split's and the sweep's), with this image's own seed: any
+      // target, 0-3 occluders on the disc or beside it.
+      const int obj = 1 + static_cast<int>(9 * u(rng) * 0.9999);
+      const int occluders = static_cast<int>(4 * u(rng) * 0.9999);
+      const uint64_t scene_seed = MixSeed(o.seed * 2 + 1, static_cast<uint64_t>(i));
+      PlaceTurntableScene(world.get(), obj, ProtocolOccluders(scene_seed, obj, occluders), scene_seed, 5.0, 5.0);
+    }
     // A random subset of the objects, upright at random places on the disc or around it on the table,
     // their footprints apart (occlusion from the top view's perspective still happens).
     std::vector<int> ids = {1, 2, 3, 4, 5, 6, 7, 8, 9};
     std::shuffle(ids.begin(), ids.end(), rng);
-    const int n = o.min_objects + static_cast<int>((o.max_objects - o.min_objects + 1) * u(rng) * 0.9999);
+    const int n = protocol_scene ? 0 : o.min_objects + static_cast<int>((o.max_objects - o.min_objects + 1) * u(rng) * 0.9999);
     std::vector<std::pair<Eigen::Vector2d, double>> placed;  // base xy, radius
     const Eigen::Vector3d c = world->layout().T_base_table.translation();
     int gt = 0;

@@ -20,6 +20,10 @@ struct DetectorDataOptions {
   double scale = 0.5;          // of the rc_visard's 1280 x 960 colour image (0.5: 640 x 480)
   int heldout_steps = 12;      // the held-out split: the turntable protocol's top view, one repeat ...
   int heldout_occluders = 3;   // ... with up to this many occluders (0: no held-out split)
+  // This fraction of the training images is laid out as the turntable protocol lays out its scenes
+  // (PlaceTurntableScene: a target upright at the disc's centre, 0-3 occluders around it) with seeds of
+  // their own, the rest as random subsets; both with the randomised worlds and lights.
+  double protocol_fraction = 0.3;
   uint64_t seed = 1;
   std::string Check() const;
 };

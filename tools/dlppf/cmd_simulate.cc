@@ -21,7 +21,8 @@ namespace {
 constexpr const char* kHelp =
     "usage: dlppf simulate turntable --out DIR [--objects 1-9] [--steps 12] [--repeats 25]\n"
     "       dlppf simulate calibration --out DIR [--seed S]\n"
-    "       dlppf simulate detector-train --out DIR [--images 1000] [--seed S] [--heldout-occluders 3] [--quiet]\n"
+    "       dlppf simulate detector-train --out DIR [--images 1000] [--seed S] [--heldout-occluders 3]\n"
+    "                                [--protocol-fraction 0.3] [--quiet]\n"
     "                                [--distances 1.0,0.85,0.2] [--occluders N] [--seed S] [--quiet]\n\n"
     "The paper's turntable protocol (Section 4.2) on the simulated rig: for each object, each rotation step\n"
     "and each repeat, one top-view rc_visard capture and one eye-in-hand D435 capture per working distance\n"
@@ -51,7 +52,9 @@ constexpr const char* kHelp =
     "simulate detector-train writes the 2D detector's training data: BOP split train_pbr of top-view\n"
     "rc_visard colour images (640x480) of random subsets of the nine objects on the turntable and the\n"
     "table, randomised lighting, table texture, clutter and turntable angle, with amodal and visible\n"
-    "masks and GT info; and heldout/, the turntable protocol's top view (1280x960) with occluders.\n";
+    "masks and GT info (--protocol-fraction of them laid out as the turntable protocol's scenes: a target\n"
+    "at the disc's centre with 0-3 occluders, seeds of their own); and heldout/, the turntable protocol's\n"
+    "top view (1280x960) with occluders.\n";
 
 std::vector<double> ParseNumbers(const std::string& s) {
   std::vector<double> out;
@@ -123,9 +126,11 @@ int RunSimulate(const std::vector<std::string>& argv) {
     return 0;
   }
   if (argv[0] == "detector-train") {
-    const Args a(rest, {"out", "images", "seed", "heldout-occluders"}, {"quiet"});
+    const Args a(rest, {"out", "images", "seed", "heldout-occluders", "protocol-fraction"}, {"quiet"});
     DetectorDataOptions o;
     o.images = IntOption(a, "images", o.images);
+    o.protocol_fraction = a.Double("protocol-fraction", o.protocol_fraction);
+    if (!(o.protocol_fraction >= 0 && o.protocol_fraction <= 1)) ThrowError("", "--protocol-fraction", "expected a number in [0, 1]");
     o.heldout_occluders = IntOption(a, "heldout-occluders", o.heldout_occluders);
     const double seed = a.Double("seed", 1);
     if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
