@@ -213,11 +213,14 @@ std::vector<Detection2D> ParseDetections(const std::string& text, const std::str
       const std::string fs = f + ".segmentation";
       if (!s.is_object()) ThrowError(name, fs, "expected {counts, size}");
       const std::vector<double> size = ju::Numbers(ju::Member(s, "size", name, fs), 2, name, fs + ".size");
+      // Checked before the cast (a double beyond int's range is undefined to cast; found by fuzzing).
+      // 100 megapixels bound the mask a file this small can make the reader allocate.
+      Require(size[0] >= 1 && size[1] >= 1 && size[0] * size[1] <= 1e8 && size[0] == std::floor(size[0]) &&
+                  size[1] == std::floor(size[1]),
+              name, fs + ".size", "expected [height, width] positive integers, at most 100 megapixels");
       Rle rle;
       rle.height = static_cast<int>(size[0]);
       rle.width = static_cast<int>(size[1]);
-      Require(size[0] == rle.height && size[1] == rle.width && rle.height > 0 && rle.width > 0 &&
-                  size[0] * size[1] < 1e9, name, fs + ".size", "expected [height, width] positive integers");
       const Json& counts = ju::Member(s, "counts", name, fs);
       if (counts.is_string()) {
         ThrowError(name, fs + ".counts", "compressed (string) RLE is not supported, expected a list of run lengths");

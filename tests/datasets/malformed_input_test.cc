@@ -358,6 +358,13 @@ std::vector<BrokenInput> BrokenInputs() {
            R"(, "bbox": [0, 0, 1, 1], "segmentation": {"counts": [6], "size": [3, 2, 1]}}])",
        kDetections,
        {"[0].segmentation.size"}},
+      // Found by fuzz_detections_json: a size beyond int was cast before it was checked.
+      {"DetRleHugeSize",
+       ".json",
+       "[{" + det_ok +
+           R"(, "bbox": [0, 0, 1, 1], "segmentation": {"counts": [6], "size": [1.29e16, 2]}}])",
+       kDetections,
+       {"[0].segmentation.size", "at most 100 megapixels"}},
       {"DetNegativeBboxWidth",
        ".json",
        "[{" + det_ok + R"(, "bbox": [10, 10, -5, 3]}])",
