@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <sstream>
@@ -136,6 +137,14 @@ std::vector<std::string> Words(const std::string& line) {
   std::vector<std::string> w;
   for (std::string s; ss >> s;) w.push_back(s);
   return w;
+}
+
+// A value read from the file for an error message: any double (casting one beyond long long's range
+// is undefined; found by fuzz_ply), integers without a fraction.
+std::string FormatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.15g", v);
+  return buf;
 }
 
 // Upper bound on list lengths: a polygon of more corners than this is certainly a corrupt file.
@@ -275,7 +284,7 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
         }
         const double n = body.Read(p.count_type, [&]() { return item() + " list count"; });
         if (n < 0 || n > kMaxListLength) {
-          ThrowError(name, item(), "list length " + std::to_string(static_cast<long long>(n)) + " is invalid");
+          ThrowError(name, item(), "list length " + FormatNumber(n) + " is invalid");
         }
         const bool keep = static_cast<int>(k) == iface;
         if (keep) poly.assign(static_cast<size_t>(n), 0);
@@ -283,7 +292,7 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
           const double idx = body.Read(p.type, where_prop);
           if (!keep) continue;
           if (!(idx >= 0 && idx < static_cast<double>(mesh.vertices.size()))) {
-            ThrowError(name, item(), "vertex index " + std::to_string(static_cast<long long>(idx)) +
+            ThrowError(name, item(), "vertex index " + FormatNumber(idx) +
                                         " out of range 0.." + std::to_string(mesh.vertices.size()) + "-1");
           }
           poly[j] = static_cast<int>(idx);

@@ -80,6 +80,11 @@ std::vector<BrokenInput> BrokenInputs() {
        kPly,
        {"face 3", "truncated"}},
       {"PlyWrongVertexCount", ".ply", more_vertices, kPly, {"face"}},
+      // Found by fuzz_ply: the index was cast to long long for the message (undefined beyond its range).
+      {"PlyHugeFaceIndex", ".ply",
+       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+       "element face 1\nproperty list uchar float vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7.7e43\n",
+       kPly, {"vertex index 7.7e+43 out of range"}},
       // Found by fuzz_ply.
       {"PlyTwoVertexElements", ".ply",
        "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\n"
