@@ -9,7 +9,7 @@ PACKAGES=(
   build-essential cmake ccache pkg-config git
   libeigen3-dev libpcl-dev libopencv-dev libopencv-contrib-dev libceres-dev libopenexr-dev
   nlohmann-json3-dev libgtest-dev libbenchmark-dev libembree-dev libxmlrpc-c++8-dev libnanoflann-dev
-  libbullet-dev slurm-wlm munge
+  libbullet-dev slurm-wlm munge clang libclang-rt-14-dev
   opencv-doc python3 python3-numpy python3-matplotlib python3-opencv python3-torch python3-torchvision
   python3-pytest
 )
