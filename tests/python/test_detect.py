@@ -143,7 +143,7 @@ def test_onnx_export_matches_torch_and_cpp_writes_bop_detections(dlppf, tiny_dat
 def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tmp_path):
     model = tmp_path / "mr"
     common = ["--arch", "maskrcnn", "--backbone", "mobilenet_v3", "--data", tiny_data, "--out", model, "--quiet",
-              "--threads", "2", "--minutes", "30"]
+              "--threads", "2", "--minutes", "30", "--lr", "0.1"]
     p = _run_detect("train", *common, "--max-iterations", "12")
     assert p.returncode == 0, p.stderr
     hist = json.loads(p.stdout.splitlines()[-1])["history"]
@@ -154,8 +154,10 @@ def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tm
     assert p.returncode == 0, p.stderr
     res = json.loads(p.stdout.splitlines()[-1])
     assert res["iterations"] == 20 and [h["iterations"] for h in res["history"]] == [1, 10, 20]
-    # The first iteration's loss (a random network) is above the later ones'.
-    assert max(h["loss"] for h in res["history"][1:]) < res["history"][0]["loss"]
+    # The mean loss of the last ten iterations is below the first iteration's (a random network) and the
+    # warm-up's (iterations 2-10; --lr 0.1 so that the 200-iteration warm-up moves the weights at all).
+    first, warmup, last = (h["loss"] for h in res["history"])
+    assert last < first and last < warmup, res["history"]
     dets = tmp_path / "mr.json"
     p = _run_detect("infer", "--model", model, "--dataset", tiny_data, "--split", "train_pbr", "--out", dets)
     assert p.returncode == 0, p.stderr

@@ -136,9 +136,15 @@ def train(args, images, maps, ids, out, augment, bar):
         loss.backward()
         opt.step()
         state["iterations"] += 1
+        # History: the mean loss over the iterations since the previous entry (one batch's loss is too
+        # noisy to show a trend over a few tens of iterations); the window survives a resume.
+        window = state.setdefault("loss_window", [0.0, 0])
+        window[0] += float(loss.item())
+        window[1] += 1
         if state["iterations"] == 1 or state["iterations"] % 10 == 0:
             state["history"].append({"iterations": state["iterations"], "seconds": round(time.time() - start, 1),
-                                     "loss": float(loss.item())})
+                                     "loss": window[0] / window[1]})
+            state["loss_window"] = [0.0, 0]
         if not args.quiet:
             bar(time.time() - start, budget, start, f"loss {loss.item():.3f}")
         if time.time() - last_save > 120:
