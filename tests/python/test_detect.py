@@ -159,9 +159,12 @@ def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tm
     first, warmup, last = (h["loss"] for h in res["history"])
     assert last < first and last < warmup, res["history"]
     dets = tmp_path / "mr.json"
-    p = _run_detect("infer", "--model", model, "--dataset", tiny_data, "--split", "train_pbr", "--out", dets)
+    # Two images: a barely trained Mask R-CNN returns its 100 detections per image, each mask encoded.
+    p = _run_detect("infer", "--model", model, "--dataset", tiny_data, "--split", "train_pbr", "--out", dets,
+                    "--max-images", "2")
     assert p.returncode == 0, p.stderr
     assert "(maskrcnn)" in p.stdout
+    assert {d["image_id"] for d in json.loads(dets.read_text())} <= {0, 1}
     for d in json.loads(dets.read_text()):
         assert 1 <= d["category_id"] <= 9 and sum(d["segmentation"]["counts"]) == 640 * 480
     p = _run_detect("infer", "--model", tmp_path / "missing.pt", "--dataset", tiny_data, "--split", "train_pbr",

@@ -220,13 +220,21 @@ def infer(args):
     root = pathlib.Path(args.dataset) / args.split
     if not root.is_dir():
         raise DataError(f"{root}: no such split")
+    if args.max_images is not None and args.max_images < 1:
+        raise DataError(f"--max-images must be >= 1, got {args.max_images}")
     out = []
+    done = 0
     for scene in sorted(p for p in root.iterdir() if p.is_dir()):
+        if args.max_images is not None and done >= args.max_images:
+            break
         try:
             cams = json.loads((scene / "scene_camera.json").read_text())
         except (OSError, json.JSONDecodeError) as e:
             raise DataError(f"{scene / 'scene_camera.json'}: cannot read ({e})") from e
         for im in sorted(cams, key=int):
+            if args.max_images is not None and done >= args.max_images:
+                break
+            done += 1
             bgr = cv2.imread(str(scene / "rgb" / f"{int(im):06d}.png"), cv2.IMREAD_COLOR)
             if bgr is None:
                 raise DataError(f"{scene}: cannot read image {im}")
@@ -310,6 +318,7 @@ def main(argv=None):
     i.add_argument("--dataset", required=True)
     i.add_argument("--split", required=True)
     i.add_argument("--out", required=True)
+    i.add_argument("--max-images", type=int, default=None, help="only the first N images (in scene, image order)")
     v = sub.add_parser("evaluate")
     v.add_argument("--detections", required=True)
     v.add_argument("--dataset", required=True)
