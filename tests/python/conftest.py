@@ -2,6 +2,7 @@
 import os
 import pathlib
 import subprocess
+import time
 
 import pytest
 
@@ -52,3 +53,16 @@ def oracle_sweep_config(steps, repeats, seed):
             {"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"}
         ],
     }
+
+
+def start_server(out, port_file, *args):
+    """Starts `dlppf serve --port 0` writing to `out` and waits (up to 60 s) for its port file; returns
+    (url, process). The caller stops the process."""
+    proc = subprocess.Popen([str(DLPPF), "serve", "--port", "0", "--port-file", str(port_file), "--out", str(out),
+                             *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    for _ in range(600):
+        if port_file.exists() or proc.poll() is not None:
+            break
+        time.sleep(0.1)
+    assert port_file.exists(), proc.stderr.read() if proc.poll() is not None else "no port file"
+    return f"http://127.0.0.1:{int(port_file.read_text())}/RPC2", proc

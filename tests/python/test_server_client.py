@@ -9,11 +9,12 @@ import pathlib
 import signal
 import subprocess
 import sys
-import time
 import xmlrpc.client
 
 import numpy as np
 import pytest
+
+from conftest import start_server
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools" / "python"))
@@ -22,16 +23,7 @@ sys.path.insert(0, str(ROOT / "tools" / "python"))
 @pytest.fixture(scope="module")
 def server(dlppf, tmp_path_factory):
     out = tmp_path_factory.mktemp("serve")
-    port_file = out / "port"
-    proc = subprocess.Popen([str(ROOT / "build" / "bin" / "dlppf"), "serve", "--port", "0", "--port-file", str(port_file),
-                             "--out", str(out), "--objects", "1,3,7", "--seed", "4"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    for _ in range(600):
-        if port_file.exists() or proc.poll() is not None:
-            break
-        time.sleep(0.1)
-    assert port_file.exists(), proc.stderr.read() if proc.poll() is not None else "no port file"
-    url = f"http://127.0.0.1:{int(port_file.read_text())}/RPC2"
+    url, proc = start_server(out, out / "port", "--objects", "1,3,7", "--seed", "4")
     yield url, out, proc
     if proc.poll() is None:
         proc.send_signal(signal.SIGTERM)

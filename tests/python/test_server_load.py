@@ -7,10 +7,8 @@ them change concurrently), and the server stops cleanly on SIGTERM with the clie
 still open. Prints p50/p99 latency and writes it to the test's tmp dir (server_load.json)."""
 import http.client
 import json
-import pathlib
 import random
 import signal
-import subprocess
 import threading
 import time
 import urllib.parse
@@ -18,24 +16,16 @@ import xmlrpc.client
 
 import pytest
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+from conftest import start_server
+
 CLIENTS = 16
 REQUESTS = 1000
 
 
 @pytest.fixture()
 def server(dlppf, tmp_path):
-    out = tmp_path / "serve"
-    port_file = tmp_path / "port"
-    proc = subprocess.Popen([str(ROOT / "build" / "bin" / "dlppf"), "serve", "--port", "0", "--port-file", str(port_file),
-                             "--out", str(out), "--objects", "3", "--seed", "4"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    for _ in range(600):
-        if port_file.exists() or proc.poll() is not None:
-            break
-        time.sleep(0.1)
-    assert port_file.exists(), proc.stderr.read() if proc.poll() is not None else "no port file"
-    yield f"http://127.0.0.1:{int(port_file.read_text())}/RPC2", proc
+    url, proc = start_server(tmp_path / "serve", tmp_path / "port", "--objects", "3", "--seed", "4")
+    yield url, proc
     if proc.poll() is None:
         proc.kill()
         proc.wait()
