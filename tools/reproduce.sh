@@ -134,15 +134,32 @@ $DETECT >/dev/null
 $PY -m dlppf.detect evaluate --detections "$OUT/detections_compact.json" --dataset $HELD --split test_top \
   --out "$OUT/detections_compact_eval.json" >/dev/null
 ENTRIES=(--entry "compact (C++, OpenCV DNN)=$OUT/detections_compact_eval.json,$MODEL/compact.onnx")
-if [[ -f out/detector/maskrcnn/maskrcnn.pt ]]; then
-  $PY -m dlppf.detect infer --model out/detector/maskrcnn --dataset $HELD --split test_top --out "$OUT/detections_maskrcnn.json" >/dev/null
-  $PY -m dlppf.detect evaluate --detections "$OUT/detections_maskrcnn.json" --dataset $HELD --split test_top \
-    --out "$OUT/detections_maskrcnn_eval.json" >/dev/null
-  ENTRIES+=(--entry "maskrcnn ($(sed -n 's/.*"backbone": "\(.*\)".*/\1/p' out/detector/maskrcnn/maskrcnn.json), torch)=$OUT/detections_maskrcnn_eval.json,out/detector/maskrcnn/maskrcnn.pt")
+# The paper's Mask R-CNN, every cached point of its training: out/detector/maskrcnn and the earlier points
+# kept beside it as out/detector/maskrcnn_M (copies of the model after M minutes of one resumed run), in
+# order of training time (one row per training time: out/detector/maskrcnn is often also the latest copy).
+NOTES=()
+sidecar() {  # FILE KEY: one field of a model's JSON sidecar
+  $PY -c 'import json, sys; print(json.load(open(sys.argv[1])).get(sys.argv[2], "not recorded"))' "$1" "$2"
+}
+mapfile -t MASKRCNNS < <(for d in out/detector/maskrcnn out/detector/maskrcnn_*; do
+  [[ -f $d/maskrcnn.pt && -f $d/maskrcnn.json ]] && echo "$(sidecar "$d/maskrcnn.json" training_seconds) $d"
+done | sort -g -u -k1,1 | cut -d" " -f2-)
+for MR in "${MASKRCNNS[@]}"; do
+  NAME=$(basename "$MR")
+  $PY -m dlppf.detect infer --model "$MR" --dataset $HELD --split test_top --out "$OUT/detections_$NAME.json" >/dev/null
+  $PY -m dlppf.detect evaluate --detections "$OUT/detections_$NAME.json" --dataset $HELD --split test_top \
+    --out "$OUT/detections_${NAME}_eval.json" >/dev/null
+  ENTRIES+=(--entry "maskrcnn ($(sidecar "$MR/maskrcnn.json" backbone), torch)=$OUT/detections_${NAME}_eval.json,$MR/maskrcnn.pt")
+done
+if ((${#MASKRCNNS[@]})); then
+  MR_DATA=$(sidecar "${MASKRCNNS[-1]}/maskrcnn.json" training_data)
+  [[ $MR_DATA == "not recorded" ]] && MR_DATA=DATA
+  NOTES+=(--note "Mask R-CNN: \`python3 -m dlppf.detect train --arch maskrcnn --backbone $(sidecar "${MASKRCNNS[-1]}/maskrcnn.json" backbone) --data $MR_DATA --out out/detector/maskrcnn --minutes M --resume\` (one run, resumed to each point; SGD, the schedule stretched to M at each resume), \`python3 -m dlppf.detect infer\` (torch, score >= 0.05).")
 fi
 $PY -m dlppf.detect compare "${ENTRIES[@]}" --out reports/detector.md \
   --note "Commands: \`bash tools/detector.sh\` (training), \`$DETECT\`, \`python3 -m dlppf.detect evaluate\` (COCO rules, visible boxes and masks)." \
-  --note "Held-out split: the turntable protocol's top view (1280x960), each target with 3 occluders, 108 images; $(nproc) cores." >/dev/null
+  --note "Held-out split: the turntable protocol's top view (1280x960), each target with 3 occluders, 108 images; $(nproc) cores." \
+  "${NOTES[@]}" >/dev/null
 
 # The pipeline over the client-server interface (issue: pipeline): dlppf serve on the simulated rig, the
 # Python client with the compact detector, one cycle per object.

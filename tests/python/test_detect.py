@@ -150,6 +150,7 @@ def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tm
     assert [h["iterations"] for h in hist] == [1, 10]
     meta = json.loads((model / "maskrcnn.json").read_text())
     assert meta["format"] == "dlppf-maskrcnn-1" and meta["backbone"] == "mobilenet_v3" and meta["iterations"] == 12
+    assert meta["version"] == 2 and meta["norm"] == "batch" and meta["device"] == "cpu (2 threads)"
     p = _run_detect("train", *common, "--max-iterations", "20", "--resume")
     assert p.returncode == 0, p.stderr
     res = json.loads(p.stdout.splitlines()[-1])
@@ -170,6 +171,27 @@ def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tm
     p = _run_detect("infer", "--model", tmp_path / "missing.pt", "--dataset", tiny_data, "--split", "train_pbr",
                     "--out", tmp_path / "x.json")
     assert p.returncode == 2 and "missing.pt" in p.stderr and not (tmp_path / "x.json").exists()
+
+
+def test_maskrcnn_backbone_normalisation_trains_from_scratch_and_loads_version_1(tmp_path):
+    # From scratch the backbone has trained batch norm (torchvision's FrozenBatchNorm2d with fresh weights is
+    # the identity: the version-1 models had no normalisation and never detected anything); a version-1
+    # model (no "norm" in its meta) is rebuilt with frozen statistics and loads.
+    import torch
+    from dlppf.detect import maskrcnn
+    fresh = maskrcnn.build("mobilenet_v3", 96, 128, "batch")
+    bns = [m for m in fresh.backbone.body.modules() if isinstance(m, torch.nn.BatchNorm2d)]
+    assert len(bns) > 30 and all(m.weight.requires_grad for m in bns)
+    old = maskrcnn.build("mobilenet_v3", 96, 128, "frozen")
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in old.modules())
+    meta = {"format": maskrcnn.FORMAT, "version": 1, "arch": "maskrcnn", "backbone": "mobilenet_v3",
+            "classes": list(range(1, 10)), "input_width": 128, "input_height": 96}
+    torch.save({"model": old.state_dict(), "meta": meta}, tmp_path / "maskrcnn.pt")
+    runner = maskrcnn.MaskRcnnRunner(tmp_path, threads=1)
+    dets, _ = runner.detect(np.zeros((96, 128, 3), np.uint8))
+    assert isinstance(dets, list)
+    with pytest.raises(maskrcnn.DataError, match="normalisation"):
+        maskrcnn.build("mobilenet_v3", 96, 128, "group")
 
 
 def test_ooidh_python_matches_cpp_and_ignores_input_order(dlppf, tmp_path):

@@ -12,17 +12,24 @@ weights can be downloaded), with the paper's settings where they apply:
     1/100.
 
 Backbones: resnet101 (the paper's), resnet50, mobilenet_v3 (mobilenet_v3_large FPN: 3 levels). A GPU is
-used when torch sees one."""
+used when torch sees one.
+
+Normalisation: a backbone trained from scratch has trained batch norm (nn.BatchNorm2d), as torchvision's
+own builders give one without pretrained weights; torchvision's FrozenBatchNorm2d, the default of its
+backbone helpers, is for pretrained weights: with fresh weights it is the identity, and a deep backbone
+without normalisation did not learn (version-1 models, which had it: no detection above 0.05 after 60
+minutes). A model fine-tuned from --init keeps the normalisation of its weights."""
 import json
 import pathlib
 import time
 
 import numpy as np
 import torch
+from torch import nn
 from torchvision.models.detection import MaskRCNN
 from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.backbone_utils import mobilenet_backbone, resnet_fpn_backbone
-from torchvision.ops import MultiScaleRoIAlign
+from torchvision.ops import FrozenBatchNorm2d, MultiScaleRoIAlign
 
 from .data import NUM_CLASSES, DataError
 from .runner import detection_record, network_input
@@ -31,18 +38,26 @@ FORMAT = "dlppf-maskrcnn-1"
 STAGES = [(5, 1.0, True), (12, 1.0, False), (2, 0.1, False), (1, 0.01, False)]  # epochs, lr factor, freeze backbone
 
 
-def build(backbone="resnet101", min_size=480, max_size=640):
+NORMS = {"batch": nn.BatchNorm2d, "frozen": FrozenBatchNorm2d}
+
+
+def build(backbone="resnet101", min_size=480, max_size=640, norm="batch"):
+    """torchvision's Mask R-CNN with the paper's settings; `norm` is the backbone's normalisation ("batch":
+    trained batch norm, for training from scratch; "frozen": fixed statistics, version-1 models)."""
+    if norm not in NORMS:
+        raise DataError(f"unknown normalisation {norm!r} (batch or frozen)")
     common = dict(num_classes=NUM_CLASSES + 1, min_size=min_size, max_size=max_size,
                   rpn_pre_nms_top_n_train=6000, rpn_pre_nms_top_n_test=6000,
                   rpn_post_nms_top_n_train=2000, rpn_post_nms_top_n_test=1000, rpn_nms_thresh=0.7,
                   box_batch_size_per_image=200, box_positive_fraction=0.33, box_nms_thresh=0.3,
                   box_detections_per_img=100)
     if backbone in ("resnet101", "resnet50"):
-        bb = resnet_fpn_backbone(backbone_name=backbone, weights=None, trainable_layers=5)
+        bb = resnet_fpn_backbone(backbone_name=backbone, weights=None, norm_layer=NORMS[norm], trainable_layers=5)
         anchors = AnchorGenerator(sizes=((32,), (64,), (128,), (256,), (512,)), aspect_ratios=((0.5, 1.0, 2.0),) * 5)
         return MaskRCNN(bb, rpn_anchor_generator=anchors, **common)
     if backbone == "mobilenet_v3":
-        bb = mobilenet_backbone(backbone_name="mobilenet_v3_large", weights=None, fpn=True, trainable_layers=6)
+        bb = mobilenet_backbone(backbone_name="mobilenet_v3_large", weights=None, fpn=True, norm_layer=NORMS[norm],
+                                trainable_layers=6)
         anchors = AnchorGenerator(sizes=((32, 64, 128, 256, 512),) * 3, aspect_ratios=((0.5, 1.0, 2.0),) * 3)
         box_pool = MultiScaleRoIAlign(featmap_names=["0", "1", "pool"], output_size=7, sampling_ratio=2)
         mask_pool = MultiScaleRoIAlign(featmap_names=["0", "1", "pool"], output_size=14, sampling_ratio=2)
@@ -75,19 +90,28 @@ def train(args, images, maps, ids, out, augment, bar):
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
-    model = build(args.backbone, images.shape[1], images.shape[2]).to(device)
-    if args.init:
-        model.load_state_dict(torch.load(args.init, map_location=device)["model"], strict=False)
+    ckpt = out / "maskrcnn_checkpoint.pt"
+    saved = torch.load(ckpt, map_location=device) if args.resume and ckpt.exists() else None
+    init = torch.load(args.init, map_location=device) if args.init and saved is None else None
+    # The normalisation: the checkpoint's (before it was recorded: frozen), the --init model's, else trained.
+    if saved is not None:
+        norm = saved["state"].get("norm", "frozen")
+    elif init is not None:
+        norm = init["meta"].get("norm", "frozen")
+    else:
+        norm = "batch"
+    model = build(args.backbone, images.shape[1], images.shape[2], norm).to(device)
+    if init is not None:
+        model.load_state_dict(init["model"], strict=False)
     params = [p for p in model.parameters() if p.requires_grad]
     lr = args.lr if args.lr else 0.01
     opt = torch.optim.SGD(params, lr=lr, momentum=0.9, weight_decay=1e-4)
-    state = {"iterations": 0, "seconds": 0.0, "history": [], "device": str(device)}
-    ckpt = out / "maskrcnn_checkpoint.pt"
-    if args.resume and ckpt.exists():
-        saved = torch.load(ckpt, map_location=device)
+    state = {"iterations": 0, "seconds": 0.0, "history": [], "device": str(device), "norm": norm}
+    if saved is not None:
         model.load_state_dict(saved["model"])
         opt.load_state_dict(saved["optimizer"])
         state = saved["state"]
+        state["norm"] = norm
         rng = np.random.default_rng(args.seed + state["iterations"])
     budget = args.minutes * 60.0
     start = time.time() - state["seconds"]
@@ -151,10 +175,12 @@ def train(args, images, maps, ids, out, augment, bar):
             _save(ckpt, model, opt, state, start)
             last_save = time.time()
     _save(ckpt, model, opt, state, start)
-    meta = {"format": FORMAT, "version": 1, "arch": "maskrcnn", "backbone": args.backbone,
+    meta = {"format": FORMAT, "version": 2, "arch": "maskrcnn", "backbone": args.backbone, "norm": norm,
             "classes": list(range(1, NUM_CLASSES + 1)), "input_width": int(images.shape[2]),
             "input_height": int(images.shape[1]), "training_seconds": round(state["seconds"], 1),
-            "iterations": state["iterations"], "device": state["device"]}
+            "iterations": state["iterations"],
+            "device": state["device"] + (f" ({args.threads} threads)" if state["device"] == "cpu" else ""),
+            "training_data": str(args.data)}
     tmp = out / "maskrcnn.pt.tmp"
     torch.save({"model": model.state_dict(), "meta": meta}, tmp)
     tmp.replace(out / "maskrcnn.pt")
@@ -188,7 +214,8 @@ class MaskRcnnRunner:
         if threads:
             torch.set_num_threads(threads)
         self.device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
-        self.model = build(self.meta["backbone"], self.meta["input_height"], self.meta["input_width"])
+        self.model = build(self.meta["backbone"], self.meta["input_height"], self.meta["input_width"],
+                           self.meta.get("norm", "frozen"))
         self.model.load_state_dict(saved["model"])
         self.model.to(self.device).eval()
         self.min_score = min_score
