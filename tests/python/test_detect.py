@@ -71,9 +71,21 @@ def test_rle_round_trip_and_coco_order():
     m = np.zeros((3, 4), bool)
     m[0, 1] = m[1, 1] = m[2, 3] = True
     rle = coco_eval.rle_encode(m)
-    # Column-major, starting with a run of zeros: column 0 (3 zeros), column 1 (1 zero? no: rows 0,1 set).
+    # Column-major, starting with a run of zeros: 3 (column 0), 2 set (rows 0-1 of column 1), 6 (row 2 of
+    # column 1, columns 2 and rows 0-1 of column 3), 1 set (row 2 of column 3).
     assert rle == {"counts": [3, 2, 6, 1], "size": [3, 4]}
     assert (coco_eval.rle_decode(rle) == m).all()
+    # The edges: a set first pixel starts with a run of 0; an empty and a full mask.
+    assert coco_eval.rle_encode(np.eye(2, dtype=bool))["counts"] == [0, 1, 2, 1]
+    assert coco_eval.rle_encode(np.zeros((2, 3), bool))["counts"] == [6]
+    assert coco_eval.rle_encode(np.ones((2, 3), bool))["counts"] == [0, 6]
+    assert coco_eval.rle_encode(np.zeros((0, 0), bool))["counts"] == [0]
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        r = rng.random((int(rng.integers(1, 20)), int(rng.integers(1, 20)))) < rng.random()
+        e = coco_eval.rle_encode(r)
+        assert sum(e["counts"]) == r.size and all(c > 0 for c in e["counts"][1:])
+        assert (coco_eval.rle_decode(e) == r).all()
     with pytest.raises(ValueError):
         coco_eval.rle_decode({"counts": [1, 2], "size": [3, 4]})
 

@@ -24,14 +24,12 @@ def rle_decode(rle):
 def rle_encode(mask):
     """bool mask H x W -> COCO uncompressed RLE."""
     flat = np.asarray(mask, bool).T.reshape(-1)
-    counts, val, run = [], False, 0
-    for x in flat:
-        if x == val:
-            run += 1
-        else:
-            counts.append(run)
-            val, run = x, 1
-    counts.append(run)
+    # Runs between the positions where the value changes, in column-major order; the first run counts
+    # background pixels, so a mask whose first pixel is set starts with a run of 0.
+    bounds = np.concatenate(([0], np.flatnonzero(flat[1:] != flat[:-1]) + 1, [flat.size]))
+    counts = np.diff(bounds).tolist()
+    if flat.size and flat[0]:
+        counts.insert(0, 0)
     return {"counts": counts, "size": [int(mask.shape[0]), int(mask.shape[1])]}
 
 
