@@ -37,6 +37,23 @@ def test_average_precision_on_hand_built_cases():
     assert coco_eval.average_precision(g, wrong, coco_eval.box_iou)[1] == 0.0
 
 
+def test_class_accuracy_per_detection_and_top1_on_hand_built_cases():
+    g = {("a", 1): [[0, 0, 10, 10]], ("a", 2): [[20, 20, 10, 10]], ("b", 3): [[0, 0, 10, 10]]}
+    dets = {
+        ("a", 1): [(0.9, [0, 0, 10, 10])],                              # right, the best for object 1
+        ("a", 5): [(0.2, [0, 0, 10, 10]), (0.95, [20, 20, 10, 10])],    # a weak alternative; the best for 2
+        ("a", 2): [(0.6, [20, 20, 10, 10]), (0.99, [50, 50, 10, 10])],  # right but second; one on nothing
+        ("b", 3): [(0.5, [0, 2.5, 10, 10])],                            # IoU 0.6: counts
+        ("c", 4): [(0.9, [0, 0, 10, 10])],                              # an image without objects
+    }
+    per_det, top1 = coco_eval.class_accuracy(g, dets)
+    # 5 detections overlap an object by >= 0.5, 3 of them with its class; of the 3 objects found, the best
+    # detection has the right class for objects 1 and 3 and the wrong one for object 2.
+    assert per_det == pytest.approx(3 / 5) and top1 == pytest.approx(2 / 3)
+    assert coco_eval.class_accuracy(g, {("a", 1): [(0.9, [60, 60, 5, 5])]}) == (0.0, 0.0)
+    assert coco_eval.class_accuracy(g, {("a", 1): [(0.9, [0, 0, 10, 10])]}, iou=0.5) == (1.0, 1.0)
+
+
 def _long_object(lower_class):
     """The outputs of tests/detect/compact_decode_test.cc: a bar of class 9 (rows 4-25, columns 10-15 of a
     40 x 30 grid) with heatmap maxima 0.9 and 0.8 at rows 8 and 20 and a saddle of 0.5 at row 14."""
@@ -230,3 +247,25 @@ def test_ooidh_python_matches_cpp_and_ignores_input_order(dlppf, tmp_path):
     cpp = json.loads((tmp_path / "q.json").read_text())[0]["queries"]
     assert [(q["obj_id"], q["instance"], q["u"], q["v"]) for q in cpp] == [(q["obj_id"], q["instance"], q["u"], q["v"]) for q in ref]
     assert build_query_list(dets, allowed=[2])[1] == [dict(q, query_id=i) for i, q in enumerate(x for x in ref if x["obj_id"] == 2)]
+
+
+def test_compare_writes_one_row_per_detector_and_rejects_a_bad_entry(tmp_path):
+    entries = []
+    for name, top1 in (("a", 0.9), ("b", None)):
+        report = {"bbox_ap50": 0.5, "bbox_ap": 0.25, "segm_ap50": 0.4, "recall50": 0.75, "class_accuracy": 0.6,
+                  "ms_per_image": 12.0}
+        if top1 is not None:
+            report["class_accuracy_top1"] = top1
+        (tmp_path / f"{name}.json").write_text(json.dumps(report))
+        (tmp_path / f"{name}_model.pt").write_bytes(b"\0" * 2_000_000)
+        (tmp_path / f"{name}_model.json").write_text(json.dumps({"training_seconds": 90, "device": "cpu (2 threads)"}))
+        entries += ["--entry", f"{name}={tmp_path / (name + '.json')},{tmp_path / (name + '_model.pt')}"]
+    out = tmp_path / "detectors.md"
+    p = _run_detect("compare", *entries, "--out", out, "--note", "a note")
+    assert p.returncode == 0, p.stderr
+    rows = [line for line in out.read_text().splitlines() if line.startswith("| a ") or line.startswith("| b ")]
+    assert rows == ["| a | 1.5 | cpu (2 threads) | 0.500 | 0.250 | 0.400 | 0.750 | 0.600 | 0.900 | 12 | 2.0 |",
+                    "| b | 1.5 | cpu (2 threads) | 0.500 | 0.250 | 0.400 | 0.750 | 0.600 | - (older report) | 12 | 2.0 |"]
+    assert "a note" in out.read_text()
+    bad = _run_detect("compare", "--entry", "no-equals-sign", "--out", tmp_path / "bad.md")
+    assert bad.returncode != 0 and "--entry" in bad.stderr and not (tmp_path / "bad.md").exists()

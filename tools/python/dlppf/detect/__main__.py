@@ -188,20 +188,10 @@ def evaluate(args):
     pack = lambda d: {((k[0], k[1]), k[2]): v for k, v in d.items()}
     ap, ap50, ap75, rec = coco_eval.average_precision(pack(gts_box), pack(det_box), coco_eval.box_iou)
     sap, sap50, _, _ = coco_eval.average_precision(pack(gts_mask), pack(det_mask), coco_eval.mask_iou)
-    # Class accuracy: detections whose box overlaps some GT box by >= 0.5, the right class or not.
-    right = total = 0
-    by_image = {}
-    for (s, im, c), boxes in gts_box.items():
-        for b in boxes:
-            by_image.setdefault((s, im), []).append((c, b))
-    for (s, im, c), ds in det_box.items():
-        for _, b in ds:
-            best = max(((coco_eval.box_iou(b, g), gc) for gc, g in by_image.get((s, im), [])), default=(0, None))
-            if best[0] >= 0.5:
-                total += 1
-                right += best[1] == c
+    # Class accuracy of the detections that find an object: per detection and of the best one per object.
+    class_all, class_top1 = coco_eval.class_accuracy(pack(gts_box), pack(det_box))
     report = {"bbox_ap": ap, "bbox_ap50": ap50, "bbox_ap75": ap75, "recall50": rec, "segm_ap": sap, "segm_ap50": sap50,
-              "class_accuracy": right / total if total else 0.0, "images": len({k[:2] for k in gts_box}),
+              "class_accuracy": class_all, "class_accuracy_top1": class_top1, "images": len({k[:2] for k in gts_box}),
               "ms_per_image": 1000 * float(np.mean([t for t in times.values() if t >= 0])) if times else 0.0}
     text = json.dumps(report, indent=1)
     if args.out:
@@ -266,13 +256,13 @@ def compare(args):
     """Evaluation reports of several detectors -> one Markdown table (the issue's comparison)."""
     lines = [f"# 2D detectors on the held-out split ({args.split_name})", "",
              *(f"{c}" for c in args.note), "",
-             "| detector | training min | device | bbox AP50 | bbox AP | segm AP50 | recall@0.5 | class accuracy | ms per image | model MB |",
-             "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+             "| detector | training min | device | bbox AP50 | bbox AP | segm AP50 | recall@0.5 | class accuracy | class accuracy, top-1 | ms per image | model MB |",
+             "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for entry in args.entry:
-        try:
-            name, report_path, model = entry.split("=", 1)[0], *entry.split("=", 1)[1].split(",", 1)
-        except ValueError as e:
-            raise DataError(f"--entry {entry!r}: expected NAME=REPORT.json,MODEL_FILE") from e
+        name, _, files = entry.partition("=")
+        report_path, _, model = files.partition(",")
+        if not (name and report_path and model):
+            raise DataError(f"--entry {entry!r}: expected NAME=REPORT.json,MODEL_FILE")
         try:
             r = json.loads(pathlib.Path(report_path).read_text())
             model = pathlib.Path(model)
@@ -280,10 +270,14 @@ def compare(args):
         except (OSError, json.JSONDecodeError) as e:
             raise DataError(f"--entry {name}: {e}") from e
         mb = model.stat().st_size / 1e6
+        top1 = f"{r['class_accuracy_top1']:.3f}" if "class_accuracy_top1" in r else "- (older report)"
         ms = f"{r['ms_per_image']:.0f}" if r["ms_per_image"] > 0 else "- (no detections)"
         lines.append(f"| {name} | {sidecar.get('training_seconds', 0) / 60:.1f} | {sidecar.get('device', 'cpu (2 threads)')} | "
                      f"{r['bbox_ap50']:.3f} | {r['bbox_ap']:.3f} | {r['segm_ap50']:.3f} | {r['recall50']:.3f} | "
-                     f"{r['class_accuracy']:.3f} | {ms} | {mb:.1f} |")
+                     f"{r['class_accuracy']:.3f} | {top1} | {ms} | {mb:.1f} |")
+    lines += ["", "Class accuracy: of the detections that overlap an object by IoU >= 0.5, the fraction with that "
+              "object's class (each low-scored alternative class counts). Top-1: of the objects found, the fraction "
+              "whose highest-scored overlapping detection has the right class (the class a user keeping the best detection per object gets)."]
     text = "\n".join(lines) + "\n"
     tmp = pathlib.Path(args.out + ".tmp")
     tmp.write_text(text)

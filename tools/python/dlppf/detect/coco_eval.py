@@ -92,3 +92,34 @@ def average_precision(gts, dets, iou_fn, max_dets=100):
             if ti == 0:
                 recall50.append(rec[-1] if len(rec) else 0.0)
     return float(ap.mean()), float(ap[0].mean()), float(ap[5].mean()), float(np.mean(recall50))
+
+
+def class_accuracy(gts, dets, iou=0.5):
+    """Class accuracy of the detections that localise an object, two ways.
+
+    gts: {(image, class): [box]}, dets: {(image, class): [(score, box)]}, boxes [x, y, w, h].
+    - per detection: of all detections whose box overlaps some ground-truth box by >= iou, the fraction
+      whose class is that of the best-overlapping one. A detector that also emits low-scored alternative
+      classes for one object (Mask R-CNN's per-class boxes) is charged for each of them.
+    - top-1: of the ground-truth objects that some detection overlaps by >= iou, the fraction for which
+      the highest-scored such detection has the right class: the class a user who keeps the best detection
+      per object gets (a score threshold does much the same).
+    Returns (per_detection, top1); 0.0 where nothing is matched."""
+    by_image = {}
+    for (im, c), boxes in gts.items():
+        for b in boxes:
+            by_image.setdefault(im, []).append((c, b))
+    right = total = 0
+    best_per_gt = {}  # (image, index of the GT in by_image[image]) -> (score, detected class)
+    for (im, c), ds in dets.items():
+        objects = by_image.get(im, [])
+        for score, b in ds:
+            ious = [box_iou(b, g) for _, g in objects]
+            if ious and max(ious) >= iou:
+                total += 1
+                right += objects[int(np.argmax(ious))][0] == c
+            for j, v in enumerate(ious):
+                if v >= iou and ((im, j) not in best_per_gt or score > best_per_gt[(im, j)][0]):
+                    best_per_gt[(im, j)] = (score, c)
+    top1 = sum(by_image[im][j][0] == c for (im, j), (_, c) in best_per_gt.items())
+    return (right / total if total else 0.0), (top1 / len(best_per_gt) if best_per_gt else 0.0)
