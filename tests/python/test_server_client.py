@@ -124,8 +124,22 @@ def test_client_bad_options_and_unreachable_server(tmp_path, detector_model):
                                     capture_output=True, text=True, env=env, timeout=120)
     p = run("--model", detector_model, "--roi", "1,2,x,4")
     assert p.returncode == 2 and "--roi" in p.stderr
+    p = run("--model", detector_model, "--min-score", "1.5", "--out", tmp_path / "m")
+    assert p.returncode == 2 and "--min-score" in p.stderr and not (tmp_path / "m").exists()
     p = run("--model", tmp_path / "nomodel")
     assert p.returncode == 2 and "not a compact model" in p.stderr
     # Nothing listens on port 9 of loopback (discard): a clear error, no traceback.
     p = run("--model", detector_model, "--server", "http://127.0.0.1:9/RPC2", "--timeout", "5")
     assert p.returncode == 2 and "cannot reach the server" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_pose_queries_keep_the_confident_detections_per_detector():
+    from dlppf.client.__main__ import ClientError, confident
+    dets = [{"score": s} for s in (0.95, 0.7, 0.69, 0.3, 0.06)]
+    # Mask R-CNN's default, Matterport's 0.7, drops its low-scored alternatives; compact keeps what it gives.
+    assert [d["score"] for d in confident(dets, "maskrcnn")] == [0.95, 0.7]
+    assert confident(dets, "compact") == dets
+    assert [d["score"] for d in confident(dets, "maskrcnn", 0.05)] == [0.95, 0.7, 0.69, 0.3, 0.06]
+    assert [d["score"] for d in confident(dets, "compact", 0.5)] == [0.95, 0.7, 0.69]
+    with pytest.raises(ClientError, match="--min-score"):
+        confident(dets, "compact", -0.1)

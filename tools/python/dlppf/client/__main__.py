@@ -2,7 +2,7 @@
 
   report --run DIR --truth ground_truth.json --out REPORT.md   per-object errors and step timings.
   run --server URL --detector compact|maskrcnn --model MODEL --cycles N --out DIR
-      [--classes 1,2,...] [--roi x,y,w,h] [--inline-image] [--threads T] [--timeout S]
+      [--classes 1,2,...] [--roi x,y,w,h] [--inline-image] [--threads T] [--timeout S] [--min-score S]
 
 Per cycle: Msg 1 (capture) -> Msg 2 (image ready); the detector on the top view; OoIDH -> the pose query
 list; per query Msg 3 (box centre + diameter) -> Msg 4 (A(X, Y, Zmin), the planned move); move_robot;
@@ -66,8 +66,25 @@ def _mat(v):
     return np.array(v, dtype=float).reshape(4, 4)
 
 
+# The score a detection needs to become a pose query, per detector, where --min-score is not given. The
+# compact decoder applies its own peak threshold (0.3, src/detect/detector.h) and keeps every instance it
+# gives. Mask R-CNN is loaded with torchvision's 0.05, as COCO scoring wants, and then gives low-scored boxes
+# of other classes on one object; 0.7 is Matterport's DETECTION_MIN_CONFIDENCE, the implementation the
+# paper fine-tuned (Section 4.1).
+POSE_QUERY_MIN_SCORE = {"compact": 0.0, "maskrcnn": 0.7}
+
+
+def confident(detections, detector, min_score=None):
+    """The detections that become pose queries: score >= min_score (the detector's default when None)."""
+    threshold = POSE_QUERY_MIN_SCORE[detector] if min_score is None else min_score
+    if not 0.0 <= threshold <= 1.0:
+        raise ClientError(f"--min-score: expected a score in [0, 1], got {threshold}")
+    return [d for d in detections if d["score"] >= threshold]
+
+
 def run(args):
     from ..detect.runner import load_runner
+    confident([], args.detector, args.min_score)  # a bad --min-score fails before anything is written
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     detector = load_runner(args.detector, args.model, args.threads)
@@ -98,7 +115,7 @@ def run(args):
             if image is None:
                 raise ClientError(f"capture {m2['capture']}: cannot read the top-view image {m2.get('image_path')}")
             dets, det_s = detector.detect(image, roi)
-            counts, queries = build_query_list(dets, allowed)
+            counts, queries = build_query_list(confident(dets, args.detector, args.min_score), allowed)
             log.log("local", "ooidh", {"capture": m2["capture"], "counts": {str(k): v for k, v in counts.items()},
                                        "queries": [{k: q[k] for k in ("query_id", "obj_id", "instance", "score", "u", "v", "diameter_px")}
                                                    for q in queries]})
@@ -287,6 +304,8 @@ def main(argv=None):
     r.add_argument("--roi", default=None)
     r.add_argument("--inline-image", action="store_true")
     r.add_argument("--threads", type=int, default=None)
+    r.add_argument("--min-score", type=float, default=None,
+                   help="score a detection needs to become a pose query (default: compact 0, maskrcnn 0.7)")
     r.add_argument("--timeout", type=float, default=120.0)
     r.add_argument("--quiet", action="store_true")
     rp = sub.add_parser("report")
