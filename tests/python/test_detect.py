@@ -269,3 +269,7 @@ def test_compare_writes_one_row_per_detector_and_rejects_a_bad_entry(tmp_path):
     assert "a note" in out.read_text()
     bad = _run_detect("compare", "--entry", "no-equals-sign", "--out", tmp_path / "bad.md")
     assert bad.returncode != 0 and "--entry" in bad.stderr and not (tmp_path / "bad.md").exists()
+    (tmp_path / "partial.json").write_text(json.dumps({"bbox_ap50": 0.5}))
+    bad = _run_detect("compare", "--entry", f"p={tmp_path / 'partial.json'},{tmp_path / 'a_model.pt'}", "--out", tmp_path / "bad.md")
+    assert bad.returncode == 2 and "not a `dlppf.detect evaluate` report" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (tmp_path / "bad.md").exists()

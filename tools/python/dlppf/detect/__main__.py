@@ -267,17 +267,22 @@ def compare(args):
             r = json.loads(pathlib.Path(report_path).read_text())
             model = pathlib.Path(model)
             sidecar = json.loads(model.with_suffix(".json").read_text())
+            mb = model.stat().st_size / 1e6
         except (OSError, json.JSONDecodeError) as e:
             raise DataError(f"--entry {name}: {e}") from e
-        mb = model.stat().st_size / 1e6
-        top1 = f"{r['class_accuracy_top1']:.3f}" if "class_accuracy_top1" in r else "- (older report)"
-        ms = f"{r['ms_per_image']:.0f}" if r["ms_per_image"] > 0 else "- (no detections)"
-        lines.append(f"| {name} | {sidecar.get('training_seconds', 0) / 60:.1f} | {sidecar.get('device', 'cpu (2 threads)')} | "
-                     f"{r['bbox_ap50']:.3f} | {r['bbox_ap']:.3f} | {r['segm_ap50']:.3f} | {r['recall50']:.3f} | "
-                     f"{r['class_accuracy']:.3f} | {top1} | {ms} | {mb:.1f} |")
+        try:
+            top1 = f"{r['class_accuracy_top1']:.3f}" if "class_accuracy_top1" in r else "- (older report)"
+            ms = f"{r['ms_per_image']:.0f}" if r["ms_per_image"] > 0 else "- (no detections)"
+            lines.append(f"| {name} | {sidecar.get('training_seconds', 0) / 60:.1f} | "
+                         f"{sidecar.get('device', 'cpu (2 threads)')} | {r['bbox_ap50']:.3f} | {r['bbox_ap']:.3f} | "
+                         f"{r['segm_ap50']:.3f} | {r['recall50']:.3f} | {r['class_accuracy']:.3f} | {top1} | {ms} | "
+                         f"{mb:.1f} |")
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
+            raise DataError(f"--entry {name}: {report_path} is not a `dlppf.detect evaluate` report ({e!r})") from e
     lines += ["", "Class accuracy: of the detections that overlap an object by IoU >= 0.5, the fraction with that "
               "object's class (each low-scored alternative class counts). Top-1: of the objects found, the fraction "
-              "whose highest-scored overlapping detection has the right class (the class a user keeping the best detection per object gets)."]
+              "whose highest-scored overlapping detection has the right class (the class a user keeping the best "
+              "detection per object gets)."]
     text = "\n".join(lines) + "\n"
     tmp = pathlib.Path(args.out + ".tmp")
     tmp.write_text(text)
