@@ -134,12 +134,12 @@ def test_client_bad_options_and_unreachable_server(tmp_path, detector_model):
 
 
 def test_pose_queries_keep_the_confident_detections_per_detector():
-    from dlppf.client.__main__ import ClientError, confident
+    from dlppf.client.__main__ import ClientError, confident, pose_query_min_score
     dets = [{"score": s} for s in (0.95, 0.7, 0.69, 0.3, 0.06)]
     # Mask R-CNN's default, Matterport's 0.7, drops its low-scored alternatives; compact keeps what it gives.
-    assert [d["score"] for d in confident(dets, "maskrcnn")] == [0.95, 0.7]
-    assert confident(dets, "compact") == dets
-    assert [d["score"] for d in confident(dets, "maskrcnn", 0.05)] == [0.95, 0.7, 0.69, 0.3, 0.06]
-    assert [d["score"] for d in confident(dets, "compact", 0.5)] == [0.95, 0.7, 0.69]
+    assert [d["score"] for d in confident(dets, pose_query_min_score("maskrcnn"))] == [0.95, 0.7]
+    assert confident(dets, pose_query_min_score("compact")) == dets
+    assert [d["score"] for d in confident(dets, pose_query_min_score("maskrcnn", 0.05))] == [0.95, 0.7, 0.69, 0.3, 0.06]
+    assert [d["score"] for d in confident(dets, pose_query_min_score("compact", 0.5))] == [0.95, 0.7, 0.69]
     with pytest.raises(ClientError, match="--min-score"):
-        confident(dets, "compact", -0.1)
+        pose_query_min_score("compact", -0.1)

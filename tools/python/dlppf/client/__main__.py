@@ -74,17 +74,22 @@ def _mat(v):
 POSE_QUERY_MIN_SCORE = {"compact": 0.0, "maskrcnn": 0.7}
 
 
-def confident(detections, detector, min_score=None):
-    """The detections that become pose queries: score >= min_score (the detector's default when None)."""
+def pose_query_min_score(detector, min_score=None):
+    """--min-score, or the detector's default when None; checked to be a score in [0, 1]."""
     threshold = POSE_QUERY_MIN_SCORE[detector] if min_score is None else min_score
     if not 0.0 <= threshold <= 1.0:
         raise ClientError(f"--min-score: expected a score in [0, 1], got {threshold}")
-    return [d for d in detections if d["score"] >= threshold]
+    return threshold
+
+
+def confident(detections, min_score):
+    """The detections that become pose queries: score >= min_score."""
+    return [d for d in detections if d["score"] >= min_score]
 
 
 def run(args):
     from ..detect.runner import load_runner
-    confident([], args.detector, args.min_score)  # a bad --min-score fails before anything is written
+    min_score = pose_query_min_score(args.detector, args.min_score)  # fails before anything is written
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     detector = load_runner(args.detector, args.model, args.threads)
@@ -115,7 +120,7 @@ def run(args):
             if image is None:
                 raise ClientError(f"capture {m2['capture']}: cannot read the top-view image {m2.get('image_path')}")
             dets, det_s = detector.detect(image, roi)
-            counts, queries = build_query_list(confident(dets, args.detector, args.min_score), allowed)
+            counts, queries = build_query_list(confident(dets, min_score), allowed)
             log.log("local", "ooidh", {"capture": m2["capture"], "counts": {str(k): v for k, v in counts.items()},
                                        "queries": [{k: q[k] for k in ("query_id", "obj_id", "instance", "score", "u", "v", "diameter_px")}
                                                    for q in queries]})
