@@ -11,7 +11,9 @@
 namespace dlppf {
 
 double RotationErrorDeg(const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_gt) {
-  const double c = 0.5 * ((R_est * R_gt.transpose()).trace() - 1.0);
+  // bop_toolkit's pose_error.re uses inv(R_gt), not its transpose: real annotations are not exactly
+  // orthonormal (LM-O's singular values reach 1.001), and there the two differ by degrees.
+  const double c = 0.5 * ((R_est * R_gt.inverse()).trace() - 1.0);
   return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / M_PI;
 }
 
@@ -72,6 +74,21 @@ size_t ModelPoints::Nearest(const Eigen::Vector3d& q) const {
 }
 
 double Adds(const Pose& T_est, const Pose& T_gt, const ModelPoints& model) {
+  const Eigen::Matrix3d& R = T_est.linear();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-12) {
+    // Not a rotation (a results file may hold R^T R = I within 1e-3): the model-frame search below would
+    // measure distances in a scaled frame, so search the estimated points themselves, as bop_toolkit's
+    // adi does (a kd-tree over R_est p + t_est).
+    std::vector<Eigen::Vector3d> est(model.pts().size());
+    for (size_t i = 0; i < est.size(); ++i) est[i] = T_est * model.pts()[i];
+    const ModelPoints est_pts(est);
+    double sum = 0.0;
+    for (const Eigen::Vector3d& p : model.pts()) {
+      const Eigen::Vector3d gt_cam = T_gt * p;
+      sum += (gt_cam - est[est_pts.Nearest(gt_cam)]).norm();
+    }
+    return sum / model.pts().size();
+  }
   const Pose T_est_inv = T_est.inverse();
   double sum = 0.0;
   for (const Eigen::Vector3d& p : model.pts()) {

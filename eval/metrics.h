@@ -15,7 +15,8 @@
 
 namespace dlppf {
 
-// re = arccos((tr(R_est R_gt^T) - 1) / 2), in degrees (argument clamped to [-1, 1]).
+// re = arccos((tr(R_est inv(R_gt)) - 1) / 2), in degrees (argument clamped to [-1, 1]), exactly as
+// bop_toolkit's pose_error.re (the inverse, not the transpose: they differ on non-orthonormal GT).
 double RotationErrorDeg(const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_gt);
 
 // te = || t_gt - t_est ||, mm.

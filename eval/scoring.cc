@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <limits>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -52,8 +53,10 @@ struct PairErrors {
 struct Target {
   int scene_id, im_id, obj_id, inst_count;
   std::vector<size_t> ests;     // indices into the results, sorted by descending score
-  std::vector<int> gts;         // gt indices in the image
+  std::vector<int> gts;         // gt indices in the image of every GT instance of the object
   std::vector<Pose> gt_poses;   // aligned with gts
+  std::vector<bool> gt_valid;   // aligned with gts: the instances BOP scores (see EvaluatePoses)
+  std::vector<double> gt_visib; // aligned with gts: visib_fract (1 without scene_gt_info)
   PinholeIntrinsics K;
   std::string depth_path;
   double depth_scale = 1.0;
@@ -70,7 +73,7 @@ int GreedyMatches(const Target& t, const std::function<std::vector<double>(const
     int best = -1;
     std::vector<double> best_err = ths;
     for (size_t g = 0; g < t.gts.size(); ++g) {
-      if (matched[g]) continue;
+      if (matched[g] || !t.gt_valid[g]) continue;  // pose_matching.match_poses: valid GT only
       const std::vector<double> v = err(t.errors[e][g]);
       bool ok = true;
       for (size_t k = 0; k < v.size(); ++k) ok = ok && v[k] < best_err[k];
@@ -88,6 +91,23 @@ int GreedyMatches(const Target& t, const std::function<std::vector<double>(const
 }
 
 }  // namespace
+
+ModelDepthRenderer BopDepthRenderer(const RenderScene& scene, const Aabb& box_obj) {
+  return [&scene, box_obj](const Pose& T_cam_obj, const PinholeIntrinsics& K) {
+    // OpenGL samples window coordinates at pixel centres i + 0.5; dlppf's ray caster shoots through
+    // u = i, so the principal point is moved by half a pixel: ((i + 0.5) - cx) / fx = (i - (cx - 0.5)) / fx.
+    PinholeIntrinsics K_gl = K;
+    K_gl.cx -= 0.5;
+    K_gl.cy -= 0.5;
+    // The general inverse, not the isometry's: a real GT rotation is not exactly orthonormal, and the
+    // OpenGL renderer applies the model-view matrix as given. With T_obj_cam = inv(T_cam_obj) the ray
+    // through pixel (u, v) has camera-frame z = 1, so its hit distance is the depth Z.
+    Pose T_obj_cam = Pose::Identity();
+    T_obj_cam.matrix() = T_cam_obj.matrix().inverse();
+    const auto window = ProjectedWindow(box_obj.min, box_obj.max, T_cam_obj, K_gl);
+    return RenderInstanceDepth(scene, 0, K_gl, T_obj_cam, window, 1);
+  };
+}
 
 std::string EvalOptions::Check() const {
   if (metrics.empty()) return "metrics: at least one metric is needed";
@@ -114,6 +134,8 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
   EvalReport report;
   report.dataset = dataset_dir;
   report.split = split;
+  report.vsd_delta_mm = opt.vsd_delta_mm;
+  report.vsd_taus = opt.vsd_taus;
 
   // Targets.
   std::vector<TestTarget> targets;
@@ -149,10 +171,10 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
     o.pts = std::make_unique<ModelPoints>(std::move(pts));
     o.syms = GetSymmetryTransformations(o.info, 0.01);
     if (need_vsd) {
-      const TriangleMesh full = ReadPly(paths.ModelPly(t.obj_id));
-      o.box = ComputeAabb(full.vertices);
+      // bop_toolkit's eval_calc_errors renders models_eval for VSD (model_type "eval"), as here.
+      o.box = ComputeAabb(eval_mesh.vertices);
       o.scene = std::make_unique<RenderScene>(/*high_quality_bvh=*/false);
-      o.scene->AddInstance(o.scene->AddMesh(full), Pose::Identity(), 0);
+      o.scene->AddInstance(o.scene->AddMesh(eval_mesh), Pose::Identity(), 0);
       o.scene->Commit();
     }
   }
@@ -184,12 +206,22 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
     const std::string where = paths.SceneGtJson(split, tt.scene_id);
     auto gt = s.gt.find(tt.im_id);
     if (gt == s.gt.end()) ThrowError(where, "[\"" + std::to_string(tt.im_id) + "\"]", "image of a target has no GT");
-    Target t{tt.scene_id, tt.im_id, tt.obj_id, tt.inst_count, {}, {}, {}, {}, {}, 1.0, {}};
+    Target t{tt.scene_id, tt.im_id, tt.obj_id, tt.inst_count, {}, {}, {}, {}, {}, {}, {}, 1.0, {}};
     for (size_t g = 0; g < gt->second.size(); ++g) {
       if (gt->second[g].obj_id != tt.obj_id) continue;
-      if (!s.gt_info.empty() && s.gt_info.at(tt.im_id)[g].visib_fract < opt.min_visib_fract) continue;
       t.gts.push_back(static_cast<int>(g));
       t.gt_poses.push_back(gt->second[g].T_cam_obj());
+      t.gt_visib.push_back(s.gt_info.empty() ? 1.0 : s.gt_info.at(tt.im_id)[g].visib_fract);
+    }
+    // BOP19's eval_calc_scores (visib_gt_min = -1): the inst_count most visible instances of the object are
+    // the valid GT (Python's stable sort by descending visib_fract); the others are neither targets nor
+    // matchable. Errors are computed against all of them, as eval_calc_errors does.
+    {
+      std::vector<size_t> order(t.gts.size());
+      for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+      std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return t.gt_visib[a] > t.gt_visib[b]; });
+      t.gt_valid.assign(t.gts.size(), false);
+      for (size_t k = 0; k < order.size() && static_cast<int>(k) < tt.inst_count; ++k) t.gt_valid[order[k]] = true;
     }
     auto e = ests_of.find({tt.scene_id, tt.im_id, tt.obj_id});
     if (e != ests_of.end()) {
@@ -229,10 +261,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
         if (need_vsd && !t.ests.empty() && !t.gts.empty()) depth = ReadDepthPng(t.depth_path, t.depth_scale);
         std::vector<double> taus;
         for (double tau : opt.vsd_taus) taus.push_back(tau * o.info.diameter);
-        const ModelDepthRenderer render = [&](const Pose& T_cam_obj, const PinholeIntrinsics& K) {
-          const auto window = ProjectedWindow(o.box.min, o.box.max, T_cam_obj, K);
-          return RenderInstanceDepth(*o.scene, 0, K, T_cam_obj.inverse(), window, 1);
-        };
+        const ModelDepthRenderer render = BopDepthRenderer(*o.scene, o.box);
         t.errors.assign(t.ests.size(), std::vector<PairErrors>(t.gts.size()));
         // VSD: the GT side once per GT instance, one render per estimate.
         std::vector<VsdGt> vsd_gt;
@@ -336,7 +365,49 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
     report.ar = sum / 3.0;
   }
 
-  // Per-estimate errors against the closest (by te) valid GT instance.
+  // Per-estimate errors against the closest (by te) valid GT instance; and every (estimate, GT) pair's
+  // errors as bop_toolkit's eval_calc_errors files hold them (with its shortcuts: ADD, ADI and MSSD are
+  // inf when the bounding spheres do not overlap, VSD 1 when their projections do not).
+  std::map<size_t, int> est_id;  // results index -> position among its (scene, image, object) in file order
+  {
+    std::map<std::tuple<int, int, int>, int> seen;
+    for (size_t i = 0; i < results.size(); ++i) est_id[i] = seen[{results[i].scene_id, results[i].im_id, results[i].obj_id}]++;
+  }
+  for (const Target& t : jobs) {
+    const ObjectData& o = objects.at(t.obj_id);
+    for (size_t e = 0; e < t.ests.size(); ++e) {
+      const PoseEstimate& r = results[t.ests[e]];
+      BopErrorRecord rec;
+      rec.scene_id = t.scene_id;
+      rec.im_id = t.im_id;
+      rec.obj_id = t.obj_id;
+      rec.est_id = est_id.at(t.ests[e]);
+      rec.score = r.score;
+      for (size_t g = 0; g < t.gts.size(); ++g) {
+        const PairErrors& p = t.errors[e][g];
+        const Eigen::Vector3d te = r.t, tg = t.gt_poses[g].translation();
+        const bool spheres_overlap = (te - tg).norm() < o.info.diameter;
+        const double inf = std::numeric_limits<double>::infinity();
+        std::map<std::string, std::vector<double>>& out = rec.errors[t.gts[g]];
+        out["re"] = {p.re};
+        out["te"] = {p.te};
+        out["rete"] = {p.re, p.te};
+        if (p.e.count("add")) out["add"] = {spheres_overlap ? p.e.at("add") : inf};
+        if (p.e.count("adds")) out["adi"] = {spheres_overlap ? p.e.at("adds") : inf};
+        if (p.e.count("mssd")) out["mssd"] = {spheres_overlap ? p.e.at("mssd") : inf};
+        if (p.e.count("mspd")) out["mspd"] = {p.e.at("mspd")};
+        if (!p.vsd.empty()) {
+          // misc.overlapping_sphere_projections.
+          const double radius = 0.5 * o.info.diameter;
+          const bool proj_overlap = te.z() != 0 && tg.z() != 0 &&
+                                    (te.head<2>() / te.z() - tg.head<2>() / tg.z()).norm() < radius * (1.0 / te.z() + 1.0 / tg.z());
+          out["vsd"] = proj_overlap ? p.vsd : std::vector<double>(p.vsd.size(), 1.0);
+        }
+        rec.gt_visib_fracts[t.gts[g]] = t.gt_visib[g];
+      }
+      report.bop_errors.push_back(std::move(rec));
+    }
+  }
   for (const Target& t : jobs) {
     for (size_t e = 0; e < t.ests.size(); ++e) {
       const PoseEstimate& r = results[t.ests[e]];
@@ -347,7 +418,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
       s.score = r.score;
       int best = -1;
       for (size_t g = 0; g < t.gts.size(); ++g)
-        if (best < 0 || t.errors[e][g].te < t.errors[e][best].te) best = static_cast<int>(g);
+        if (t.gt_valid[g] && (best < 0 || t.errors[e][g].te < t.errors[e][best].te)) best = static_cast<int>(g);
       if (best >= 0) {
         const PairErrors& p = t.errors[e][best];
         s.gt_index = t.gts[best];

@@ -11,8 +11,12 @@
 #include <vector>
 
 #include "datasets/results.h"
+#include "eval/metrics.h"
+#include "src/core/mesh.h"
 
 namespace dlppf {
+
+class RenderScene;
 
 // Metric names: 5cm5deg, 3cm3deg, add, adds, add-s (ADD-S for objects with a symmetry annotation,
 // else ADD), vsd, mssd, mspd.
@@ -43,6 +47,17 @@ struct SampleErrors {
   std::vector<double> vsd;               // per tau
 };
 
+// One scored estimate's errors against every GT instance of its object in its image, as bop_toolkit's
+// eval_calc_errors.py writes them (one record of errors_<scene>.json per error type).
+struct BopErrorRecord {
+  int scene_id = 0, im_id = 0, obj_id = 0;
+  int est_id = 0;       // position among the results file's estimates of this (scene, image, object)
+  double score = 0.0;
+  // gt_id -> error type (re, te, rete, add, adi, mssd, mspd, vsd) -> values (vsd: one per tau).
+  std::map<int, std::map<std::string, std::vector<double>>> errors;
+  std::map<int, double> gt_visib_fracts;
+};
+
 struct MetricScore {
   std::string name;
   std::vector<double> thresholds;            // as given (relative ones unscaled)
@@ -59,8 +74,22 @@ struct EvalReport {
   std::vector<MetricScore> metrics;
   std::optional<double> ar;   // (AR_VSD + AR_MSSD + AR_MSPD) / 3 when all three are evaluated
   std::vector<SampleErrors> samples;
+  std::vector<BopErrorRecord> bop_errors;  // every scored estimate, in target order
+  double vsd_delta_mm = 15.0;
+  std::vector<double> vsd_taus;            // x diameter, as evaluated
   double seconds = 0.0;
 };
+
+// Writes `report.bop_errors` in eval_calc_errors.py's layout: DIR/error=<type>_ntop=-1[_delta=D_tau=T]/
+// errors_<scene_id:06d>.json, one folder per error type computed (VSD: one per tau), each file a JSON
+// list as bop_toolkit's inout.save_json writes it, so that a user can diff dlppf against bop_toolkit.
+void WriteBopErrors(const EvalReport& report, const std::string& dir);
+
+// Renders instance 0 of `scene` (a model in its own frame, `box_obj` its bounding box) as bop_toolkit's
+// OpenGL renderers do, for VSD: pixel (i, j) holds the depth Z (mm) seen through (i + 0.5, j + 0.5) in K's
+// coordinates (OpenGL's pixel centres), 0 where the model is absent. dlppf's simulator instead renders
+// pixel (i, j) through (i, j) (OpenCV's convention: integer coordinates are pixel centres); README says so.
+ModelDepthRenderer BopDepthRenderer(const RenderScene& scene, const Aabb& box_obj);
 
 // Evaluates `results` on `split` of the BOP dataset at `dataset_dir`. Estimates of images or objects
 // without targets are ignored; targets without estimates count as misses.

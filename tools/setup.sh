@@ -11,7 +11,7 @@ PACKAGES=(
   nlohmann-json3-dev libgtest-dev libbenchmark-dev libembree-dev libxmlrpc-c++8-dev libnanoflann-dev
   libbullet-dev slurm-wlm munge clang libclang-rt-14-dev
   opencv-doc python3 python3-numpy python3-matplotlib python3-opencv python3-torch python3-torchvision
-  python3-pytest
+  python3-pytest python3-scipy
 )
 
 missing=()

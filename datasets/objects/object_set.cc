@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "datasets/bop_dataset.h"
+#include "datasets/json_util.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
@@ -177,6 +178,35 @@ void ObjectSet::Export(const std::string& dir, const CatalogueOptions& options, 
   }
   WriteModelsInfo(to.ModelsInfo(), info);
   WriteModelsInfo(to.ModelsInfo("eval"), info_eval);
+}
+
+std::map<int, std::string> DatasetObjectNames(const std::string& dataset_dir, const std::string& names_file) {
+  using json_util::Json;
+  std::map<int, std::string> names;
+  const std::string rig = (fs::path(dataset_dir) / "rig.json").string();
+  if (FileExists(rig)) {
+    const Json j = json_util::ParseFile(rig);
+    if (j.is_object() && j.value("format", "") == "dlppf-rig-1") {
+      std::string set = kPaperObjectSet;
+      if (j.contains("protocol") && j["protocol"].is_object() && j["protocol"].contains("object_set")) {
+        const Json& v = j["protocol"]["object_set"];
+        if (!v.is_string()) ThrowError(rig, "protocol.object_set", "expected a string");
+        set = v.get<std::string>();
+      }
+      for (const CatalogueEntry& e : ObjectSet::Get(set).Entries()) names[e.obj_id] = e.display_name;
+    }
+  }
+  if (!names_file.empty()) {
+    const Json j = json_util::ParseFile(names_file);
+    if (!j.is_object()) ThrowError(names_file, "", "expected an object {\"obj_id\": \"name\", ...}");
+    for (const auto& [key, value] : j.items()) {
+      const int id = json_util::IdKey(key, names_file);
+      if (!value.is_string() || value.get<std::string>().empty())
+        ThrowError(names_file, "[\"" + key + "\"]", "expected a non-empty string");
+      names[id] = value.get<std::string>();
+    }
+  }
+  return names;
 }
 
 }  // namespace dlppf

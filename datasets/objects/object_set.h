@@ -67,6 +67,13 @@ class ObjectSet {
   mutable std::map<std::pair<int, double>, std::unique_ptr<ObjectModel>> models_;
 };
 
+// Display names for a dataset's objects, for reports. dlppf's own datasets (a rig.json of format
+// dlppf-rig-1 beside models/) get their object set's names (Teapot .. Phone, or ape .. holepuncher);
+// `names_file` (JSON {"1": "ape", ...}; empty: none) overrides them and names a foreign dataset's objects.
+// Objects without a name are left out: reports label them obj_XXXXXX, as BOP does. A malformed rig.json
+// or names file throws dlppf::Error naming the file and field.
+std::map<int, std::string> DatasetObjectNames(const std::string& dataset_dir, const std::string& names_file = "");
+
 }  // namespace dlppf
 
 #endif  // DLPPF_DATASETS_OBJECTS_OBJECT_SET_H_

@@ -1,10 +1,13 @@
 #include "src/ppf/estimator.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <filesystem>
 #include <limits>
+#include <tuple>
 #include <thread>
 
 #include "datasets/bop.h"
@@ -51,12 +54,21 @@ std::string EstimateSplitOptions::Check() const {
   if (threads < 0) return "threads must be >= 0";
   if (shard_count < 0 || (shard_count > 0 && (shard_index < 0 || shard_index >= shard_count)))
     return "shard must be K/N with 0 <= K < N";
+  const bool detection_crop = crop == CropMode::kDetectionMask || crop == CropMode::kDetectionBox;
+  if (detection_crop && detections_file.empty()) return "the detection crops need a detections file";
+  if (!detection_crop && !detections.empty()) return "detections are used only by the detection crops";
   return "";
+}
+
+double ModelBuildTimes::Total() const {
+  double total = 0.0;
+  for (const auto& kv : seconds) total += kv.second;
+  return total;
 }
 
 std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const std::string& split,
                                         const PoseEstimator& estimator, const EstimateSplitOptions& opt,
-                                        std::vector<TargetRun>* runs) {
+                                        std::vector<TargetRun>* runs, ModelBuildTimes* build_times) {
   const std::string problem = opt.Check();
   if (!problem.empty()) ThrowError("", "EstimateSplitOptions", problem);
   const BopPaths paths(dataset_dir);
@@ -82,9 +94,47 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
     const CameraInfo ci = ReadCameraInfo(paths.SplitCameraJson(split));
     if (ci.depth_decimation) decimation = *ci.depth_decimation;
   }
+  // The models first, each timed alone: none of it belongs to an image's time.
+  ModelBuildTimes built;
+  for (const TestTarget& t : targets) {
+    if (built.seconds.count(t.obj_id)) continue;
+    const auto t0 = std::chrono::steady_clock::now();
+    estimator.Prepare(t.obj_id);
+    built.seconds[t.obj_id] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  if (build_times) *build_times = built;
   std::map<int, SceneAnnotations> scenes;
   for (const TestTarget& t : targets)
     if (!scenes.count(t.scene_id)) scenes[t.scene_id] = ReadScene(paths, split, t.scene_id);
+
+  // Detections per (scene, image, class), best first; each checked against the split it claims.
+  std::map<std::tuple<int, int, int>, std::vector<const Detection2D*>> detections_of;
+  std::map<std::pair<int, int>, double> detection_time;
+  const bool detection_crop = opt.crop == CropMode::kDetectionMask || opt.crop == CropMode::kDetectionBox;
+  for (size_t k = 0; k < opt.detections.size(); ++k) {
+    const Detection2D& d = opt.detections[k];
+    const std::string where = "[" + std::to_string(k) + "]";
+    if (!info.count(d.category_id))
+      ThrowError(opt.detections_file, where + ".category_id",
+                 "class " + std::to_string(d.category_id) + " is not an object of " + paths.ModelsInfo());
+    if (!FileExists(paths.SceneCameraJson(split, d.scene_id)))
+      ThrowError(opt.detections_file, where + ".scene_id", "scene " + std::to_string(d.scene_id) + " is not in split " + split);
+    detections_of[{d.scene_id, d.image_id, d.category_id}].push_back(&d);
+    if (d.time >= 0) detection_time[{d.scene_id, d.image_id}] = d.time;
+  }
+  for (auto& kv : detections_of)
+    std::stable_sort(kv.second.begin(), kv.second.end(),
+                     [](const Detection2D* a, const Detection2D* b) { return a->score > b->score; });
+  if (detection_crop) {
+    // Every detected image must exist (a detections file of another split would silently match nothing).
+    for (const auto& kv : detections_of) {
+      const int scene_id = std::get<0>(kv.first), im_id = std::get<1>(kv.first);
+      if (!scenes.count(scene_id)) scenes[scene_id] = ReadScene(paths, split, scene_id);
+      if (!scenes[scene_id].cameras.count(im_id))
+        ThrowError(opt.detections_file, "image_id " + std::to_string(im_id),
+                   "no such image in scene " + std::to_string(scene_id) + " of split " + split);
+    }
+  }
 
   struct Job {
     TargetRun run;
@@ -125,6 +175,33 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
         };
         if (opt.crop == CropMode::kNone) {
           crop_of([](size_t) { return true; });
+        } else if (detection_crop) {
+          const auto dets = detections_of.find({t.scene_id, t.im_id, t.obj_id});
+          const size_t n = dets == detections_of.end() ? 0 : std::min<size_t>(dets->second.size(), t.inst_count);
+          for (size_t k = 0; k < n; ++k) {
+            const Detection2D& d = *dets->second[k];
+            MaskImage mask_color(aligned.width, aligned.height);
+            if (opt.crop == CropMode::kDetectionMask) {
+              if (!d.segmentation)
+                ThrowError(opt.detections_file, "detection of obj " + std::to_string(d.category_id) + " in image " +
+                           std::to_string(t.scene_id) + "/" + std::to_string(t.im_id), "no segmentation for --crop detection-mask");
+              if (d.segmentation->width != aligned.width || d.segmentation->height != aligned.height)
+                ThrowError(opt.detections_file, "segmentation.size", "[" + std::to_string(d.segmentation->height) + ", " +
+                           std::to_string(d.segmentation->width) + "] is not the image's [" + std::to_string(aligned.height) +
+                           ", " + std::to_string(aligned.width) + "]");
+              mask_color = RleToMask(*d.segmentation);
+            } else {
+              // The box [x, y, w, h] covers pixels whose centres lie inside it.
+              const int x0 = std::max(0, static_cast<int>(std::ceil(d.bbox[0] - 0.5)));
+              const int y0 = std::max(0, static_cast<int>(std::ceil(d.bbox[1] - 0.5)));
+              const int x1 = std::min(aligned.width, static_cast<int>(std::ceil(d.bbox[0] + d.bbox[2] - 0.5)));
+              const int y1 = std::min(aligned.height, static_cast<int>(std::ceil(d.bbox[1] + d.bbox[3] - 0.5)));
+              for (int v = y0; v < y1; ++v)
+                for (int u = x0; u < x1; ++u) mask_color.at(u, v) = 255;
+            }
+            const MaskImage mask = MaskOnDepthGrid(mask_color, K_color, K);
+            crop_of([&](size_t i) { return mask.data[i] != 0; });
+          }
         } else {
           for (int g : gts) {
             if (opt.crop == CropMode::kGtMask) {
@@ -156,6 +233,10 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
           }
         }
         job.run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (detection_crop && !job.run.outputs.empty()) {
+          const auto dt = detection_time.find({t.scene_id, t.im_id});
+          if (dt != detection_time.end()) job.run.detection_seconds = dt->second;
+        }
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(failure_mutex);
         if (failure.empty()) failure = e.what();
@@ -169,7 +250,13 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
   if (!failure.empty()) throw Error(failure);
   // BOP: the time of an image is the total time of its estimates, shared by all of them.
   std::map<std::pair<int, int>, double> image_time;
-  for (const Job& j : jobs) image_time[{j.run.target.scene_id, j.run.target.im_id}] += j.run.seconds;
+  std::map<std::pair<int, int>, double> image_detection_time;
+  for (const Job& j : jobs) {
+    const std::pair<int, int> image{j.run.target.scene_id, j.run.target.im_id};
+    image_time[image] += j.run.seconds;
+    image_detection_time[image] = std::max(image_detection_time[image], j.run.detection_seconds);
+  }
+  for (auto& kv : image_time) kv.second += image_detection_time[kv.first];  // once per image
   std::vector<PoseEstimate> out;
   for (const Job& j : jobs) {
     for (PoseEstimate e : j.estimates) {

@@ -25,6 +25,10 @@ class PoseEstimator {
  public:
   virtual ~PoseEstimator() = default;
   virtual std::string Name() const = 0;
+  // Builds (or loads) the model of `obj_id`, so that Estimate's time is the method's run time alone, as
+  // BOP's `time` column is defined (models are built before the images). Estimate builds a model on first
+  // use if it was not prepared. Thread-safe.
+  virtual void Prepare(int obj_id) const = 0;
   // Finds object `obj_id` in a scene cloud (camera frame, normals facing the camera). Thread-safe.
   virtual EstimateOutput Estimate(const PointCloud& scene_cam, int obj_id) const = 0;
 };
@@ -34,6 +38,7 @@ class PpfEstimator : public PoseEstimator {
  public:
   PpfEstimator(std::string models_dir, PpfModelOptions model_options = {}, PpfMatchOptions match_options = {});
   std::string Name() const override { return "ppf"; }
+  void Prepare(int obj_id) const override { Model(obj_id); }
   EstimateOutput Estimate(const PointCloud& scene_cam, int obj_id) const override;
   const PpfModel& Model(int obj_id) const;
 
@@ -49,11 +54,20 @@ class PpfEstimator : public PoseEstimator {
 std::vector<std::string> PoseEstimatorMethods();
 std::unique_ptr<PoseEstimator> MakePoseEstimator(const std::string& method, const std::string& models_dir);
 
-enum class CropMode { kNone, kGtMask, kGtSphere };
+// kNone: the whole image. kGtMask / kGtSphere: the GT's visible mask, or the points within the object's
+// radius of its GT centre (the estimator measured before a detector exists). kDetectionMask /
+// kDetectionBox: a detection's modal mask (RLE) or its box, BOP's "6D localisation with default detections".
+enum class CropMode { kNone, kGtMask, kGtSphere, kDetectionMask, kDetectionBox };
 
 struct EstimateSplitOptions {
   std::string targets_file;   // empty: test_targets_bop19_<split>.json, else test_targets_bop19.json
   CropMode crop = CropMode::kNone;
+  // For the detection crops: 2D detections (BOP/COCO JSON, datasets/results.h) of this split. For each
+  // target the inst_count highest-scored detections of its class in its image are estimated, one pose
+  // each; a target without detections gets no estimate. The detections' own per-image time (if >= 0) is
+  // added to the image's time, as BOP counts the whole method.
+  std::vector<Detection2D> detections;
+  std::string detections_file;  // where `detections` came from, for error messages
   int threads = 0;            // over targets; each target single-threaded
   size_t max_targets = 0;     // 0: every target; else this many, evenly spaced over the targets file
   // Sharding (a cluster's job array): shard_count > 0 keeps the targets whose index (after max_targets)
@@ -69,15 +83,25 @@ struct TargetRun {
   std::vector<size_t> crop_points;       // per instance
   std::vector<EstimateOutput> outputs;   // per instance
   double seconds = 0.0;                  // everything after reading the depth image
+  double detection_seconds = 0.0;        // the detections' own time for the image, if they gave one
+};
+
+// The model building that EstimateSplit did before timing the images: seconds per obj_id.
+struct ModelBuildTimes {
+  std::map<int, double> seconds;
+  double Total() const;
 };
 
 // Runs `estimator` on every target of `split` (scene cloud from the depth image, organized normals,
 // optionally cropped with the GT: the visible mask, or a sphere of the object's radius around the GT
 // centre, so that the estimator can be measured before a detector exists). One estimate per target
-// instance, best first; `time` is the sum of the image's estimation times, in seconds.
+// instance, best first; `time` is the sum of the image's estimation times, in seconds. The models of the
+// targets' objects are built first (PoseEstimator::Prepare), outside every image's time (BOP's `time` is
+// the method's per-image run time with its models ready); their build times go to `build_times`.
 std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const std::string& split,
                                         const PoseEstimator& estimator, const EstimateSplitOptions& options,
-                                        std::vector<TargetRun>* runs = nullptr);
+                                        std::vector<TargetRun>* runs = nullptr,
+                                        ModelBuildTimes* build_times = nullptr);
 
 }  // namespace dlppf
 

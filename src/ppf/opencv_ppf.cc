@@ -62,30 +62,31 @@ OpencvPpfEstimator::OpencvPpfEstimator(std::string models_dir, OpencvPpfOptions 
 
 OpencvPpfEstimator::~OpencvPpfEstimator() = default;
 
-EstimateOutput OpencvPpfEstimator::Estimate(const PointCloud& scene, int obj_id) const {
-  Detector* det = nullptr;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    auto it = detectors_.find(obj_id);
-    if (it == detectors_.end()) {
-      TriangleMesh mesh = ReadPly((fs::path(models_dir_) / ("obj_" + Id6(obj_id) + ".ply")).string());
-      if (!mesh.HasNormals()) ComputeVertexNormals(&mesh);
-      auto d = std::make_unique<Detector>(options_);
-      // A uniform surface sampling, as for dlppf's and PCL's models (mesh vertices are unevenly
-      // spread), voxel-averaged at half the sampling step: PPF3DDetector samples it down to
-      // relative_sampling_step itself, but its training slows down badly with the input size.
-      const PointCloud dense = SampleSurfaceUniform(mesh, 40000, 1);
-      const double diameter = ComputeDiameter(mesh.vertices);
-      const PointCloud input = NormalAwareDownsample(dense, 0.5 * options_.relative_sampling_step * diameter, 180.0 - 1e-3);
-      d->model = ToCvCloud(input.points, input.normals);
-      // Without setSearchParams the clustering thresholds are 0.05 scene units and ~30 rad, i.e. no
-      // clustering at all (../shared/reference/ppf-method-and-peers.md, pitfall d): set Drost's.
-      d->ppf.setSearchParams(options_.cluster_translation_rel * diameter, options_.cluster_rotation_deg * M_PI / 180.0);
-      d->ppf.trainModel(d->model);
-      it = detectors_.emplace(obj_id, std::move(d)).first;
-    }
-    det = it->second.get();
+OpencvPpfEstimator::Detector* OpencvPpfEstimator::DetectorFor(int obj_id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = detectors_.find(obj_id);
+  if (it == detectors_.end()) {
+    TriangleMesh mesh = ReadPly((fs::path(models_dir_) / ("obj_" + Id6(obj_id) + ".ply")).string());
+    if (!mesh.HasNormals()) ComputeVertexNormals(&mesh);
+    auto d = std::make_unique<Detector>(options_);
+    // A uniform surface sampling, as for dlppf's and PCL's models (mesh vertices are unevenly
+    // spread), voxel-averaged at half the sampling step: PPF3DDetector samples it down to
+    // relative_sampling_step itself, but its training slows down badly with the input size.
+    const PointCloud dense = SampleSurfaceUniform(mesh, 40000, 1);
+    const double diameter = ComputeDiameter(mesh.vertices);
+    const PointCloud input = NormalAwareDownsample(dense, 0.5 * options_.relative_sampling_step * diameter, 180.0 - 1e-3);
+    d->model = ToCvCloud(input.points, input.normals);
+    // Without setSearchParams the clustering thresholds are 0.05 scene units and ~30 rad, i.e. no
+    // clustering at all (../shared/reference/ppf-method-and-peers.md, pitfall d): set Drost's.
+    d->ppf.setSearchParams(options_.cluster_translation_rel * diameter, options_.cluster_rotation_deg * M_PI / 180.0);
+    d->ppf.trainModel(d->model);
+    it = detectors_.emplace(obj_id, std::move(d)).first;
   }
+  return it->second.get();
+}
+
+EstimateOutput OpencvPpfEstimator::Estimate(const PointCloud& scene, int obj_id) const {
+  Detector* det = DetectorFor(obj_id);
   EstimateOutput out;
   if (!scene.HasNormals()) ThrowError("", "opencv-ppf", "the scene needs normals");
   const cv::Mat scene_cv = ToCvCloud(scene.points, scene.normals);

@@ -30,10 +30,13 @@ class OpencvPpfEstimator : public PoseEstimator {
   explicit OpencvPpfEstimator(std::string models_dir, OpencvPpfOptions options = {});
   ~OpencvPpfEstimator() override;
   std::string Name() const override { return "opencv-ppf"; }
+  void Prepare(int obj_id) const override { DetectorFor(obj_id); }
   EstimateOutput Estimate(const PointCloud& scene_cam, int obj_id) const override;
 
  private:
   struct Detector;
+  // The object's model, built on first use (thread-safe).
+  Detector* DetectorFor(int obj_id) const;
   std::string models_dir_;
   OpencvPpfOptions options_;
   mutable std::mutex mutex_;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <pcl/console/print.h>
 #include <pcl/features/ppf.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
@@ -66,36 +67,40 @@ PclPpfEstimator::PclPpfEstimator(std::string models_dir, PclPpfOptions options)
     : models_dir_(std::move(models_dir)), options_(options) {
   const std::string problem = options_.Check();
   if (!problem.empty()) ThrowError("", "PclPpfOptions", problem);
+  // PPFRegistration reports each alignment with PCL_INFO, which goes to stdout and would mix with a
+  // command's own output (CSV paths, JSON): keep PCL's warnings and errors (stderr) only.
+  pcl::console::setVerbosityLevel(pcl::console::L_WARN);
 }
 
 PclPpfEstimator::~PclPpfEstimator() = default;
 
+PclPpfEstimator::Model* PclPpfEstimator::ModelFor(int obj_id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = models_.find(obj_id);
+  if (it == models_.end()) {
+    TriangleMesh mesh = ReadPly((fs::path(models_dir_) / ("obj_" + Id6(obj_id) + ".ply")).string());
+    if (!mesh.HasNormals()) ComputeVertexNormals(&mesh);
+    auto m = std::make_unique<Model>();
+    m->diameter = ComputeDiameter(mesh.vertices);
+    const float step = static_cast<float>(options_.sampling_rel * m->diameter);
+    // A dense surface sampling first: mesh vertices are unevenly spread over the surface.
+    const PointCloud dense = SampleSurfaceUniform(mesh, 40000, 1);
+    m->cloud = Downsampled(dense.points, dense.normals, step);
+    pcl::PointCloud<pcl::PPFSignature>::Ptr features(new pcl::PointCloud<pcl::PPFSignature>);
+    pcl::PPFEstimation<pcl::PointNormal, pcl::PointNormal, pcl::PPFSignature> estimation;
+    estimation.setInputCloud(m->cloud);
+    estimation.setInputNormals(m->cloud);
+    estimation.compute(*features);
+    m->hashmap.reset(new pcl::PPFHashMapSearch(static_cast<float>(options_.angle_step_deg * M_PI / 180.0), step));
+    m->hashmap->setInputFeatureCloud(features);
+    it = models_.emplace(obj_id, std::move(m)).first;
+  }
+  return it->second.get();
+}
+
 EstimateOutput PclPpfEstimator::Estimate(const PointCloud& scene, int obj_id) const {
   if (!scene.HasNormals()) ThrowError("", "pcl-ppf", "the scene needs normals");
-  Model* model = nullptr;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    auto it = models_.find(obj_id);
-    if (it == models_.end()) {
-      TriangleMesh mesh = ReadPly((fs::path(models_dir_) / ("obj_" + Id6(obj_id) + ".ply")).string());
-      if (!mesh.HasNormals()) ComputeVertexNormals(&mesh);
-      auto m = std::make_unique<Model>();
-      m->diameter = ComputeDiameter(mesh.vertices);
-      const float step = static_cast<float>(options_.sampling_rel * m->diameter);
-      // A dense surface sampling first: mesh vertices are unevenly spread over the surface.
-      const PointCloud dense = SampleSurfaceUniform(mesh, 40000, 1);
-      m->cloud = Downsampled(dense.points, dense.normals, step);
-      pcl::PointCloud<pcl::PPFSignature>::Ptr features(new pcl::PointCloud<pcl::PPFSignature>);
-      pcl::PPFEstimation<pcl::PointNormal, pcl::PointNormal, pcl::PPFSignature> estimation;
-      estimation.setInputCloud(m->cloud);
-      estimation.setInputNormals(m->cloud);
-      estimation.compute(*features);
-      m->hashmap.reset(new pcl::PPFHashMapSearch(static_cast<float>(options_.angle_step_deg * M_PI / 180.0), step));
-      m->hashmap->setInputFeatureCloud(features);
-      it = models_.emplace(obj_id, std::move(m)).first;
-    }
-    model = it->second.get();
-  }
+  Model* model = ModelFor(obj_id);
   EstimateOutput out;
   const auto t0 = std::chrono::steady_clock::now();
   const Cloud::Ptr scene_pcl = Downsampled(scene.points, scene.normals, static_cast<float>(options_.sampling_rel * model->diameter));

@@ -28,10 +28,13 @@ class PclPpfEstimator : public PoseEstimator {
   explicit PclPpfEstimator(std::string models_dir, PclPpfOptions options = {});
   ~PclPpfEstimator() override;
   std::string Name() const override { return "pcl-ppf"; }
+  void Prepare(int obj_id) const override { ModelFor(obj_id); }
   EstimateOutput Estimate(const PointCloud& scene_cam, int obj_id) const override;
 
  private:
   struct Model;
+  // The object's model, built on first use (thread-safe).
+  Model* ModelFor(int obj_id) const;
   std::string models_dir_;
   PclPpfOptions options_;
   mutable std::mutex mutex_;

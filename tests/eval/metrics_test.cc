@@ -65,6 +65,22 @@ TEST(MetricsTest, PureTranslation) {
   EXPECT_NEAR(TranslationErrorPerAxisMm(est, gt).x(), 30.0, 1e-12);
 }
 
+// Real GT rotations are not exactly orthonormal. bop_toolkit's re = arccos((tr(R_est inv(R_gt)) - 1) / 2):
+// for R_gt = 1.001 R and R_est = R, tr(R inv(1.001 R)) = 3 / 1.001, so re = arccos((3 / 1.001 - 1) / 2)
+// = 3.137 deg, where the transpose's (3.003 - 1) / 2 > 1 would clip to 0.
+TEST(MetricsTest, RotationErrorOnNonOrthonormalGtIsBopToolkits) {
+  const Eigen::Matrix3d R = Rot({1, 2, 3}, 40, {0, 0, 0}).linear();
+  const Eigen::Matrix3d R_gt = 1.001 * R;
+  const double expected = std::acos(0.5 * (3.0 / 1.001 - 1.0)) * 180.0 / M_PI;
+  EXPECT_NEAR(expected, 3.1370, 1e-4);
+  EXPECT_NEAR(RotationErrorDeg(R, R_gt), expected, 1e-9);
+  // A 1.6 deg estimate error about x against the same scaled GT: tr(R Rx inv(1.001 R)) = tr(Rx) / 1.001.
+  const Eigen::Matrix3d Rx = Eigen::AngleAxisd(1.6 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const double c = 0.5 * ((1.0 + 2.0 * std::cos(1.6 * M_PI / 180)) / 1.001 - 1.0);
+  EXPECT_NEAR(RotationErrorDeg(R * Rx, R_gt), std::acos(c) * 180.0 / M_PI, 1e-9);
+  EXPECT_GT(RotationErrorDeg(R * Rx, R_gt), 3.0);
+}
+
 class RotationAxisTest : public ::testing::TestWithParam<int> {};
 
 TEST_P(RotationAxisTest, PureRotationAboutEachAxis) {

@@ -7,13 +7,18 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <chrono>
+#include <mutex>
 #include <random>
+#include <set>
 
 #include "datasets/bop.h"
 #include "datasets/objects/catalogue.h"
 #include "eval/gt_results.h"
 #include "src/core/error.h"
+#include "src/ppf/estimator.h"
 #include "src/rig/protocol.h"
+#include "src/sim/render_scene.h"
 
 namespace dlppf {
 namespace {
@@ -195,4 +200,123 @@ TEST(ScoringTest, ReportsRenderTheTableThreeLayout) {
 }
 
 }  // namespace
+
+namespace {
+
+// A box [-h, h]^3 as 12 triangles (outward, counter-clockwise).
+TriangleMesh BoxMesh(float h) {
+  TriangleMesh m;
+  for (int i = 0; i < 8; ++i) m.vertices.emplace_back(i & 1 ? h : -h, i & 2 ? h : -h, i & 4 ? h : -h);
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.faces.emplace_back(q[0], q[1], q[2]);
+    m.faces.emplace_back(q[0], q[2], q[3]);
+  }
+  return m;
+}
+
+// The depth Z of the nearest box face along the ray through image point (x, y) (slab method), 0 if none.
+double AnalyticBoxDepth(double h, const Pose& T_cam_obj, const PinholeIntrinsics& K, double x, double y) {
+  const Pose T_obj_cam = T_cam_obj.inverse();
+  const Eigen::Vector3d o = T_obj_cam.translation();
+  const Eigen::Vector3d d = T_obj_cam.linear() * Eigen::Vector3d((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
+  double t0 = 0, t1 = 1e9;
+  for (int a = 0; a < 3; ++a) {
+    const double ta = (-h - o[a]) / d[a], tb = (h - o[a]) / d[a];
+    t0 = std::max(t0, std::min(ta, tb));
+    t1 = std::min(t1, std::max(ta, tb));
+  }
+  return t0 < t1 ? t0 : 0.0;  // the camera-frame z of d is 1: t is the depth
+}
+
+}  // namespace
+
+// bop_toolkit's OpenGL renderers sample pixel (i, j) at (i + 0.5, j + 0.5); so must VSD's renderer. A
+// tilted box: every pixel's depth equals the analytic depth through the pixel centre (not through (i, j),
+// which differs by the face's slope times half a pixel), and VSD of the GT against that analytic test
+// depth is exactly 0 (a half-pixel shift would move the silhouette and make it positive).
+TEST(BopDepthRendererTest, SamplesPixelCentresAsOpenGlDoes) {
+  const double h = 30.0;
+  RenderScene scene(/*high_quality_bvh=*/false);
+  const TriangleMesh box = BoxMesh(static_cast<float>(h));
+  scene.AddInstance(scene.AddMesh(box), Pose::Identity(), 0);
+  scene.Commit();
+  const PinholeIntrinsics K{160, 120, 200, 210, 79.3, 61.7};
+  const Pose T_gt = MakePose(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 0.5).normalized()).toRotationMatrix(),
+                             {4.1, -2.7, 300.0});
+  const ModelDepthRenderer render = BopDepthRenderer(scene, ComputeAabb(box.vertices));
+  const DepthImage depth = render(T_gt, K);
+  DepthImage analytic(K.width, K.height);
+  int hits = 0, shifted_differs = 0;
+  for (int v = 0; v < K.height; ++v) {
+    for (int u = 0; u < K.width; ++u) {
+      analytic.at(u, v) = static_cast<float>(AnalyticBoxDepth(h, T_gt, K, u + 0.5, v + 0.5));
+      const double at_integer = AnalyticBoxDepth(h, T_gt, K, u, v);
+      if (analytic.at(u, v) > 0) ++hits;
+      if (analytic.at(u, v) > 0 && depth.at(u, v) > 0) {
+        EXPECT_NEAR(depth.at(u, v), analytic.at(u, v), 1e-3) << u << "," << v;
+        shifted_differs += at_integer > 0 && std::abs(at_integer - analytic.at(u, v)) > 0.05;
+      } else {
+        EXPECT_EQ(depth.at(u, v) > 0, analytic.at(u, v) > 0) << u << "," << v;
+      }
+    }
+  }
+  EXPECT_GT(hits, 1500);
+  EXPECT_GT(shifted_differs, hits / 2);  // the convention matters on a tilted face
+  const std::vector<double> taus = {0.05 * 104, 0.5 * 104};
+  for (double e : Vsd(T_gt, T_gt, analytic, K, 15.0, taus, render)) EXPECT_EQ(e, 0.0);
+  // One pixel off (1.5 mm sideways at 300 mm, f = 200): VSD is positive, below 0.2.
+  const Pose T_est = MakePose(T_gt.linear(), T_gt.translation() + Eigen::Vector3d(1.5, 0, 0));
+  const std::vector<double> off = Vsd(T_est, T_gt, analytic, K, 15.0, taus, render);
+  EXPECT_GT(off[0], 0.0);
+  EXPECT_LT(off[0], 0.2);
+}
+
+namespace {
+
+// A stand-in estimator whose model takes 1 s to build: it records the calls' order and answers the
+// GT-less identity pose at once.
+class SlowModelEstimator : public PoseEstimator {
+ public:
+  std::string Name() const override { return "slow-model"; }
+  void Prepare(int obj_id) const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!prepared_.insert(obj_id).second) return;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(1000);
+    while (std::chrono::steady_clock::now() < until) {
+    }
+  }
+  EstimateOutput Estimate(const PointCloud&, int obj_id) const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!prepared_.count(obj_id)) ++unprepared_estimates_;
+    EstimateOutput out;
+    out.poses.resize(1);
+    out.poses[0].T_cam_obj = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 500});
+    return out;
+  }
+  int unprepared_estimates() const { return unprepared_estimates_; }
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::set<int> prepared_;
+  mutable int unprepared_estimates_ = 0;
+};
+
+}  // namespace
+
+// BOP's `time` is the per-image run time with the models ready: EstimateSplit builds every target
+// object's model before the first image and reports the build apart, so no image carries it.
+TEST(EstimateSplitTest, TimeColumnExcludesModelBuilding) {
+  const SlowModelEstimator estimator;
+  EstimateSplitOptions o;
+  o.threads = 1;
+  ModelBuildTimes built;
+  const std::vector<PoseEstimate> results = EstimateSplit(Dataset(), kSplit, estimator, o, nullptr, &built);
+  EXPECT_EQ(estimator.unprepared_estimates(), 0);
+  ASSERT_EQ(built.seconds.size(), 2u);  // duck and glue
+  for (const auto& kv : built.seconds) EXPECT_GE(kv.second, 1.0);
+  ASSERT_FALSE(results.empty());
+  for (const PoseEstimate& e : results) EXPECT_LT(e.time, 1.0) << e.scene_id << "/" << e.im_id;
+}
+
 }  // namespace dlppf

@@ -67,7 +67,7 @@ int Merge(const std::vector<std::string>& argv) {
       first = side;
     }
     if (nn != n) ThrowError(side_path, "shard", "a shard of " + std::to_string(nn) + ", the first of " + std::to_string(n));
-    for (const char* key : {"dataset", "split", "method", "crop", "targets"})
+    for (const char* key : {"dataset", "split", "method", "crop", "targets", "detections"})
       if (side.value(key, "") != first.value(key, ""))
         ThrowError(side_path, key, "'" + side.value(key, "") + "', the first shard's is '" + first.value(key, "") + "'");
     const auto dup = seen.find(k);
