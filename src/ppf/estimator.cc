@@ -102,7 +102,6 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
     estimator.Prepare(t.obj_id);
     built.seconds[t.obj_id] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
-  if (build_times) *build_times = built;
   std::map<int, SceneAnnotations> scenes;
   for (const TestTarget& t : targets)
     if (!scenes.count(t.scene_id)) scenes[t.scene_id] = ReadScene(paths, split, t.scene_id);
@@ -114,14 +113,21 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
   for (size_t k = 0; k < opt.detections.size(); ++k) {
     const Detection2D& d = opt.detections[k];
     const std::string where = "[" + std::to_string(k) + "]";
-    if (!info.count(d.category_id))
+    if (!info.count(d.category_id)) {
+      if (opt.skip_unknown_classes) {
+        ++built.skipped_detections;
+        continue;
+      }
       ThrowError(opt.detections_file, where + ".category_id",
-                 "class " + std::to_string(d.category_id) + " is not an object of " + paths.ModelsInfo());
+                 "class " + std::to_string(d.category_id) + " is not an object of " + paths.ModelsInfo() +
+                 " (--skip-unknown-classes skips such detections)");
+    }
     if (!FileExists(paths.SceneCameraJson(split, d.scene_id)))
       ThrowError(opt.detections_file, where + ".scene_id", "scene " + std::to_string(d.scene_id) + " is not in split " + split);
     detections_of[{d.scene_id, d.image_id, d.category_id}].push_back(&d);
     if (d.time >= 0) detection_time[{d.scene_id, d.image_id}] = d.time;
   }
+  if (build_times) *build_times = built;
   for (auto& kv : detections_of)
     std::stable_sort(kv.second.begin(), kv.second.end(),
                      [](const Detection2D* a, const Detection2D* b) { return a->score > b->score; });

@@ -68,6 +68,10 @@ struct EstimateSplitOptions {
   // added to the image's time, as BOP counts the whole method.
   std::vector<Detection2D> detections;
   std::string detections_file;  // where `detections` came from, for error messages
+  // A detection of a class without a model in models_info.json is an error (a detections file of another
+  // dataset), unless this is set (a detector trained on more objects than the dataset holds): then it is
+  // skipped and counted in EstimateSplitStats.
+  bool skip_unknown_classes = false;
   int threads = 0;            // over targets; each target single-threaded
   size_t max_targets = 0;     // 0: every target; else this many, evenly spaced over the targets file
   // Sharding (a cluster's job array): shard_count > 0 keeps the targets whose index (after max_targets)
@@ -86,9 +90,11 @@ struct TargetRun {
   double detection_seconds = 0.0;        // the detections' own time for the image, if they gave one
 };
 
-// The model building that EstimateSplit did before timing the images: seconds per obj_id.
+// The model building that EstimateSplit did before timing the images (seconds per obj_id), and the
+// detections it skipped (skip_unknown_classes).
 struct ModelBuildTimes {
   std::map<int, double> seconds;
+  size_t skipped_detections = 0;
   double Total() const;
 };
 

@@ -84,8 +84,13 @@ def test_detect_output_drives_estimation(dlppf, split, detector_model, tmp_path)
     detected = {(d["scene_id"], d["image_id"], d["category_id"]) for d in json.loads(dets.read_text())}
     assert detected
     out = tmp_path / "est.csv"
+    # The detector knows nine classes, the split's models two: the others are skipped when asked, else refused.
+    refused = dlppf("estimate", "--dataset", split, "--split", "test_top", "--detections", dets, "--out", out, check=False)
+    models = {int(k) for k in json.loads((split / "models" / "models_info.json").read_text())}
+    if {d[2] for d in detected} - models:
+        assert refused.returncode == 2 and "--skip-unknown-classes" in refused.stderr and not out.exists()
     dlppf("estimate", "--dataset", split, "--split", "test_top", "--method", "ppf", "--detections", dets,
-          "--out", out)
+          "--skip-unknown-classes", "--out", out)
     rows = [l.split(",") for l in out.read_text().splitlines()[1:]]
     assert rows and all((int(r[0]), int(r[1]), int(r[2])) in detected for r in rows)
     targets = json.loads((split / "test_targets_bop19_test_top.json").read_text())

@@ -34,14 +34,15 @@ namespace {
 constexpr const char* kHelp =
     "usage: dlppf estimate --dataset DIR --split S --method ppf|opencv-ppf|pcl-ppf --out results.csv\n"
     "                      [--targets FILE] [--crop none|gt-mask|gt-sphere|detection-mask|detection-box]\n"
-    "                      [--detections FILE] [--threads N] [--shard K/N]\n\n"
+    "                      [--detections FILE [--skip-unknown-classes]] [--threads N] [--shard K/N]\n\n"
     "Runs a pose estimator on every target of a BOP split and writes a BOP19 results CSV (the time of each\n"
     "image filled in). The scene cloud comes from the depth image with organized normals; --crop gt-mask\n"
     "keeps the target's visible mask, --crop gt-sphere the points within the object's radius of its GT\n"
     "centre (measuring the estimator before a detector exists). --detections FILE (BOP 2D detections JSON:\n"
     "BOP's default detections, CNOS, Mask R-CNN or `dlppf detect`) runs BOP's \"6D localisation with default\n"
     "detections\": each target's inst_count best-scored detections of its class, cropped by the detection's\n"
-    "mask (--crop detection-mask, the default with --detections) or box (detection-box). Methods: ppf (dlppf's point pair features),\n"
+    "mask (--crop detection-mask, the default with --detections) or box (detection-box); a detection of a\n"
+    "class without a model is an error, or skipped with --skip-unknown-classes. Methods: ppf (dlppf's point pair features),\n"
     "opencv-ppf (OpenCV's PPF3DDetector + ICP, a peer), pcl-ppf (PCL's PPFRegistration, a peer).\n"
     "Every object's model is built before the first image and its build time printed apart: the CSV's\n"
     "time column is BOP's, the per-image run time with the models ready.\n\n"
@@ -266,7 +267,7 @@ int RunEstimate(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
   const Args a(argv, {"dataset", "split", "method", "out", "targets", "crop", "detections", "threads", "shard", "scene",
-                      "model", "camera", "intrinsics", "depth-scale", "rgb"}, {});
+                      "model", "camera", "intrinsics", "depth-scale", "rgb"}, {"skip-unknown-classes"});
   if (a.Has("scene")) return RunEstimateScene(a);
   for (const char* scene_only : {"model", "camera", "intrinsics", "depth-scale", "rgb"})
     if (a.Has(scene_only)) ThrowError("", std::string("--") + scene_only, "is for --scene");
@@ -291,6 +292,8 @@ int RunEstimate(const std::vector<std::string>& argv) {
   if (!detection_crop && !o.detections_file.empty())
     ThrowError("", "--crop", "--detections needs --crop detection-mask or detection-box, got '" + crop + "'");
   if (detection_crop) o.detections = ReadDetections(o.detections_file);
+  o.skip_unknown_classes = a.Flag("skip-unknown-classes");
+  if (o.skip_unknown_classes && !detection_crop) ThrowError("", "--skip-unknown-classes", "is for --detections");
   const double threads = a.Double("threads", 0);
   if (threads < 0 || threads > 256 || threads != std::floor(threads)) ThrowError("", "--threads", "expected an integer in [0, 256]");
   o.threads = static_cast<int>(threads);
@@ -303,6 +306,7 @@ int RunEstimate(const std::vector<std::string>& argv) {
   std::printf("built %zu models in %.2f s (not in the time column):", built.seconds.size(), built.Total());
   for (const auto& kv : built.seconds) std::printf(" obj %d %.2f s", kv.first, kv.second);
   std::printf("\n");
+  if (built.skipped_detections) std::printf("skipped %zu detections of classes without a model\n", built.skipped_detections);
   WriteBopResults(out, results);
   if (o.shard_count > 0) {
     // The shard's identity beside its results, for `dlppf results merge`.
