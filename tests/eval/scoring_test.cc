@@ -272,6 +272,45 @@ TEST(BopDepthRendererTest, SamplesPixelCentresAsOpenGlDoes) {
   EXPECT_LT(off[0], 0.2);
 }
 
+// The same on an analytic sphere (Embree's sphere primitive: exact depth and silhouette): every pixel
+// whose centre (i + 0.5, j + 0.5) sees the sphere has its analytic depth, every other pixel none, though
+// the silhouettes through (i, j) and through the centres differ by dozens of pixels; VSD against the
+// analytic test depth is 0.
+TEST(BopDepthRendererTest, SphereSilhouetteAtPixelCentres) {
+  const double r = 25.0;
+  RenderScene scene(/*high_quality_bvh=*/false);
+  scene.AddInstance(scene.AddSphere(r, {}), Pose::Identity(), 0);
+  scene.Commit();
+  Aabb box;
+  box.min = Eigen::Vector3d::Constant(-r);
+  box.max = Eigen::Vector3d::Constant(r);
+  const PinholeIntrinsics K{160, 120, 200, 200, 80.2, 59.6};
+  const Pose T_gt = MakePose(Eigen::Matrix3d::Identity(), {3.3, -1.7, 250.0});
+  const ModelDepthRenderer render = BopDepthRenderer(scene, box);
+  const DepthImage depth = render(T_gt, K);
+  auto sphere_depth = [&](double x, double y) {
+    const Eigen::Vector3d d((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0), c = T_gt.translation();
+    const double a = d.squaredNorm(), b = -2 * d.dot(c), cc = c.squaredNorm() - r * r, disc = b * b - 4 * a * cc;
+    return disc < 0 ? 0.0 : (-b - std::sqrt(disc)) / (2 * a);  // t along d (z = 1): the depth
+  };
+  DepthImage analytic(K.width, K.height);
+  int hits = 0, silhouette_moves = 0;
+  for (int v = 0; v < K.height; ++v) {
+    for (int u = 0; u < K.width; ++u) {
+      analytic.at(u, v) = static_cast<float>(sphere_depth(u + 0.5, v + 0.5));
+      hits += analytic.at(u, v) > 0;
+      silhouette_moves += (sphere_depth(u, v) > 0) != (analytic.at(u, v) > 0);
+      ASSERT_EQ(depth.at(u, v) > 0, analytic.at(u, v) > 0) << u << "," << v;
+      if (analytic.at(u, v) > 0) {
+        EXPECT_NEAR(depth.at(u, v), analytic.at(u, v), 1e-3);
+      }
+    }
+  }
+  EXPECT_GT(hits, 1000);
+  EXPECT_GT(silhouette_moves, 20);
+  for (double e : Vsd(T_gt, T_gt, analytic, K, 15.0, {2.5, 25.0}, render)) EXPECT_EQ(e, 0.0);
+}
+
 namespace {
 
 // A stand-in estimator whose model takes 1 s to build: it records the calls' order and answers the
