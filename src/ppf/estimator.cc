@@ -94,17 +94,19 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
     const CameraInfo ci = ReadCameraInfo(paths.SplitCameraJson(split));
     if (ci.depth_decimation) decimation = *ci.depth_decimation;
   }
-  // The models first, each timed alone: none of it belongs to an image's time.
-  ModelBuildTimes built;
-  for (const TestTarget& t : targets) {
-    if (built.seconds.count(t.obj_id)) continue;
-    const auto t0 = std::chrono::steady_clock::now();
-    estimator.Prepare(t.obj_id);
-    built.seconds[t.obj_id] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
+  // The GT is needed by the GT crops only: a test split whose GT is withheld (BOP's newer datasets) runs
+  // with detections or whole images from its cameras alone.
+  const bool gt_crop = opt.crop == CropMode::kGtMask || opt.crop == CropMode::kGtSphere;
+  auto read_scene = [&](int scene_id) {
+    if (gt_crop || FileExists(paths.SceneGtJson(split, scene_id))) return ReadScene(paths, split, scene_id);
+    SceneAnnotations s;
+    s.cameras = ReadSceneCameras(paths.SceneCameraJson(split, scene_id));
+    return s;
+  };
   std::map<int, SceneAnnotations> scenes;
   for (const TestTarget& t : targets)
-    if (!scenes.count(t.scene_id)) scenes[t.scene_id] = ReadScene(paths, split, t.scene_id);
+    if (!scenes.count(t.scene_id)) scenes[t.scene_id] = read_scene(t.scene_id);
+  ModelBuildTimes built;
 
   // Detections per (scene, image, class), best first; each checked against the split it claims.
   std::map<std::tuple<int, int, int>, std::vector<const Detection2D*>> detections_of;
@@ -127,7 +129,6 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
     detections_of[{d.scene_id, d.image_id, d.category_id}].push_back(&d);
     if (d.time >= 0) detection_time[{d.scene_id, d.image_id}] = d.time;
   }
-  if (build_times) *build_times = built;
   for (auto& kv : detections_of)
     std::stable_sort(kv.second.begin(), kv.second.end(),
                      [](const Detection2D* a, const Detection2D* b) { return a->score > b->score; });
@@ -135,12 +136,20 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
     // Every detected image must exist (a detections file of another split would silently match nothing).
     for (const auto& kv : detections_of) {
       const int scene_id = std::get<0>(kv.first), im_id = std::get<1>(kv.first);
-      if (!scenes.count(scene_id)) scenes[scene_id] = ReadScene(paths, split, scene_id);
+      if (!scenes.count(scene_id)) scenes[scene_id] = read_scene(scene_id);
       if (!scenes[scene_id].cameras.count(im_id))
         ThrowError(opt.detections_file, "image_id " + std::to_string(im_id),
                    "no such image in scene " + std::to_string(scene_id) + " of split " + split);
     }
   }
+  // The models, once the inputs are known good, each timed alone: none of it belongs to an image's time.
+  for (const TestTarget& t : targets) {
+    if (built.seconds.count(t.obj_id)) continue;
+    const auto t0 = std::chrono::steady_clock::now();
+    estimator.Prepare(t.obj_id);
+    built.seconds[t.obj_id] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  if (build_times) *build_times = built;
 
   struct Job {
     TargetRun run;
@@ -157,7 +166,10 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
       try {
         const TestTarget& t = job.run.target;
         const SceneAnnotations& s = scenes.at(t.scene_id);
-        const SceneCamera& cam = s.cameras.at(t.im_id);
+        const auto cam_it = s.cameras.find(t.im_id);
+        if (cam_it == s.cameras.end())
+          ThrowError(paths.SceneCameraJson(split, t.scene_id), "[\"" + std::to_string(t.im_id) + "\"]", "image of a target missing");
+        const SceneCamera& cam = cam_it->second;
         const DepthImage aligned = ReadDepthPng(paths.DepthPath(split, t.scene_id, t.im_id), cam.depth_scale);
         const DepthImage depth = SubsampleAlignedDepth(aligned, decimation);
         const PinholeIntrinsics K_color = PinholeIntrinsics::FromK(cam.cam_K, aligned.width, aligned.height);
@@ -167,9 +179,11 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
         // GT instances of the target's object, for the GT crops.
         std::vector<int> gts;
         const auto gt_it = s.gt.find(t.im_id);
-        if (gt_it == s.gt.end()) ThrowError(paths.SceneGtJson(split, t.scene_id), std::to_string(t.im_id), "image of a target has no GT");
-        for (size_t g = 0; g < gt_it->second.size(); ++g)
-          if (gt_it->second[g].obj_id == t.obj_id) gts.push_back(static_cast<int>(g));
+        if (gt_crop) {
+          if (gt_it == s.gt.end()) ThrowError(paths.SceneGtJson(split, t.scene_id), std::to_string(t.im_id), "image of a target has no GT");
+          for (size_t g = 0; g < gt_it->second.size(); ++g)
+            if (gt_it->second[g].obj_id == t.obj_id) gts.push_back(static_cast<int>(g));
+        }
         // Each crop's points (indices into the organized cloud) and their normals, from their neighbours
         // on the whole grid (SamplingScaledPcaNormals, as the pipeline's).
         std::vector<PointCloud> crops;

@@ -75,6 +75,24 @@ def test_hand_written_detections_find_the_targets(dlppf, split, tmp_path, crop):
     assert recall >= 0.75, recall  # duck and glue from above at 0.2 m, as with the GT crops
 
 
+def test_detections_run_on_a_split_whose_gt_is_withheld(dlppf, split, tmp_path):
+    """BOP's newer test splits publish no scene_gt: the detection crops need only the cameras and depth."""
+    import shutil
+    hidden = tmp_path / "hidden"
+    shutil.copytree(split, hidden)
+    for f in list(hidden.glob(f"{SPLIT}/*/scene_gt*.json")):
+        f.unlink()
+    dets = tmp_path / "dets.json"
+    dets.write_text(json.dumps(gt_detections(split)))
+    targets = split / f"test_targets_turntable_{SPLIT}.json"
+    out = tmp_path / "est.csv"
+    dlppf("estimate", "--dataset", hidden, "--split", SPLIT, "--detections", dets, "--targets", targets, "--out", out)
+    assert len(out.read_text().splitlines()) == 1 + sum(t["inst_count"] for t in json.loads(targets.read_text()))
+    proc = dlppf("estimate", "--dataset", hidden, "--split", SPLIT, "--crop", "gt-mask", "--targets", targets,
+                 "--out", tmp_path / "x.csv", check=False)
+    assert proc.returncode == 2 and "scene_gt.json" in proc.stderr and not (tmp_path / "x.csv").exists()
+
+
 def test_detect_output_drives_estimation(dlppf, split, detector_model, tmp_path):
     """`dlppf detect` on the top camera's split, then estimate from its detections: one estimate per
     detected target (at most inst_count), every one for a class that was detected in that image."""
