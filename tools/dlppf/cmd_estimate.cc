@@ -165,14 +165,18 @@ int RunEstimateScene(const Args& a) {
       if (a.Has(png_only)) ThrowError("", std::string("--") + png_only, "is for a depth PNG scene, not a PLY scan");
     const TriangleMesh scan = ReadPly(scene_path);
     if (scan.vertices.empty()) ThrowError(scene_path, "vertex", "the scan has no points");
-    scene.points = scan.vertices;
     if (scan.HasNormals()) {
-      scene.normals = scan.normals;
-      for (size_t i = 0; i < scene.size(); ++i) {
-        scene.normals[i].normalize();
-        if (scene.normals[i].dot(scene.points[i]) > 0) scene.normals[i] = -scene.normals[i];  // towards the sensor
+      for (size_t i = 0; i < scan.vertices.size(); ++i) {
+        Eigen::Vector3f n = scan.normals[i];
+        if (!n.allFinite() || n.norm() < 1e-6f) continue;  // a scanner's "no normal": the point is dropped
+        n.normalize();
+        if (n.dot(scan.vertices[i]) > 0) n = -n;  // towards the sensor
+        scene.points.push_back(scan.vertices[i]);
+        scene.normals.push_back(n);
       }
+      if (scene.points.empty()) ThrowError(scene_path, "nx", "no point has a usable normal");
     } else {
+      scene.points = scan.vertices;
       KnnNormalOptions ko;
       ko.k = 10;
       EstimateNormalsKnn(&scene, ko);
