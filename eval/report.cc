@@ -157,9 +157,9 @@ void WriteBopErrors(const EvalReport& report, const std::string& dir) {
                    ", not only error=* folders: refusing to replace it");
   }
   fs::remove_all(staging, ec);
+  std::map<int, std::vector<const BopErrorRecord*>> by_scene;
+  for (const BopErrorRecord& r : report.bop_errors) by_scene[r.scene_id].push_back(&r);
   for (const auto& [folder, type, vsd_index] : kinds) {
-    std::map<int, std::vector<const BopErrorRecord*>> by_scene;
-    for (const BopErrorRecord& r : report.bop_errors) by_scene[r.scene_id].push_back(&r);
     for (const auto& [scene_id, records] : by_scene) {
       std::string text = "[\n";
       for (size_t i = 0; i < records.size(); ++i)

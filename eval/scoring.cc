@@ -368,7 +368,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
   // Per-estimate errors against the closest (by te) valid GT instance; and every (estimate, GT) pair's
   // errors as bop_toolkit's eval_calc_errors files hold them (with its shortcuts: ADD, ADI and MSSD are
   // inf when the bounding spheres do not overlap, VSD 1 when their projections do not).
-  std::map<size_t, int> est_id;  // results index -> position among its (scene, image, object) in file order
+  std::vector<int> est_id(results.size());  // position among its (scene, image, object) in file order
   {
     std::map<std::tuple<int, int, int>, int> seen;
     for (size_t i = 0; i < results.size(); ++i) est_id[i] = seen[{results[i].scene_id, results[i].im_id, results[i].obj_id}]++;
@@ -381,7 +381,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
       rec.scene_id = t.scene_id;
       rec.im_id = t.im_id;
       rec.obj_id = t.obj_id;
-      rec.est_id = est_id.at(t.ests[e]);
+      rec.est_id = est_id[t.ests[e]];
       rec.score = r.score;
       for (size_t g = 0; g < t.gts.size(); ++g) {
         const PairErrors& p = t.errors[e][g];
@@ -406,11 +406,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
         rec.gt_visib_fracts[t.gts[g]] = t.gt_visib[g];
       }
       report.bop_errors.push_back(std::move(rec));
-    }
-  }
-  for (const Target& t : jobs) {
-    for (size_t e = 0; e < t.ests.size(); ++e) {
-      const PoseEstimate& r = results[t.ests[e]];
+
       SampleErrors s;
       s.scene_id = t.scene_id;
       s.im_id = t.im_id;

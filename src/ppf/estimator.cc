@@ -54,7 +54,7 @@ std::string EstimateSplitOptions::Check() const {
   if (threads < 0) return "threads must be >= 0";
   if (shard_count < 0 || (shard_count > 0 && (shard_index < 0 || shard_index >= shard_count)))
     return "shard must be K/N with 0 <= K < N";
-  const bool detection_crop = crop == CropMode::kDetectionMask || crop == CropMode::kDetectionBox;
+  const bool detection_crop = IsDetectionCrop(crop);
   if (detection_crop && detections_file.empty()) return "the detection crops need a detections file";
   if (!detection_crop && !detections.empty()) return "detections are used only by the detection crops";
   return "";
@@ -111,7 +111,7 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
   // Detections per (scene, image, class), best first; each checked against the split it claims.
   std::map<std::tuple<int, int, int>, std::vector<const Detection2D*>> detections_of;
   std::map<std::pair<int, int>, double> detection_time;
-  const bool detection_crop = opt.crop == CropMode::kDetectionMask || opt.crop == CropMode::kDetectionBox;
+  const bool detection_crop = IsDetectionCrop(opt.crop);
   for (size_t k = 0; k < opt.detections.size(); ++k) {
     const Detection2D& d = opt.detections[k];
     const std::string where = "[" + std::to_string(k) + "]";

@@ -58,6 +58,7 @@ std::unique_ptr<PoseEstimator> MakePoseEstimator(const std::string& method, cons
 // radius of its GT centre (the estimator measured before a detector exists). kDetectionMask /
 // kDetectionBox: a detection's modal mask (RLE) or its box, BOP's "6D localisation with default detections".
 enum class CropMode { kNone, kGtMask, kGtSphere, kDetectionMask, kDetectionBox };
+inline bool IsDetectionCrop(CropMode c) { return c == CropMode::kDetectionMask || c == CropMode::kDetectionBox; }
 
 struct EstimateSplitOptions {
   std::string targets_file;   // empty: test_targets_bop19_<split>.json, else test_targets_bop19.json

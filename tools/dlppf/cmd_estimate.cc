@@ -291,7 +291,7 @@ int RunEstimate(const std::vector<std::string>& argv) {
   else if (crop == "detection-mask") o.crop = CropMode::kDetectionMask;
   else if (crop == "detection-box") o.crop = CropMode::kDetectionBox;
   else ThrowError("", "--crop", "expected none, gt-mask, gt-sphere, detection-mask or detection-box, got '" + crop + "'");
-  const bool detection_crop = o.crop == CropMode::kDetectionMask || o.crop == CropMode::kDetectionBox;
+  const bool detection_crop = IsDetectionCrop(o.crop);
   if (detection_crop && o.detections_file.empty()) ThrowError("", "--detections", "--crop " + crop + " needs a detections file");
   if (!detection_crop && !o.detections_file.empty())
     ThrowError("", "--crop", "--detections needs --crop detection-mask or detection-box, got '" + crop + "'");
