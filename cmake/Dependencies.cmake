@@ -8,5 +8,5 @@ find_package(OpenEXR REQUIRED)
 find_package(nanoflann REQUIRED)
 # Debian's PCL config fails looking for MPI unless MPI's C bindings are found first.
 find_package(MPI COMPONENTS C)
-find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features filters registration)
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features filters registration sample_consensus segmentation)
 find_package(OpenMP)

@@ -33,8 +33,10 @@ struct SweepConfiguration {
   // oracle (the GT box of the target's visible mask).
   std::string locate = "none";
   std::string detections_file;  // locate == detections; an empty or missing file skips the configuration
-  std::string crop = "none";    // none | size (Step 6: the class's size around the located point)
-  std::string estimator = "ppf";  // ppf | opencv-ppf | pcl-ppf
+  // none | size (Step 6: the class's size around the located point) | planes (the whole capture without
+  // its largest planes: the whole-scene baseline's optional support-plane removal, RemoveLargestPlanes)
+  std::string crop = "none";
+  std::string estimator = "ppf";  // ppf | ppf-scene (whole-scene settings) | opencv-ppf | pcl-ppf
   // Which samples: repeats [0, repeats) of every step_stride-th step (full mode), quick_* in quick mode.
   int repeats = 25, step_stride = 1;
   int quick_repeats = 2, quick_step_stride = 1;

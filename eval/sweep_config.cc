@@ -121,7 +121,7 @@ SweepConfiguration ReadConfiguration(const Reader& r, const SamplingDefaults& d)
   c.distance_mm = r.Number("distance_mm", 1000.0, 150.0, 1500.0);
   c.locate = r.String("locate", "none", {"none", "detector", "detections", "oracle"});
   c.detections_file = r.String("detections_file", "");
-  c.crop = r.String("crop", "none", {"none", "size"});
+  c.crop = r.String("crop", "none", {"none", "size", "planes"});
   c.estimator = r.String("estimator", "ppf", Methods());
   ReadSampling(r, d, &c);
   if (const std::string e = c.Check(); !e.empty()) r.Fail("", e);
@@ -168,6 +168,7 @@ std::string SweepConfiguration::Check() const {
     return "name must be non-empty, of a-z 0-9 _ - . @, got '" + name + "'";
   if (view == "move" && (locate == "none")) return "a move view needs a located target (locate detector, detections or oracle)";
   if (crop == "size" && locate == "none") return "crop size needs a located target";
+  if (crop != "none" && crop != "size" && crop != "planes") return "crop must be none, size or planes";
   if (locate == "detections" && detections_file.empty()) return "locate detections needs detections_file";
   if (!(distance_mm >= 150 && distance_mm <= 1500)) return "distance_mm must be in [150, 1500]";
   if (repeats < 1 || step_stride < 1 || quick_repeats < 1 || quick_step_stride < 1) return "repeats and strides must be >= 1";

@@ -359,7 +359,11 @@ class Writer {
     std::string md = "# Ablations: what the move, the crop and the detector each contribute\n\n" + stamp_ + "\n\n";
     md += "Average over objects (%), the share of samples where Step 4 located the target, and medians of the PPF\n"
           "time and of the points PPF got. `crop_1000`: the detector's crop at 1.0 m without the move;\n"
-          "`move_200_nocrop`: the move to 0.2 m without the crop; `oracle_200`: the GT box instead of the detector.\n\n";
+          "`move_200_nocrop`: the move to 0.2 m without the crop; `oracle_200`: the GT box instead of the detector.\n"
+          "The baseline (`vidal_*`, estimator `ppf-scene`) keeps the support planes, as Vidal et al. match the whole\n"
+          "range image; `vidal_1000_planes` removes the capture's largest planes first (RANSAC, `crop: planes`);\n"
+          "`vidal_1000_cropopts`: the whole scene with the crop's PPF settings (`ppf`: one peak per reference\n"
+          "point, 32 clusters).\n\n";
     md += "| configuration | samples | located % | 5cm5deg | 5cm5deg mod sym. | 3cm3deg | ADD | PPF ms (median) | points (median) |\n"
           "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const SweepConfiguration* c : in_.active) {

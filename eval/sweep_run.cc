@@ -309,6 +309,7 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
   PipelineOptions po;
   po.move.working_distance_mm = c.distance_mm;
   po.remove_outside = c.crop == "size";
+  po.remove_support_planes = c.crop == "planes";
   RigCalibration rc;
   rc.T_base_cam_top = cal_.T_base_cam_top;
   rc.T_flange_cam_hand = cal_.T_flange_cam_hand;

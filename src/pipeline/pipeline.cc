@@ -41,6 +41,8 @@ std::string PipelineOptions::Check() const {
   if (std::string e = removal.Check(); !e.empty()) return "removal: " + e;
   if (mask_dilate_px < 0 || mask_dilate_px > 100) return "mask_dilate_px must be in [0, 100]";
   if (std::string e = normals.Check(); !e.empty()) return "normals: " + e;
+  if (std::string e = planes.Check(); !e.empty()) return "planes: " + e;
+  if (remove_support_planes && remove_outside) return "remove_support_planes is for the whole capture (remove_outside false)";
   return "";
 }
 
@@ -145,7 +147,11 @@ QueryOutcome HybridPipeline::Estimate(int obj_id, const Eigen::Vector3d& A_base,
       if (cloud.points[i].allFinite()) kept.push_back(i);
     stats.input_points = stats.kept_points = kept.size();
   }
-  const PointCloud cut = SelectWithPcaNormals(cloud, K_depth, kept, options_.normals);
+  PointCloud cut = SelectWithPcaNormals(cloud, K_depth, kept, options_.normals);
+  if (!options_.remove_outside && !(options_.mask_crop && mask) && options_.remove_support_planes) {
+    cut = RemoveLargestPlanes(cut, options_.planes).kept;  // planes by normal too: after the normals
+    stats.kept_points = cut.points.size();
+  }
   q.cloud_points = stats.input_points;
   q.kept_points = stats.kept_points;
   q.timing.removal_ms = MsSince(t0);

@@ -18,6 +18,7 @@
 #include "src/detect/detector.h"
 #include "src/detect/ooidh.h"
 #include "src/core/normals.h"
+#include "src/core/planes.h"
 #include "src/pipeline/cloud_removal.h"
 #include "src/pipeline/mapping.h"
 #include "src/pipeline/move.h"
@@ -47,6 +48,10 @@ struct PipelineOptions {
   // false: Step 6 is skipped and the whole capture goes to PPF (the baseline of Vidal et al. and the
   // sweep's move-without-crop ablation).
   bool remove_outside = true;
+  // With remove_outside false: the largest planes of the capture (the table, the turntable's disc) are
+  // removed before PPF (RemoveLargestPlanes), the whole-scene baseline's optional support-plane removal.
+  bool remove_support_planes = false;
+  PlaneRemovalOptions planes;
   // The kept points' normals: PCA on the delivered grid over a neighbourhood tied to the sampling
   // step (SamplingScaledPcaNormals), for the crop's points only.
   OrganizedPcaNormalOptions normals = SamplingScaledPcaNormals();

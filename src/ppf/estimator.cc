@@ -22,8 +22,10 @@
 namespace dlppf {
 namespace fs = std::filesystem;
 
-PpfEstimator::PpfEstimator(std::string models_dir, PpfModelOptions model_options, PpfMatchOptions match_options)
-    : models_dir_(std::move(models_dir)), model_options_(model_options), match_options_(match_options) {
+PpfEstimator::PpfEstimator(std::string models_dir, PpfModelOptions model_options, PpfMatchOptions match_options,
+                           std::string name)
+    : models_dir_(std::move(models_dir)), model_options_(model_options), match_options_(match_options),
+      name_(std::move(name)) {
   std::string problem = model_options_.Check();
   if (problem.empty()) problem = match_options_.Check();
   if (!problem.empty()) ThrowError("", "PpfEstimator", problem);

@@ -34,10 +34,13 @@ class PoseEstimator {
 };
 
 // dlppf's PPF (ppf.h) with one model per object, built from the dataset's models/ meshes on first use.
+// `name` is what results and reports call it ("ppf": a crop's settings; "ppf-scene": the whole-scene
+// settings, WholeSceneMatchOptions).
 class PpfEstimator : public PoseEstimator {
  public:
-  PpfEstimator(std::string models_dir, PpfModelOptions model_options = {}, PpfMatchOptions match_options = {});
-  std::string Name() const override { return "ppf"; }
+  PpfEstimator(std::string models_dir, PpfModelOptions model_options = {}, PpfMatchOptions match_options = {},
+               std::string name = "ppf");
+  std::string Name() const override { return name_; }
   void Prepare(int obj_id) const override { Model(obj_id); }
   EstimateOutput Estimate(const PointCloud& scene_cam, int obj_id) const override;
   const PpfModel& Model(int obj_id) const;
@@ -46,11 +49,13 @@ class PpfEstimator : public PoseEstimator {
   std::string models_dir_;
   PpfModelOptions model_options_;
   PpfMatchOptions match_options_;
+  std::string name_;
   mutable std::mutex mutex_;
   mutable std::map<int, std::unique_ptr<PpfModel>> models_;
 };
 
-// The estimators by name: "ppf", "opencv-ppf", "pcl-ppf"; models from a BOP models/ folder.
+// The estimators by name: "ppf" (dlppf's PPF for a crop), "ppf-scene" (the same for a whole scene: the
+// Vidal et al. baseline), "opencv-ppf", "pcl-ppf"; models from a BOP models/ folder.
 std::vector<std::string> PoseEstimatorMethods();
 std::unique_ptr<PoseEstimator> MakePoseEstimator(const std::string& method, const std::string& models_dir);
 

@@ -109,6 +109,10 @@ struct PpfMatchOptions {
   double icp_max_distance_rel = 0.1;  // initial ICP inlier distance, x diameter (shrinks to a third)
   double icp_scene_sampling_rel = 0.01;  // the scene is voxel-averaged at this size for ICP and verification
   double verify_distance_rel = 0.03;  // a model point is supported by a scene point this close
+  // The verification distance and both ICPs' final inlier distances are at least this many times the
+  // scene's median point spacing: a small object far away is measured more coarsely than a few % of its
+  // size (MatchPpf). 0: no floor.
+  double distance_floor_spacing = 1.0;
   // How the short ICP of the coarse stage finds a model point's scene point. Projective (the default):
   // the point is projected into a z-buffer of the ICP scene on a grid of the scene's voxel size and
   // paired with the nearest point of its 3x3 cells (KinectFusion's projective data association; a
@@ -118,8 +122,24 @@ struct PpfMatchOptions {
   // Fully refined hypotheses scoring within this of the best are ranked by ICP residual (near
   // symmetries: MatchPpf).
   double score_tie = 0.05;
+  // Peaks per reference point (Vidal 2018 "each scene reference point yields its accumulator peak or
+  // peaks"): besides the maximum, up to peaks_per_reference - 1 further local maxima along alpha (of any
+  // model point) with at least peak_ratio x the maximum's votes become hypotheses. 1: Drost's single peak.
+  int peaks_per_reference = 1;
+  double peak_ratio = 0.9;
+  // Vidal's second scene-consistency check: a fully refined hypothesis whose supported scene points are
+  // more than this fraction supported by a better-ranked one already is dropped (non-maximum suppression
+  // by overlap: two hypotheses explain the same part of the scene). 0: off.
+  double overlap_suppression = 0.0;
   std::string Check() const;
 };
+
+// The settings for a whole scene (the baseline of Le et al.'s Table 3, Vidal et al. 2018 without a
+// detector): the same features, voting and verification as a crop's, but a whole scene holds many more
+// reference points and false peaks, so every reference point gives up to 3 peaks (within 90 % of its
+// maximum), 256 clusters are verified, 32 get the short ICP and 6 the full one, and overlapping
+// hypotheses are suppressed (Vidal's second consistency check).
+PpfMatchOptions WholeSceneMatchOptions();
 
 struct PoseHypothesis {
   Pose T_cam_obj = Pose::Identity();
@@ -143,6 +163,7 @@ struct PpfResult {
   PpfTiming timing;
   size_t scene_points = 0, reference_points = 0;
   size_t pairs = 0, votes = 0;  // scene pairs looked up, accumulator increments
+  size_t candidates = 0, clusters = 0;  // accumulator peaks taken as poses, clusters they formed
 };
 
 // Finds the model in a scene cloud (camera frame, with normals facing the camera).

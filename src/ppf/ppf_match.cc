@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -27,7 +28,22 @@ std::string PpfMatchOptions::Check() const {
   if (icp_iterations < 0) return "icp_iterations must be >= 0";
   if (!(icp_max_distance_rel > 0) || !(verify_distance_rel > 0)) return "ICP and verification distances must be positive";
   if (!(icp_scene_sampling_rel > 0)) return "icp_scene_sampling_rel must be positive";
+  if (!(distance_floor_spacing >= 0.0 && distance_floor_spacing <= 10.0)) return "distance_floor_spacing must be in [0, 10]";
+  if (peaks_per_reference < 1 || peaks_per_reference > 64) return "peaks_per_reference must be in [1, 64]";
+  if (!(peak_ratio > 0.0 && peak_ratio <= 1.0)) return "peak_ratio must be in (0, 1]";
+  if (!(overlap_suppression >= 0.0 && overlap_suppression <= 1.0)) return "overlap_suppression must be in [0, 1]";
   return "";
+}
+
+PpfMatchOptions WholeSceneMatchOptions() {
+  PpfMatchOptions o;
+  o.peaks_per_reference = 3;
+  o.peak_ratio = 0.9;
+  o.max_clusters = 256;
+  o.coarse_refine = 32;
+  o.refine_top = 6;
+  o.overlap_suppression = 0.5;
+  return o;
 }
 
 namespace {
@@ -187,6 +203,21 @@ class SceneLookup {
     }
   }
 
+  // The median distance between a scene point and its nearest neighbour (over up to 256 evenly spaced
+  // points): the scene's sampling step where the sensor is coarser than the voxel (kd-tree lookups only).
+  double MedianSpacing() const {
+    if (!tree_ || scene_.points.size() < 2) return 0.0;
+    const size_t n = scene_.points.size(), m = std::min<size_t>(n, 256);
+    std::vector<float> d;
+    for (size_t k = 0; k < m; ++k) {
+      const std::vector<Neighbour> nb = tree_->Knn(scene_.points[k * n / m], 2);
+      if (nb.size() == 2) d.push_back(std::sqrt(nb[1].squared_distance));
+    }
+    if (d.empty()) return 0.0;
+    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+    return d[d.size() / 2];
+  }
+
   // The scene point nearest to `p` within `max_distance` (mm), -1 if none; projective: among the 3x3
   // cells around p's projection.
   int NearestWithin(const Eigen::Vector3f& p, float max_distance) const {
@@ -231,8 +262,11 @@ struct ViewScore {
   double Score() const { return std::max(0.0, supported - violating); }
 };
 
+// `support` (optional) gets the indices of the scene points that support the view, sorted and unique.
 ViewScore ScoreView(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
-                    double spacing, const PointCloud& scene, const SceneLookup& lookup, const Pose& T, double dist) {
+                    double spacing, const PointCloud& scene, const SceneLookup& lookup, const Pose& T, double dist,
+                    std::vector<int>* support = nullptr) {
+  if (support) support->clear();
   ViewScore out;
   const ModelView v = ViewModel(points, normals, spacing, T);
   if (v.visible.empty()) return out;
@@ -246,8 +280,15 @@ ViewScore ScoreView(const std::vector<Eigen::Vector3f>& points, const std::vecto
   size_t supported = 0, violating = 0;
   for (size_t k = 0; k < v.visible.size(); ++k) {
     const Eigen::Vector3f& p = v.visible_cam[k];
-    if (lookup.NearestWithin(p, static_cast<float>(dist)) >= 0) ++supported;
-    else if (scene_z[v.visible_cell[k]] < inf && scene_z[v.visible_cell[k]] > p.z() + dist) ++violating;
+    const int q = lookup.NearestWithin(p, static_cast<float>(dist));
+    if (q >= 0) {
+      ++supported;
+      if (support) support->push_back(q);
+    } else if (scene_z[v.visible_cell[k]] < inf && scene_z[v.visible_cell[k]] > p.z() + dist) ++violating;
+  }
+  if (support) {
+    std::sort(support->begin(), support->end());
+    support->erase(std::unique(support->begin(), support->end()), support->end());
   }
   out.visible = v.visible.size();
   out.supported = static_cast<double>(supported) / out.visible;
@@ -383,6 +424,11 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   const float filter_a = static_cast<float>(m.options.pair_filter_deg * M_PI / 180.0);
   const int stride = std::max(1, static_cast<int>(std::lround(1.0 / opt.reference_fraction)));
   std::vector<Candidate> candidates;
+  struct Peak {
+    float votes;
+    uint32_t cell;  // model point x n_alpha + alpha bin
+  };
+  std::vector<Peak> peaks;
   uint32_t cells[16];
   constexpr uint32_t kPointMask = (1u << PpfModel::kPointBits) - 1;
   // Level difference d in [0, 256) stands for alpha = d * 2 pi / 256 in [0, 2 pi): its accumulator bin.
@@ -428,13 +474,16 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
       }
     }
     // The accumulator's peak, with the adjacent alpha bins summed in (noise spreads alpha too).
+    auto smoothed = [&](size_t i, int j) {
+      const float* a = &acc[i * n_alpha];
+      return a[j] + 0.5f * (a[(j + n_alpha - 1) % n_alpha] + a[(j + 1) % n_alpha]);
+    };
     float best = 0;
     size_t best_i = 0;
     int best_bin = 0;
     for (size_t i = 0; i < n_model; ++i) {
-      const float* a = &acc[i * n_alpha];
       for (int j = 0; j < n_alpha; ++j) {
-        const float v = a[j] + 0.5f * (a[(j + n_alpha - 1) % n_alpha] + a[(j + 1) % n_alpha]);
+        const float v = smoothed(i, j);
         if (v > best) {
           best = v;
           best_i = i;
@@ -443,17 +492,39 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
       }
     }
     if (best <= 0) continue;
-    // T_cam_obj = T_s_g^-1 R_x(alpha) T_m_g.
-    const float alpha = (best_bin + 0.5f) * alpha_step;
-    const Eigen::Matrix3f R_m = AlignToX(m.normals[best_i]);
-    Eigen::Affine3f T_m_g = Eigen::Affine3f::Identity();
-    T_m_g.linear() = R_m;
-    T_m_g.translation() = -R_m * m.points[best_i];
     Eigen::Affine3f T_s_g = Eigen::Affine3f::Identity();
     T_s_g.linear() = R_s;
     T_s_g.translation() = -R_s * sr;
-    const Eigen::Affine3f T = T_s_g.inverse() * Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX()) * T_m_g;
-    candidates.push_back({MakePose(T.linear().cast<double>(), T.translation().cast<double>()), best});
+    // T_cam_obj = T_s_g^-1 R_x(alpha) T_m_g for the peak at model point i, alpha bin j.
+    auto add_candidate = [&](size_t i, int j, float votes) {
+      const float alpha = (j + 0.5f) * alpha_step;
+      const Eigen::Matrix3f R_m = AlignToX(m.normals[i]);
+      Eigen::Affine3f T_m_g = Eigen::Affine3f::Identity();
+      T_m_g.linear() = R_m;
+      T_m_g.translation() = -R_m * m.points[i];
+      const Eigen::Affine3f T = T_s_g.inverse() * Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX()) * T_m_g;
+      candidates.push_back({MakePose(T.linear().cast<double>(), T.translation().cast<double>()), votes});
+    };
+    add_candidate(best_i, best_bin, best);
+    if (opt.peaks_per_reference > 1) {
+      // Further peaks: local maxima along alpha (a peak's own neighbour bins are part of it) within
+      // peak_ratio of the maximum, the strongest first.
+      const float floor_votes = static_cast<float>(opt.peak_ratio) * best;
+      peaks.clear();
+      for (size_t i = 0; i < n_model; ++i) {
+        for (int j = 0; j < n_alpha; ++j) {
+          if (i == best_i && j == best_bin) continue;
+          const float v = smoothed(i, j);
+          if (v < floor_votes) continue;
+          if (v < smoothed(i, (j + n_alpha - 1) % n_alpha) || v < smoothed(i, (j + 1) % n_alpha)) continue;
+          peaks.push_back({v, static_cast<uint32_t>(i * n_alpha + j)});
+        }
+      }
+      const size_t extra = std::min(peaks.size(), static_cast<size_t>(opt.peaks_per_reference - 1));
+      std::partial_sort(peaks.begin(), peaks.begin() + extra, peaks.end(),
+                        [](const Peak& a, const Peak& b) { return a.votes > b.votes || (a.votes == b.votes && a.cell < b.cell); });
+      for (size_t p = 0; p < extra; ++p) add_candidate(peaks[p].cell / n_alpha, peaks[p].cell % n_alpha, peaks[p].votes);
+    }
   }
   auto t2 = Clock::now();
   result.timing.voting_ms = Ms(t1, t2);
@@ -479,6 +550,8 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
     if (!joined) clusters.push_back({c.T, c.votes});
   }
   std::stable_sort(clusters.begin(), clusters.end(), [](const ClusterAcc& a, const ClusterAcc& b) { return a.votes > b.votes; });
+  result.candidates = candidates.size();
+  result.clusters = clusters.size();
   if (static_cast<int>(clusters.size()) > opt.max_clusters) clusters.resize(opt.max_clusters);
   auto t3 = Clock::now();
   result.timing.clustering_ms = Ms(t2, t3);
@@ -497,8 +570,16 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   std::optional<SceneLookup> projective_lookup;
   if (opt.projective_association) projective_lookup.emplace(full, opt.icp_scene_sampling_rel * m.diameter, true);
   const SceneLookup& full_lookup = projective_lookup ? *projective_lookup : exact_lookup;
-  const double verify_d = opt.verify_distance_rel * m.diameter;
-  const double icp_d = opt.icp_max_distance_rel * m.diameter;
+  // The verification and ICP distances are relative to the object's size, but never below the scene's
+  // own sampling step: a small object seen from afar (the duck at 1 m: 5 mm between measurements, 3-4 mm
+  // of depth noise) has no scene point within 3 % of its diameter for many of its model points, and
+  // an ICP whose inlier and free-space band is below the noise pushes the right pose away.
+  const double spacing = opt.distance_floor_spacing > 0 ? opt.distance_floor_spacing * exact_lookup.MedianSpacing() : 0.0;
+  const double verify_d = std::max(opt.verify_distance_rel * m.diameter, spacing);
+  // Both ICPs shrink their inlier distance to a third: the short one from icp_d, the full one from half
+  // of it; neither ends below the spacing.
+  const double icp_d = std::max(opt.icp_max_distance_rel * m.diameter, 3.0 * spacing);
+  const double fine_icp_d = std::max(icp_d / 2, 3.0 * spacing);
   const bool icp = full.HasNormals() && opt.icp_iterations > 0 && full.size() >= 6;
   struct Stage {
     PoseHypothesis h;
@@ -549,7 +630,7 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
     for (size_t k = 0; k < hyps.size() && static_cast<int>(k) < opt.refine_top; ++k) {
       PoseHypothesis& h = hyps[k].h;
       h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
-                                  opt.icp_iterations, icp_d / 2, opt.icp_max_points, &h.icp_rms_mm);
+                                  opt.icp_iterations, fine_icp_d, opt.icp_max_points, &h.icp_rms_mm);
       const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj, verify_d);
       h.score = v.Score();
       h.free_space_violation = v.violating;
@@ -578,6 +659,31 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
     if (!tied(a) && bucket(a.score) != bucket(b.score)) return bucket(a.score) > bucket(b.score);
     return a.icp_rms_mm < b.icp_rms_mm;
   });
+  if (opt.overlap_suppression > 0.0) {
+    // Vidal's overlap check on the fully refined hypotheses, best first: one that explains mostly scene
+    // points a better one explains already is the same object found twice (or a look-alike fitted into
+    // it), and is dropped. The less refined hypotheses carry no reliable support and are kept as ranked.
+    std::vector<PoseHypothesis> kept;
+    std::vector<std::vector<int>> kept_support;
+    for (const PoseHypothesis& h : result.poses) {
+      if (h.score < 0.0) {
+        kept.push_back(h);
+        continue;
+      }
+      std::vector<int> support;
+      ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj, verify_d, &support);
+      bool overlaps = false;
+      for (const std::vector<int>& other : kept_support) {
+        std::vector<int> shared;
+        std::set_intersection(support.begin(), support.end(), other.begin(), other.end(), std::back_inserter(shared));
+        overlaps |= !support.empty() && shared.size() > opt.overlap_suppression * support.size();
+      }
+      if (overlaps) continue;
+      kept.push_back(h);
+      kept_support.push_back(std::move(support));
+    }
+    result.poses = std::move(kept);
+  }
   if (static_cast<int>(result.poses.size()) > opt.max_hypotheses) result.poses.resize(opt.max_hypotheses);
   result.timing.refinement_ms = Ms(t3, Clock::now());
   return result;

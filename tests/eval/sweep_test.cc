@@ -85,6 +85,9 @@ TEST(SweepConfigTest, ErrorsNameTheKey) {
   EXPECT_NE(ErrorOf(R"({"format": "dlppf-sweep-1", "configurations": [{"name": "a", "estimator": "icp"}]})")
                 .find("configurations[0].estimator: expected one of"),
             std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"format": "dlppf-sweep-1", "configurations": [{"name": "a", "crop": "plane"}]})")
+                .find("configurations[0].crop: expected one of"),
+            std::string::npos);
   EXPECT_THROW(ReadSweepConfig("/nonexistent/paper.json"), Error);
 }
 
@@ -95,6 +98,12 @@ TEST(SweepConfigTest, PaperConfigExpandsCurveAndEstimators) {
   for (const char* n : {"vidal_1000", "vidal_850", "proposed_200", "proposed_200_maskrcnn", "crop_1000", "move_200_nocrop",
                         "oracle_200", "curve_200", "curve_1000", "est_pcl-ppf@proposed_200", "est_opencv-ppf@crop_1000"})
     EXPECT_TRUE(by_name.count(n)) << n;
+  // The baseline: the whole-scene PPF settings, with the support planes kept; the ablation removes them.
+  EXPECT_EQ(by_name["vidal_1000"]->estimator, "ppf-scene");
+  EXPECT_EQ(by_name["vidal_1000"]->crop, "none");
+  ASSERT_TRUE(by_name.count("vidal_1000_planes"));
+  EXPECT_EQ(by_name["vidal_1000_planes"]->crop, "planes");
+  EXPECT_EQ(by_name["vidal_1000_cropopts"]->estimator, "ppf");
   EXPECT_EQ(by_name["proposed_200"]->repeats, 25);  // the paper's 9 x 12 x 25 = 2700 samples
   EXPECT_EQ(c.objects.size() * c.steps * by_name["proposed_200"]->repeats, 2700u);
   EXPECT_EQ(by_name["curve_500"]->view, "move");

@@ -137,6 +137,44 @@ TEST_F(PipelineTest, RecordedRigWithoutDisparityRunsTheSameSteps) {
   EXPECT_THROW(top_cam.Capture(), Error);
 }
 
+// The baseline of Le et al.'s Table 3 (Vidal et al. 2018 over the whole scene): the protocol's far view
+// at 1.0 m, 35 deg from the vertical, of the duck alone on the turntable (the table's clutter around
+// it), the whole capture to the whole-scene PPF, with and without the support planes.
+TEST_F(PipelineTest, WholeScenePpfFindsTheDuckAtOneMetre) {
+  const std::unique_ptr<PoseEstimator> ppf = MakePoseEstimator("ppf-scene", dir_ + "/models");
+  const auto diameters = DiametersFromModelsInfo(dir_ + "/models/models_info.json");
+  for (const bool planes : {false, true}) {
+    SimRigOptions o;
+    o.seed = 11;
+    SimulatedRig rig(o);
+    rig.SetTurntableScene(3, 0, 60.0);
+    const Pose truth = rig.TrueT_base_obj(0);
+    RigCalibration cal;
+    cal.T_base_cam_top = o.layout.T_base_cam_top;
+    cal.T_flange_cam_hand = o.layout.T_flange_cam_hand;
+    PipelineOptions po;
+    po.remove_support_planes = true;
+    EXPECT_FALSE(po.Check().empty());  // the planes of the whole capture, not of Step 6's crop
+    po.remove_outside = false;
+    po.remove_support_planes = planes;
+    EXPECT_EQ(po.Check(), "");
+    HybridPipeline pipeline(&rig.robot(), &rig.top_camera(), &rig.hand_camera(), ppf.get(), diameters, cal, po);
+    const double t = 35.0 * M_PI / 180.0;
+    const Eigen::Vector3d top = o.layout.T_base_table.translation() + Eigen::Vector3d(0, 0, 60.0);
+    rig.robot().MoveTo(LookAt(top + 1000.0 * Eigen::Vector3d(-std::sin(t), 0, std::cos(t)), top, {1, 0, 0}) *
+                       o.layout.T_flange_cam_hand.inverse());
+    const QueryOutcome q = pipeline.Estimate(3, top);
+    ASSERT_TRUE(q.estimated) << q.error;
+    // The whole capture went to PPF (less its planes when asked).
+    if (planes) EXPECT_LT(q.kept_points, q.cloud_points / 2);
+    else EXPECT_EQ(q.kept_points, q.cloud_points);
+    const double te = (q.T_base_obj.translation() - truth.translation()).norm();
+    const double re = RotationAngleBetween(q.T_base_obj.linear(), truth.linear()) * 180.0 / M_PI;
+    EXPECT_LT(te, 50.0) << "planes " << planes;
+    EXPECT_LT(re, 5.0) << "planes " << planes;
+  }
+}
+
 TEST_F(PipelineTest, StepsRefuseToRunOutOfOrder) {
   SimRigOptions o;
   SimulatedRig rig(o);

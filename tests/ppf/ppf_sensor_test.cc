@@ -267,5 +267,75 @@ TEST(NormalsOnSensorTest, PixelScaledPcaHoldsAtOneMetreOnAPlaneAndOnAnObject) {
   EXPECT_GT(g.object_deg, 1.5 * e.object_deg);
 }
 
+// The whole-scene settings (WholeSceneMatchOptions) on a table at 0.6 m seen 35 deg from its normal
+// through the D435, with two irons standing on it: both are the two best hypotheses, overlap
+// suppression only drops hypotheses, and three peaks per reference point give more candidates than one.
+TEST(PpfWholeSceneTest, FindsBothInstancesOnATableEachOnce) {
+  const ObjectModel obj = BuildCatalogueObject(7, 3.0);
+  const PpfModel model = BuildPpfModel(obj.mesh);
+  const Eigen::Matrix3d R_cam_table = Eigen::AngleAxisd(M_PI - 35.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Pose T_cam_table = MakePose(R_cam_table, {0, 0, 600});
+  TriangleMesh table;
+  table.vertices = {{-500, -500, 0}, {500, -500, 0}, {500, 500, 0}, {-500, 500, 0}};
+  table.faces = {{0, 1, 2}, {0, 2, 3}};
+  std::vector<Pose> truth;
+  for (const auto& [x, angle] : std::vector<std::pair<double, double>>{{-110.0, 0.4}, {120.0, 2.1}}) {
+    truth.push_back(T_cam_table * MakePose(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
+                                           {x, 20.0, -obj.info.min.z()}));
+  }
+  RenderScene scene(/*high_quality_bvh=*/false);
+  scene.AddInstance(scene.AddMesh(table), T_cam_table, 3);
+  const int mesh = scene.AddMesh(obj.mesh);
+  for (size_t k = 0; k < truth.size(); ++k) scene.AddInstance(mesh, truth[k], 1 + static_cast<int>(k));
+  scene.Commit();
+  const StereoDepthModel d435 = D435Depth();
+  RenderOptions ro;
+  ro.render_rgb = false;
+  const SensorDepth sensed = ApplyStereoModel(Render(scene, d435.intrinsics, Pose::Identity(), ro), scene, d435, 5);
+  PointCloud cloud = DepthToPointCloud(DecimateDepth(sensed.depth, d435.decimation), d435.OutputIntrinsics(), true);
+  EstimateNormalsOrganized(&cloud);
+  cloud = RemoveInvalidPoints(cloud);
+  ASSERT_GT(cloud.size(), 30000u);
+
+  const PpfMatchOptions whole = WholeSceneMatchOptions();
+  ASSERT_TRUE(whole.Check().empty());
+  const PpfResult r = MatchPpf(model, cloud, whole);
+  ASSERT_GE(r.poses.size(), 2u);
+  auto found = [&](const Pose& T, const Pose& gt) {
+    return (T.translation() - gt.translation()).norm() < 5.0 && RotationAngleBetween(T.linear(), gt.linear()) < 3.0 * M_PI / 180.0;
+  };
+  for (const Pose& gt : truth) EXPECT_TRUE(found(r.poses[0].T_cam_obj, gt) || found(r.poses[1].T_cam_obj, gt));
+  // Overlap suppression drops refined hypotheses (here flipped irons fitted half into a found one) and
+  // nothing else: with 20 fully refined, the list without it holds every pose of the list with it.
+  PpfMatchOptions wide = whole;
+  wide.refine_top = 20;
+  wide.max_hypotheses = 40;
+  PpfMatchOptions wide_all = wide;
+  wide_all.overlap_suppression = 0.0;
+  const PpfResult with = MatchPpf(model, cloud, wide), without = MatchPpf(model, cloud, wide_all);
+  auto refined = [](const PpfResult& x) {
+    std::vector<Pose> poses;
+    for (const PoseHypothesis& h : x.poses)
+      if (h.score >= 0.0) poses.push_back(h.T_cam_obj);
+    return poses;
+  };
+  const std::vector<Pose> kept = refined(with), all = refined(without);
+  EXPECT_LT(kept.size(), all.size());
+  for (const Pose& T : kept) {
+    bool listed = false;
+    for (const Pose& U : all) listed |= (T.matrix() - U.matrix()).norm() < 1e-9;
+    EXPECT_TRUE(listed);
+  }
+  PpfMatchOptions single = whole;
+  single.peaks_per_reference = 1;
+  const PpfResult one = MatchPpf(model, cloud, single);
+  EXPECT_LE(one.candidates, one.reference_points);  // one peak per reference point that got votes
+  EXPECT_GT(r.candidates, one.candidates);
+  EXPECT_LE(r.candidates, 3 * r.reference_points);
+  std::printf("whole scene: %zu points, %zu sampled, %zu reference points, %zu candidates (%zu with one peak), %zu clusters, %.0f ms; %zu of %zu refined hypotheses kept\n",
+              cloud.size(), r.scene_points, r.reference_points, r.candidates, one.candidates, r.clusters, r.timing.Total(),
+              kept.size(), all.size());
+}
+
 }  // namespace
 }  // namespace dlppf
