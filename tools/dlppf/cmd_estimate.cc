@@ -32,7 +32,7 @@ namespace dlppf {
 namespace {
 
 constexpr const char* kHelp =
-    "usage: dlppf estimate --dataset DIR --split S --method ppf|opencv-ppf|pcl-ppf --out results.csv\n"
+    "usage: dlppf estimate --dataset DIR --split S --method ppf|ppf-scene|opencv-ppf|pcl-ppf --out results.csv\n"
     "                      [--targets FILE] [--crop none|gt-mask|gt-sphere|detection-mask|detection-box]\n"
     "                      [--detections FILE [--skip-unknown-classes]] [--threads N] [--shard K/N]\n\n"
     "Runs a pose estimator on every target of a BOP split and writes a BOP19 results CSV (the time of each\n"

@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 
 constexpr const char* kHelp =
     "usage: dlppf serve --out DIR [--port 8765] [--bind 127.0.0.1] [--rig sim|recorded]\n"
-    "                   [--calibration DIR] [--models DIR] [--method ppf|opencv-ppf|pcl-ppf]\n"
+    "                   [--calibration DIR] [--models DIR] [--method ppf|ppf-scene|opencv-ppf|pcl-ppf]\n"
     "                   [--distance MM] [--objects 1,2,...] [--occluders N] [--step-deg D] [--seed S]\n"
     "                   [--recording DIR] [--port-file FILE] [--max-request-bytes N] [--threads N]\n"
     "                   [--max-conn-per-address N] [--header-timeout S] [--token-file FILE]\n"
