@@ -62,6 +62,10 @@ struct SweepConfig {
   double robot_translation_sigma_mm = 0.02, robot_rotation_sigma_deg = 0.01;
   double turntable_offset_deg = 0.35, turntable_sigma_deg = 0.02;
   std::string hand_mode = "320x240";  // D435 depth mode (the paper's)
+  // How the eye-in-hand depth is simulated: "analytic" (the stereo error model, the default) or "sgbm"
+  // (an IR pair rendered with the projector's pattern and matched by OpenCV's SGBM: real matching
+  // failures on edges, dark and slanted surfaces; a sensor ablation).
+  std::string hand_stereo = "analytic";
   // The rig's calibration: a `dlppf calibrate all` folder, or "nominal" (the layout's own values; the
   // GT still comes from the calibrated chain with the placement calibrated from the eye-in-hand views).
   std::string calibration = "nominal";

@@ -150,6 +150,7 @@ std::string CanonicalJson(const SweepConfig& c) {
   j["tilt"] = c.far_view_tilt_deg;
   j["noise"] = {c.robot_translation_sigma_mm, c.robot_rotation_sigma_deg, c.turntable_offset_deg, c.turntable_sigma_deg};
   j["hand_mode"] = c.hand_mode;
+  if (c.hand_stereo != "analytic") j["hand_stereo"] = c.hand_stereo;  // older configs keep their hash
   j["calibration"] = c.calibration;
   j["detector"] = {c.detector_model, c.detector_min_score};
   Json cs = Json::array();
@@ -206,6 +207,7 @@ std::string SweepConfig::Check() const {
   }
   if (hand_mode != "320x240" && hand_mode != "424x240" && hand_mode != "640x480" && hand_mode != "848x480")
     return "sensors.hand_mode must be 320x240, 424x240, 640x480 or 848x480";
+  if (hand_stereo != "analytic" && hand_stereo != "sgbm") return "sensors.hand_stereo must be analytic or sgbm";
   return "";
 }
 
@@ -269,8 +271,9 @@ SweepConfig ParseSweepConfig(const std::string& text, const std::string& name) {
   c.turntable_offset_deg = n.Number("turntable_offset_deg", c.turntable_offset_deg, -180.0, 180.0);
   c.turntable_sigma_deg = n.Number("turntable_sigma_deg", c.turntable_sigma_deg, 0.0, 5.0);
   const Reader s = root.Object("sensors");
-  s.Known({"hand_mode"});
+  s.Known({"hand_mode", "hand_stereo"});
   c.hand_mode = s.String("hand_mode", c.hand_mode, {"320x240", "424x240", "640x480", "848x480"});
+  c.hand_stereo = s.String("hand_stereo", c.hand_stereo, {"analytic", "sgbm"});
   c.calibration = root.String("calibration", c.calibration);
   if (c.calibration.empty()) root.Fail("calibration", "expected a calibration folder or \"nominal\"");
   const Reader d = root.Object("detector");

@@ -122,7 +122,9 @@ class SweepRig {
         turntable_(&world_, Noise(), config.seed),
         top_("top", &world_, RcVisardDepth(RcVisardMode::k640x480), 2, [this]() { return layout_.T_base_cam_top; }),
         hand_("hand", &world_, D435Depth(HandMode(config.hand_mode)), 2,
-              [this]() { return robot_.TruePose() * layout_.T_flange_cam_hand; }) {}
+              [this]() { return robot_.TruePose() * layout_.T_flange_cam_hand; }) {
+    hand_.SetUseSgbm(config.hand_stereo == "sgbm");
+  }
 
   SimNoiseOptions Noise() const {
     SimNoiseOptions n;

@@ -58,6 +58,7 @@ $CAL >"$OUT/calib_summary.txt"
 mv reports/calibration.md.tmp reports/calibration.md
 PY="env PYTHONPATH=tools/python /usr/bin/python3"
 MODEL=$(bash tools/detector.sh)
+MODEL=${MODEL#"$PWD"/}  # relative, so that the reports name the same command in any clone
 
 # The distance sweep (issue: distance sweep).
 QUICK=()
@@ -85,6 +86,14 @@ mkdir -p "$DEST.tmp"
 rm -rf "$DEST"
 mv "$DEST.tmp" "$DEST"
 echo "reproduce: the $MODE sweep in $SWEEP_DIR, its reports in $DEST/"
+
+# The sensor ablation: the same protocol with the eye-in-hand depth from a rendered IR pair matched by
+# OpenCV's SGBM instead of the analytic stereo error model (eval/configs/paper_sgbm.json; quick ~3 min).
+SGBM_DIR="$OUT/paper_sgbm_$MODE"
+./build/bin/dlppf sweep --config eval/configs/paper_sgbm.json --out "$SGBM_DIR" --threads "$(nproc)" \
+  --calibration "$OUT/calib_res" --detector "$MODEL" "${QUICK[@]}" "${RESUME[@]}"
+mkdir -p "$DEST/sgbm"
+(cd "$SGBM_DIR" && cp -- table3.md table4.md table5.md ablations.md summary.json "$OLDPWD/$DEST/sgbm/")
 
 # Table 6: the pick-and-place trials on simulated piles (quick: 5 trials per object, ~2.5 min; full: the
 # paper's 30, ~17 min, into reports/grasp/).
@@ -176,7 +185,7 @@ rm -f "$OUT/serve.port"
 $SERVE >"$OUT/serve.log" 2>&1 &
 SERVER_PID=$!
 for _ in $(seq 600); do [[ -f "$OUT/serve.port" ]] && break; sleep 0.1; done
-CLIENT="python3 -m dlppf.client run --server http://127.0.0.1:$(cat "$OUT/serve.port")/RPC2 --detector compact --model $MODEL --cycles 9 --out $OUT/client"
+CLIENT="python3 -m dlppf.client run --server http://127.0.0.1:PORT/RPC2 --detector compact --model $MODEL --cycles 9 --out $OUT/client"
 $PY -m dlppf.client run --server "http://127.0.0.1:$(cat "$OUT/serve.port")/RPC2" --detector compact --model "$MODEL" \
   --cycles 9 --out "$OUT/client" --quiet --threads 2 >/dev/null
 kill -TERM $SERVER_PID

@@ -112,6 +112,22 @@ TEST(SweepConfigTest, PaperConfigExpandsCurveAndEstimators) {
   EXPECT_EQ(c.hash.size(), 16u);
 }
 
+TEST(SweepConfigTest, SgbmConfigIsThePaperConfigWithAnotherSensor) {
+  const SweepConfig paper = ReadSweepConfig(std::string(DLPPF_SOURCE_DIR) + "/eval/configs/paper.json");
+  const SweepConfig sgbm = ReadSweepConfig(std::string(DLPPF_SOURCE_DIR) + "/eval/configs/paper_sgbm.json");
+  EXPECT_EQ(paper.hand_stereo, "analytic");
+  EXPECT_EQ(sgbm.hand_stereo, "sgbm");
+  EXPECT_NE(sgbm.hash, paper.hash);
+  EXPECT_EQ(sgbm.objects, paper.objects);
+  EXPECT_EQ(sgbm.seed, paper.seed);
+  std::map<std::string, std::string> signatures;
+  for (const SweepConfiguration& k : paper.configurations) signatures[k.name] = k.Signature();
+  for (const SweepConfiguration& k : sgbm.configurations) EXPECT_EQ(k.Signature(), signatures[k.name]) << k.name;
+  EXPECT_NE(ErrorOf(R"({"format": "dlppf-sweep-1", "sensors": {"hand_stereo": "sgm"}, "configurations": [{"name": "a"}]})")
+                .find("sensors.hand_stereo: expected one of"),
+            std::string::npos);
+}
+
 TEST(SweepConfigTest, LmoConfigRunsTheProtocolOnTheScans) {
   const SweepConfig c = ReadSweepConfig(std::string(DLPPF_SOURCE_DIR) + "/eval/configs/paper_lmo.json");
   EXPECT_EQ(c.object_set, "lmo");

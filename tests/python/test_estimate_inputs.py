@@ -200,14 +200,17 @@ def test_scene_ply_finds_the_parasaurolophus_in_rs1(dlppf, tmp_path):
     assert overlay.shape == (480, 640, 3) and green.sum() > 2000
 
 
-def test_scene_depth_png_finds_the_duck(dlppf, split, tmp_path):
+@pytest.mark.parametrize("method", ["ppf", "ppf-scene"])
+def test_scene_depth_png_finds_the_duck(dlppf, split, tmp_path, method):
     """A simulated depth PNG with the split's camera.json (its depth scale and decimation): the duck's pose
-    within 5 mm and 5 deg of the GT, in the camera's frame; the RGB image under the overlay."""
+    within 5 mm and 5 deg of the GT, in the camera's frame, with the crop's and the whole-scene settings;
+    the RGB image under the overlay."""
     scene = split / SPLIT / "000003"
     gt = json.loads((scene / "scene_gt.json").read_text())["0"][0]
     out = tmp_path / "duck.json"
     dlppf("estimate", "--scene", scene / "depth" / "000000.png", "--camera", split / "camera_hand_200.json",
-          "--rgb", scene / "rgb" / "000000.png", "--model", split / "models" / "obj_000003.ply", "--out", out)
+          "--rgb", scene / "rgb" / "000000.png", "--model", split / "models" / "obj_000003.ply", "--out", out,
+          "--method", method)
     R, t = read_pose(out)
     R_gt = np.array(gt["cam_R_m2c"]).reshape(3, 3)
     t_gt = np.array(gt["cam_t_m2c"])
