@@ -120,8 +120,10 @@ struct PpfMatchOptions {
   // kd-tree's exact nearest neighbour. The scores and the full ICP always use the kd-tree.
   bool projective_association = true;
   // Fully refined hypotheses scoring within this of the best are ranked by ICP residual (near
-  // symmetries: MatchPpf).
-  double score_tie = 0.05;
+  // symmetries: MatchPpf). Measured on the quick 0.2 m split: the glue turned onto its KS-less side
+  // scores within 0.013 of the right pose and fits 2x worse; the hole puncher with its ends swapped
+  // scores 0.045-0.058 below it and fits as well. 0.03 lies between the two.
+  double score_tie = 0.03;
   // Peaks per reference point (Vidal 2018 "each scene reference point yields its accumulator peak or
   // peaks"): besides the maximum, up to peaks_per_reference - 1 further local maxima along alpha (of any
   // model point) with at least peak_ratio x the maximum's votes become hypotheses. 1: Drost's single peak.

@@ -645,11 +645,13 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
     result.poses.push_back(st.h);
   }
   // Best first. The verification score counts support within verify_distance (a few % of the diameter),
-  // which a pose turned onto a near symmetry also earns: a carton flipped end over end, its seam and
-  // flaps a few mm off, or a hole puncher with its look-alike ends swapped, scores within a few % of
-  // the right pose. What tells them apart is how closely the surface fits after the full ICP, so the
-  // fully refined hypotheses that score within `score_tie` of the best are ranked by their ICP
-  // residual; the rest follow by score (in steps of half a percent), then residual.
+  // which a pose turned onto a near symmetry also earns: a carton flipped end over end or the glue
+  // turned onto its plain side, a tell-tale of a few mm off, scores within a percent or two of the right
+  // pose. What tells them apart is how closely the surface fits after the full ICP, so the fully
+  // refined hypotheses that score within `score_tie` of the best are ranked by their ICP residual; the
+  // rest follow by score (in steps of half a percent), then residual. A flip that leaves a larger part
+  // unsupported (the hole puncher's swapped ends: 5 % of its visible points) is beyond the tie and
+  // loses on score, even where it fits the rest as closely.
   double best_score = -std::numeric_limits<double>::infinity();
   for (const PoseHypothesis& h : result.poses) best_score = std::max(best_score, h.score);
   auto tied = [&](const PoseHypothesis& h) { return h.score >= 0.0 && h.score >= best_score - opt.score_tie; };
