@@ -90,6 +90,10 @@ PointCloud ThinFlatRegions(const PointCloud& cloud, double radius_mm, double max
 
 struct PpfMatchOptions {
   double reference_fraction = 0.2;   // every 5th sampled scene point is a reference point (Drost)
+  // ... but at least this many where the sampled scene has them: a large object seen from a small flat
+  // face samples to a few dozen points (the carton from straight above at 0.2 m: its 145 x 85 mm top at
+  // a 13 mm voxel), and a fifth of them gave clusters of 4-39 votes, too few to find the pose.
+  int min_reference_points = 20;
   double scene_sampling_rel = 0.05;  // scene voxel, x diameter
   double pair_radius_rel = 1.0;      // pairing sphere radius, x diameter (Hinterstoisser)
   bool spread_votes = true;          // Vidal's border-aware neighbour bins (<= 16 cells)

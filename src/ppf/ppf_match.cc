@@ -29,6 +29,7 @@ std::string PpfMatchOptions::Check() const {
   if (!(icp_max_distance_rel > 0) || !(verify_distance_rel > 0)) return "ICP and verification distances must be positive";
   if (!(icp_scene_sampling_rel > 0)) return "icp_scene_sampling_rel must be positive";
   if (!(distance_floor_spacing >= 0.0 && distance_floor_spacing <= 10.0)) return "distance_floor_spacing must be in [0, 10]";
+  if (min_reference_points < 1) return "min_reference_points must be >= 1";
   if (peaks_per_reference < 1 || peaks_per_reference > 64) return "peaks_per_reference must be in [1, 64]";
   if (!(peak_ratio > 0.0 && peak_ratio <= 1.0)) return "peak_ratio must be in (0, 1]";
   if (!(overlap_suppression >= 0.0 && overlap_suppression <= 1.0)) return "overlap_suppression must be in [0, 1]";
@@ -422,7 +423,10 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   const float radius = static_cast<float>(opt.pair_radius_rel * m.diameter);
   const float filter_d = static_cast<float>(m.options.pair_filter_distance_rel * m.diameter);
   const float filter_a = static_cast<float>(m.options.pair_filter_deg * M_PI / 180.0);
-  const int stride = std::max(1, static_cast<int>(std::lround(1.0 / opt.reference_fraction)));
+  // Every 1/reference_fraction-th sampled point is a reference point, but at least min_reference_points
+  // of them where the scene has that many points (see PpfMatchOptions).
+  int stride = std::max(1, static_cast<int>(std::lround(1.0 / opt.reference_fraction)));
+  stride = std::max(1, std::min(stride, static_cast<int>(scene.size()) / opt.min_reference_points));
   std::vector<Candidate> candidates;
   struct Peak {
     float votes;
