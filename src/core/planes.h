@@ -15,10 +15,10 @@ namespace dlppf {
 
 struct PlaneRemovalOptions {
   int max_planes = 2;  // removed at most, largest first
-  double min_fraction =
-      0.1;  // a plane is removed only when it holds this fraction of the input points
-  double distance_mm =
-      6.0;  // RANSAC inlier band (about twice the D435's depth noise at 1 m, decimated)
+  // A plane is removed only when it holds this fraction of the input points.
+  double min_fraction = 0.1;
+  // RANSAC inlier band: about three times the D435's delivered depth noise at 1 m (2.2 mm decimated).
+  double distance_mm = 6.0;
   // An inlier is removed only when its normal is within this of the plane's (points of an object's
   // sides just above the plane stay); points without a normal go by distance alone.
   double normal_deg = 30.0;
