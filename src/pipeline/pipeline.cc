@@ -136,7 +136,9 @@ QueryOutcome HybridPipeline::Estimate(int obj_id, const Eigen::Vector3d& A_base,
   // Step 6 first, then the normals of the kept points only (from their neighbours on the whole grid).
   CloudRemovalStats stats;
   std::vector<size_t> kept;
-  if (options_.mask_crop && mask) {
+  const bool mask_crop = options_.mask_crop && mask;
+  const bool whole_capture = !mask_crop && !options_.remove_outside;
+  if (mask_crop) {
     const bool on_depth_grid = mask->width == K_depth.width && mask->height == K_depth.height;
     KeepInsideMask(cloud, on_depth_grid ? *mask : MaskOnDepthGrid(*mask, frame.K, K_depth), options_.mask_dilate_px,
                    &stats, &kept);
@@ -148,7 +150,7 @@ QueryOutcome HybridPipeline::Estimate(int obj_id, const Eigen::Vector3d& A_base,
     stats.input_points = stats.kept_points = kept.size();
   }
   PointCloud cut = SelectWithPcaNormals(cloud, K_depth, kept, options_.normals);
-  if (!options_.remove_outside && !(options_.mask_crop && mask) && options_.remove_support_planes) {
+  if (whole_capture && options_.remove_support_planes) {
     cut = RemoveLargestPlanes(cut, options_.planes).kept;  // planes by normal too: after the normals
     stats.kept_points = cut.points.size();
   }

@@ -588,6 +588,9 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   struct Stage {
     PoseHypothesis h;
     int level = 0;  // 0 scored, 1 short ICP, 2 full ICP
+    // The scene points the full ICP's score found support in (overlap suppression only).
+    std::vector<int> support;
+    bool has_support = false;
   };
   std::vector<Stage> hyps;
   for (const ClusterAcc& cl : clusters) {
@@ -635,19 +638,19 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
       PoseHypothesis& h = hyps[k].h;
       h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
                                   opt.icp_iterations, fine_icp_d, opt.icp_max_points, &h.icp_rms_mm);
-      const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj, verify_d);
+      const bool keep_support = opt.overlap_suppression > 0.0;
+      const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
+                                    verify_d, keep_support ? &hyps[k].support : nullptr);
       h.score = v.Score();
       h.free_space_violation = v.violating;
       hyps[k].level = 2;
+      hyps[k].has_support = keep_support;
     }
   }
   // Less refined hypotheses rank after more refined ones: their scores are shifted down by a whole
   // unit per missing stage (scores stay comparable within a stage).
   const int top_level = icp ? 2 : 0;
-  for (Stage& st : hyps) {
-    st.h.score -= top_level - st.level;
-    result.poses.push_back(st.h);
-  }
+  for (Stage& st : hyps) st.h.score -= top_level - st.level;
   // Best first. The verification score counts support within verify_distance (a few % of the diameter),
   // which a pose turned onto a near symmetry also earns: a carton flipped end over end or the glue
   // turned onto its plain side, a tell-tale of a few mm off, scores within a percent or two of the right
@@ -657,38 +660,38 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   // unsupported (the hole puncher's swapped ends: 5 % of its visible points) is beyond the tie and
   // loses on score, even where it fits the rest as closely.
   double best_score = -std::numeric_limits<double>::infinity();
-  for (const PoseHypothesis& h : result.poses) best_score = std::max(best_score, h.score);
+  for (const Stage& st : hyps) best_score = std::max(best_score, st.h.score);
   auto tied = [&](const PoseHypothesis& h) { return h.score >= 0.0 && h.score >= best_score - opt.score_tie; };
   auto bucket = [](double score) { return static_cast<int>(std::floor(score / 0.005)); };
-  std::stable_sort(result.poses.begin(), result.poses.end(), [&](const PoseHypothesis& a, const PoseHypothesis& b) {
+  std::stable_sort(hyps.begin(), hyps.end(), [&](const Stage& sa, const Stage& sb) {
+    const PoseHypothesis &a = sa.h, &b = sb.h;
     if (tied(a) != tied(b)) return tied(a);
     if (!tied(a) && bucket(a.score) != bucket(b.score)) return bucket(a.score) > bucket(b.score);
     return a.icp_rms_mm < b.icp_rms_mm;
   });
-  if (opt.overlap_suppression > 0.0) {
-    // Vidal's overlap check on the fully refined hypotheses, best first: one that explains mostly scene
-    // points a better one explains already is the same object found twice (or a look-alike fitted into
-    // it), and is dropped. The less refined hypotheses carry no reliable support and are kept as ranked.
-    std::vector<PoseHypothesis> kept;
-    std::vector<std::vector<int>> kept_support;
-    for (const PoseHypothesis& h : result.poses) {
-      if (h.score < 0.0) {
-        kept.push_back(h);
-        continue;
+  // Vidal's overlap check (overlap_suppression > 0) on the hypotheses that score >= 0 (the fully
+  // refined ones), best first: one that explains mostly scene points a better one explains already is
+  // the same object found twice (or a look-alike fitted into it), and is dropped. The less refined
+  // hypotheses carry no reliable support and are kept as ranked. The support is the full ICP's score's,
+  // computed here only for a hypothesis that did not get one.
+  std::vector<const std::vector<int>*> kept_support;
+  for (Stage& st : hyps) {
+    if (opt.overlap_suppression > 0.0 && st.h.score >= 0.0) {
+      if (!st.has_support) {
+        ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, st.h.T_cam_obj, verify_d,
+                  &st.support);
       }
-      std::vector<int> support;
-      ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj, verify_d, &support);
       bool overlaps = false;
-      for (const std::vector<int>& other : kept_support) {
+      for (const std::vector<int>* other : kept_support) {
         std::vector<int> shared;
-        std::set_intersection(support.begin(), support.end(), other.begin(), other.end(), std::back_inserter(shared));
-        overlaps |= !support.empty() && shared.size() > opt.overlap_suppression * support.size();
+        std::set_intersection(st.support.begin(), st.support.end(), other->begin(), other->end(),
+                              std::back_inserter(shared));
+        overlaps |= !st.support.empty() && shared.size() > opt.overlap_suppression * st.support.size();
       }
       if (overlaps) continue;
-      kept.push_back(h);
-      kept_support.push_back(std::move(support));
+      kept_support.push_back(&st.support);
     }
-    result.poses = std::move(kept);
+    result.poses.push_back(st.h);
   }
   if (static_cast<int>(result.poses.size()) > opt.max_hypotheses) result.poses.resize(opt.max_hypotheses);
   result.timing.refinement_ms = Ms(t3, Clock::now());
