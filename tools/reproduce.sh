@@ -2,8 +2,8 @@
 # The main job on the built-in default: set-up + build, then the distance sweep of the paper (Tables 3-5,
 # Fig. 20, ablations, distance curve, estimator and detector comparisons) on the simulated rig, and the
 # pick-and-place trials of Table 6.
-#   bash tools/reproduce.sh            quick mode -> reports/paper_quick/ (the sweep ~8 min on 2 cores; from
-#                                      a fresh clone ~35 min with the build and the detector's training)
+#   bash tools/reproduce.sh            quick mode -> reports/paper_quick/ (the sweeps ~8 min on 2 cores; from
+#                                      a fresh clone ~55 min with the build and the two detectors' training)
 #   bash tools/reproduce.sh --full     the full protocol of eval/configs/paper.json -> reports/paper/
 #                                      (70 min on 2 cores)
 #   --resume                           continue an interrupted sweep (its journal under OUT_DIR)
@@ -86,6 +86,28 @@ mkdir -p "$DEST.tmp"
 rm -rf "$DEST"
 mv "$DEST.tmp" "$DEST"
 echo "reproduce: the $MODE sweep in $SWEEP_DIR, its reports in $DEST/"
+
+# The lmo object set (eval/configs/paper_lmo.json): the same protocol on the eight real LineMOD scans of
+# ../shared/data/lmo, the proposed pipeline located by a compact detector trained on them by the same
+# path (tools/detector.sh --object-set lmo, ~16 min once, cached in out/detector_lmo). Its Table 3 block
+# is appended to table3.md; its own tables go to lmo/.
+LMO_MODEL=$(bash tools/detector.sh --object-set lmo)
+LMO_MODEL=${LMO_MODEL#"$PWD"/}
+LMO_DIR="$OUT/paper_lmo_$MODE"
+./build/bin/dlppf sweep --config eval/configs/paper_lmo.json --out "$LMO_DIR" --threads "$(nproc)" \
+  --calibration "$OUT/calib_res" --detector "$LMO_MODEL" "${QUICK[@]}" "${RESUME[@]}"
+mkdir -p "$DEST/lmo"
+(cd "$LMO_DIR" && cp -- table3.md table4.md table5.md ablations.md summary.json "$OLDPWD/$DEST/lmo/")
+{
+  echo
+  echo "# The lmo object set: the real LineMOD scans on the same rig"
+  echo
+  sed -n '3p' "$LMO_DIR/table3.md"
+  echo
+  echo "The eight scans of LM-O (ids as in BOP's LM-O; Drill = driller, Duck = duck, Glue = glue, Holep ="
+  echo "holepuncher are the paper's own objects, quoted beside them). Tables 4-5 and the ablations: lmo/."
+  sed -n '/^## 5cm5deg/,/^## Against/p' "$LMO_DIR/table3.md" | sed '$d' | sed 's/^## /## lmo: /'
+} >>"$DEST/table3.md"
 
 # The sensor ablation: the same protocol with the eye-in-hand depth from a rendered IR pair matched by
 # OpenCV's SGBM instead of the analytic stereo error model (eval/configs/paper_sgbm.json; quick ~3 min).

@@ -66,6 +66,15 @@ struct PpfModel {
   // [-pi, pi) (high 8 bits, 1.4 degrees), so that voting touches 4 bytes per entry and works in integers
   // (alpha = alpha_s - alpha_m modulo 256, then mapped to the alpha_bins accumulator bins).
   std::vector<uint32_t> entries;
+  // The model's near symmetries, T_obj_obj' (MatchPpf tries each on its best pose): the half turns
+  // about the principal axes (through the centroid) under which at least kNearSymmetrySupport of the
+  // refinement points land within kNearSymmetryDistanceRel x diameter of the surface. A carton's half
+  // turns, the glue turned onto its plain side, the hole puncher with its ends swapped: poses that
+  // verification alone cannot tell from the right one, and that the clusters often miss because the
+  // right pose's votes went to the flipped one. Computed when the model is built or loaded, not stored.
+  std::vector<Pose> near_symmetries;
+  static constexpr double kNearSymmetrySupport = 0.9;
+  static constexpr double kNearSymmetryDistanceRel = 0.03;
   static constexpr int kPointBits = 24;
   static constexpr int kAlphaLevels = 256;
   uint32_t EntryPoint(uint32_t e) const { return entries[e] & ((1u << kPointBits) - 1); }
@@ -74,6 +83,8 @@ struct PpfModel {
   size_t KeyCount() const { return static_cast<size_t>(distance_bins) * options.angle_bins * options.angle_bins * options.angle_bins; }
 };
 
+// The near symmetries of a model's refinement points (PpfModel::near_symmetries).
+std::vector<Pose> FindNearSymmetries(const std::vector<Eigen::Vector3f>& points, double diameter);
 // Builds the model from a mesh (surface-sampled, then normal-aware voxel downsampling).
 PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& options = {});
 // Versioned binary file; a corrupt, truncated or version-mismatched file gives a dlppf::Error.
@@ -108,7 +119,7 @@ struct PpfMatchOptions {
   int coarse_icp_iterations = 8;
   int coarse_icp_points = 300;
   int refine_top = 3;
-  int icp_iterations = 20;
+  int icp_iterations = 40;
   int icp_max_points = 500;          // visible refinement points used by the full ICP
   double icp_max_distance_rel = 0.1;  // initial ICP inlier distance, x diameter (shrinks to a third)
   double icp_scene_sampling_rel = 0.01;  // the scene is voxel-averaged at this size for ICP and verification
@@ -128,6 +139,9 @@ struct PpfMatchOptions {
   // scores within 0.013 of the right pose and fits 2x worse; the hole puncher with its ends swapped
   // scores 0.045-0.058 below it and fits as well. 0.03 lies between the two.
   double score_tie = 0.03;
+  // The best fully refined pose turned by each of the model's near symmetries (PpfModel::
+  // near_symmetries) is refined and scored as well, and ranks with the others (MatchPpf).
+  bool try_near_symmetries = true;
   // Peaks per reference point (Vidal 2018 "each scene reference point yields its accumulator peak or
   // peaks"): besides the maximum, up to peaks_per_reference - 1 further local maxima along alpha (of any
   // model point) with at least peak_ratio x the maximum's votes become hypotheses. 1: Drost's single peak.

@@ -118,17 +118,31 @@ struct PointToPlaneStep {
 // behind the model's own front surface). View-dependent scoring and ICP use the visible points only
 // (Vidal 2018): hidden parts (a drill's handle under its body) would otherwise be pulled onto
 // whatever scene surface is nearest.
-struct ModelView {
-  float u_min = 0, v_min = 0, cell = 1;
+// A row-major grid of square cells over normalised image coordinates (x / z, y / z) of the camera at
+// the origin: the model's view and the scene's projective index both bin points by their ray.
+struct ImageGrid {
+  float u0 = 1e30f, v0 = 1e30f, cell = 1;
   int W = 0, H = 0;
+  int Col(const Eigen::Vector3f& p) const { return static_cast<int>(std::floor((p.x() / p.z() - u0) / cell)); }
+  int Row(const Eigen::Vector3f& p) const { return static_cast<int>(std::floor((p.y() / p.z() - v0) / cell)); }
+  // The cell of p's ray, -1 outside the grid.
+  int CellOf(const Eigen::Vector3f& p) const {
+    const int x = Col(p), y = Row(p);
+    return (x < 0 || y < 0 || x >= W || y >= H) ? -1 : y * W + x;
+  }
+  size_t Cells() const { return static_cast<size_t>(W) * H; }
+  // Spans the rays of points whose normalised coordinates range over [u0, u_max] x [v0, v_max] (at
+  // most 4096 cells a side).
+  void Span(float u_max, float v_max) {
+    W = std::min(4096, static_cast<int>((u_max - u0) / cell) + 1);
+    H = std::min(4096, static_cast<int>((v_max - v0) / cell) + 1);
+  }
+};
+
+struct ModelView : ImageGrid {
   std::vector<uint32_t> visible;          // indices into the model point set
   std::vector<Eigen::Vector3f> visible_cam;  // those points in the camera frame
   std::vector<int> visible_cell;
-
-  int CellOf(const Eigen::Vector3f& p) const {
-    const int x = static_cast<int>((p.x() / p.z() - u_min) / cell), y = static_cast<int>((p.y() / p.z() - v_min) / cell);
-    return (x < 0 || y < 0 || x >= W || y >= H) ? -1 : y * W + x;
-  }
 };
 
 ModelView ViewModel(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
@@ -139,7 +153,6 @@ ModelView ViewModel(const std::vector<Eigen::Vector3f>& points, const std::vecto
   if (!(t.z() > 1e-3f)) return v;
   v.cell = static_cast<float>(2.0 * spacing / t.z());
   float u_max = -1e30f, v_max = -1e30f;
-  v.u_min = v.v_min = 1e30f;
   std::vector<uint32_t> facing;
   std::vector<Eigen::Vector3f> cam;
   for (size_t i = 0; i < points.size(); ++i) {
@@ -148,13 +161,12 @@ ModelView ViewModel(const std::vector<Eigen::Vector3f>& points, const std::vecto
     facing.push_back(static_cast<uint32_t>(i));
     cam.push_back(p);
     const float u = p.x() / p.z(), w = p.y() / p.z();
-    v.u_min = std::min(v.u_min, u), u_max = std::max(u_max, u);
-    v.v_min = std::min(v.v_min, w), v_max = std::max(v_max, w);
+    v.u0 = std::min(v.u0, u), u_max = std::max(u_max, u);
+    v.v0 = std::min(v.v0, w), v_max = std::max(v_max, w);
   }
   if (facing.empty()) return v;
-  v.W = std::min(4096, static_cast<int>((u_max - v.u_min) / v.cell) + 1);
-  v.H = std::min(4096, static_cast<int>((v_max - v.v_min) / v.cell) + 1);
-  std::vector<float> model_z(static_cast<size_t>(v.W) * v.H, std::numeric_limits<float>::infinity());
+  v.Span(u_max, v_max);
+  std::vector<float> model_z(v.Cells(), std::numeric_limits<float>::infinity());
   std::vector<int> cells(cam.size());
   for (size_t k = 0; k < cam.size(); ++k) {
     cells[k] = v.CellOf(cam[k]);
@@ -186,20 +198,18 @@ class SceneLookup {
     for (const Eigen::Vector3f& q : scene.points) {
       if (!(q.z() > 1e-3f) || !q.allFinite()) continue;
       z.push_back(q.z());
-      u0_ = std::min(u0_, q.x() / q.z()), u_max = std::max(u_max, q.x() / q.z());
-      v0_ = std::min(v0_, q.y() / q.z()), v_max = std::max(v_max, q.y() / q.z());
+      grid_.u0 = std::min(grid_.u0, q.x() / q.z()), u_max = std::max(u_max, q.x() / q.z());
+      grid_.v0 = std::min(grid_.v0, q.y() / q.z()), v_max = std::max(v_max, q.y() / q.z());
     }
     if (z.empty()) return;
     std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
-    const float cell = static_cast<float>(voxel_mm) / z[z.size() / 2];
-    inv_cell_ = 1.0f / cell;
-    W_ = std::min(4096, static_cast<int>((u_max - u0_) * inv_cell_) + 1);
-    H_ = std::min(4096, static_cast<int>((v_max - v0_) * inv_cell_) + 1);
-    cell_point_.assign(static_cast<size_t>(W_) * H_, -1);
+    grid_.cell = static_cast<float>(voxel_mm) / z[z.size() / 2];
+    grid_.Span(u_max, v_max);
+    cell_point_.assign(grid_.Cells(), -1);
     for (size_t i = 0; i < scene.points.size(); ++i) {
       const Eigen::Vector3f& q = scene.points[i];
       if (!(q.z() > 1e-3f) || !q.allFinite()) continue;
-      const int c = CellOf(q);
+      const int c = grid_.CellOf(q);
       if (c >= 0 && (cell_point_[c] < 0 || q.z() < scene.points[cell_point_[c]].z())) cell_point_[c] = static_cast<int>(i);
     }
   }
@@ -223,14 +233,13 @@ class SceneLookup {
   // cells around p's projection.
   int NearestWithin(const Eigen::Vector3f& p, float max_distance) const {
     if (tree_) return tree_->NearestWithin(p, max_distance).index;
-    if (W_ == 0 || !(p.z() > 1e-3f)) return -1;
-    const int x = static_cast<int>(std::floor((p.x() / p.z() - u0_) * inv_cell_));
-    const int y = static_cast<int>(std::floor((p.y() / p.z() - v0_) * inv_cell_));
+    if (grid_.W == 0 || !(p.z() > 1e-3f)) return -1;
+    const int x = grid_.Col(p), y = grid_.Row(p);
     int best = -1;
     float best_d2 = max_distance * max_distance;
-    for (int yy = std::max(0, y - 1); yy <= std::min(H_ - 1, y + 1); ++yy) {
-      for (int xx = std::max(0, x - 1); xx <= std::min(W_ - 1, x + 1); ++xx) {
-        const int q = cell_point_[static_cast<size_t>(yy) * W_ + xx];
+    for (int yy = std::max(0, y - 1); yy <= std::min(grid_.H - 1, y + 1); ++yy) {
+      for (int xx = std::max(0, x - 1); xx <= std::min(grid_.W - 1, x + 1); ++xx) {
+        const int q = cell_point_[static_cast<size_t>(yy) * grid_.W + xx];
         if (q < 0) continue;
         const float d2 = (scene_.points[q] - p).squaredNorm();
         if (d2 <= best_d2) best_d2 = d2, best = q;
@@ -240,15 +249,9 @@ class SceneLookup {
   }
 
  private:
-  int CellOf(const Eigen::Vector3f& q) const {
-    const int x = static_cast<int>((q.x() / q.z() - u0_) * inv_cell_), y = static_cast<int>((q.y() / q.z() - v0_) * inv_cell_);
-    return (x < 0 || y < 0 || x >= W_ || y >= H_) ? -1 : y * W_ + x;
-  }
-
   const PointCloud& scene_;
   std::unique_ptr<KdTree3> tree_;
-  float u0_ = 1e30f, v0_ = 1e30f, inv_cell_ = 1.0f;
-  int W_ = 0, H_ = 0;
+  ImageGrid grid_;
   std::vector<int> cell_point_;
 };
 
@@ -272,7 +275,7 @@ ViewScore ScoreView(const std::vector<Eigen::Vector3f>& points, const std::vecto
   const ModelView v = ViewModel(points, normals, spacing, T);
   if (v.visible.empty()) return out;
   const float inf = std::numeric_limits<float>::infinity();
-  std::vector<float> scene_z(static_cast<size_t>(v.W) * v.H, inf);
+  std::vector<float> scene_z(v.Cells(), inf);
   for (const Eigen::Vector3f& q : scene.points) {
     if (!(q.z() > 1e-3f)) continue;
     const int c = v.CellOf(q);
@@ -322,7 +325,7 @@ Pose RefineVisible(const std::vector<Eigen::Vector3f>& points, const std::vector
       T_view = T;
       if (v.visible.size() < 6) break;
       // The nearest scene point along each cell's rays.
-      scene_cell_point.assign(static_cast<size_t>(v.W) * v.H, -1);
+      scene_cell_point.assign(v.Cells(), -1);
       for (size_t q = 0; q < scene.points.size(); ++q) {
         const Eigen::Vector3f& p = scene.points[q];
         if (!(p.z() > 1e-3f)) continue;
@@ -659,16 +662,45 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   // rest follow by score (in steps of half a percent), then residual. A flip that leaves a larger part
   // unsupported (the hole puncher's swapped ends: 5 % of its visible points) is beyond the tie and
   // loses on score, even where it fits the rest as closely.
-  double best_score = -std::numeric_limits<double>::infinity();
-  for (const Stage& st : hyps) best_score = std::max(best_score, st.h.score);
-  auto tied = [&](const PoseHypothesis& h) { return h.score >= 0.0 && h.score >= best_score - opt.score_tie; };
-  auto bucket = [](double score) { return static_cast<int>(std::floor(score / 0.005)); };
-  std::stable_sort(hyps.begin(), hyps.end(), [&](const Stage& sa, const Stage& sb) {
-    const PoseHypothesis &a = sa.h, &b = sb.h;
-    if (tied(a) != tied(b)) return tied(a);
-    if (!tied(a) && bucket(a.score) != bucket(b.score)) return bucket(a.score) > bucket(b.score);
-    return a.icp_rms_mm < b.icp_rms_mm;
-  });
+  auto rank = [&]() {
+    double best_score = -std::numeric_limits<double>::infinity();
+    for (const Stage& st : hyps) best_score = std::max(best_score, st.h.score);
+    auto tied = [&](const PoseHypothesis& h) { return h.score >= 0.0 && h.score >= best_score - opt.score_tie; };
+    auto bucket = [](double score) { return static_cast<int>(std::floor(score / 0.005)); };
+    std::stable_sort(hyps.begin(), hyps.end(), [&](const Stage& sa, const Stage& sb) {
+      const PoseHypothesis &a = sa.h, &b = sb.h;
+      if (tied(a) != tied(b)) return tied(a);
+      if (!tied(a) && bucket(a.score) != bucket(b.score)) return bucket(a.score) > bucket(b.score);
+      return a.icp_rms_mm < b.icp_rms_mm;
+    });
+  };
+  rank();
+  // The best pose turned by each of the model's near symmetries (try_near_symmetries) gets the full ICP
+  // and the dense score too, and the ranking is made again. The clusters often hold only one of two
+  // near-symmetric poses (the right pose's votes went to the flipped one, which has as much surface to
+  // agree with), and a flip that is a few mm of a seam or a flap off fits worse only once it is
+  // refined: on the carton at 0.2 m the right pose, when refined, fit at 0.13-0.21 mm RMS against the
+  // half turn's 0.18-0.26, but 6 of 24 quick-sweep views never refined it (the full ICP's three went
+  // to the half turn and to poorer minima of it).
+  if (icp && opt.try_near_symmetries && !hyps.empty() && hyps[0].level == 2) {
+    const Pose best = hyps[0].h.T_cam_obj;
+    const double votes = hyps[0].h.votes;
+    const bool keep_support = opt.overlap_suppression > 0.0;
+    for (const Pose& S : m.near_symmetries) {
+      Stage st;
+      st.h.votes = votes;
+      st.h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, best * S,
+                                     opt.icp_iterations, fine_icp_d, opt.icp_max_points, &st.h.icp_rms_mm);
+      const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, st.h.T_cam_obj,
+                                    verify_d, keep_support ? &st.support : nullptr);
+      st.h.score = v.Score();
+      st.h.free_space_violation = v.violating;
+      st.level = 2;
+      st.has_support = keep_support;
+      hyps.push_back(std::move(st));
+    }
+    rank();
+  }
   // Vidal's overlap check (overlap_suppression > 0) on the hypotheses that score >= 0 (the fully
   // refined ones), best first: one that explains mostly scene points a better one explains already is
   // the same object found twice (or a look-alike fitted into it), and is dropped. The less refined

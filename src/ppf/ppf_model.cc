@@ -1,4 +1,6 @@
 // PPF model building, normal-aware sampling and the model file.
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -121,6 +123,57 @@ PointCloud ThinFlatRegions(const PointCloud& cloud, double radius, double max_de
   return out;
 }
 
+std::vector<Pose> FindNearSymmetries(const std::vector<Eigen::Vector3f>& points, double diameter) {
+  std::vector<Pose> out;
+  if (points.size() < 10 || !(diameter > 0)) return out;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : points) c += p.cast<double>();
+  c /= static_cast<double>(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3f& p : points) {
+    const Eigen::Vector3d d = p.cast<double>() - c;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> pca(cov);
+  const KdTree3 tree(points);
+  const float within = static_cast<float>(PpfModel::kNearSymmetryDistanceRel * diameter);
+  // Every 4th point aligns the turned model onto itself; all of them count the support.
+  std::vector<Eigen::Vector3d> sub;
+  for (size_t i = 0; i < points.size(); i += 4) sub.push_back(points[i].cast<double>());
+  for (int axis = 2; axis >= 0; --axis) {  // longest axis first
+    const Eigen::Vector3d a = pca.eigenvectors().col(axis).normalized();
+    Pose S = Pose::Identity();
+    S.linear() = Eigen::AngleAxisd(M_PI, a).toRotationMatrix();
+    S.translation() = c - S.linear() * c;
+    // The tell-tales move the centroid and tilt the principal axes off the turn that maps the rest of
+    // the surface onto itself (the hole puncher's lip and hinge block): a point-to-point ICP of the
+    // turned points onto the model finds that turn, with a pairing distance that shrinks from 10 % to
+    // the support distance.
+    for (int it = 0; it < 15; ++it) {
+      const double d = std::max<double>(within, 0.1 * diameter * (1.0 - it / 8.0));
+      Eigen::Matrix3Xd from(3, sub.size()), to(3, sub.size());
+      int n = 0;
+      for (const Eigen::Vector3d& p : sub) {
+        const Eigen::Vector3d q = S * p;
+        const Neighbour nb = tree.NearestWithin(q.cast<float>(), static_cast<float>(d));
+        if (nb.index < 0) continue;
+        from.col(n) = q;
+        to.col(n) = points[nb.index].cast<double>();
+        ++n;
+      }
+      if (n < 10) break;
+      const Eigen::Matrix4d U = Eigen::umeyama(from.leftCols(n), to.leftCols(n), false);
+      S = Pose(U) * S;
+    }
+    size_t supported = 0;
+    for (const Eigen::Vector3f& p : points) supported += tree.NearestWithin((S * p.cast<double>()).cast<float>(), within).index >= 0;
+    // A turn the ICP took back to the identity (or near it) is no symmetry.
+    if (Eigen::AngleAxisd(S.linear()).angle() < M_PI / 2) continue;
+    if (supported >= PpfModel::kNearSymmetrySupport * points.size()) out.push_back(S);
+  }
+  return out;
+}
+
 PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
   const std::string problem = opt.Check();
   if (!problem.empty()) ThrowError("", "PpfModelOptions", problem);
@@ -138,6 +191,7 @@ PpfModel BuildPpfModel(const TriangleMesh& mesh, const PpfModelOptions& opt) {
   const PointCloud fine = NormalAwareDownsample(dense, m.step / 3.0, opt.normal_cluster_deg);
   m.refine_points = fine.points;
   m.refine_normals = fine.normals;
+  m.near_symmetries = FindNearSymmetries(m.refine_points, m.diameter);
   m.distance_bins = static_cast<int>(std::ceil(m.diameter / m.step)) + 2;
   const int A = opt.angle_bins;
   const float angle_step = static_cast<float>(M_PI / A);
@@ -322,6 +376,7 @@ PpfModel LoadPpfModel(const std::string& path) {
       ThrowError(path, "entries", "point index out of range (corrupt file)");
     }
   }
+  m.near_symmetries = FindNearSymmetries(m.refine_points, m.diameter);
   return m;
 }
 

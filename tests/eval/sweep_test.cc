@@ -58,6 +58,14 @@ std::string TempDir(const std::string& name) {
   return d;
 }
 
+// A sweep into `dir` on `threads` threads.
+SweepOptions SweepInto(const std::string& dir, int threads = 2) {
+  SweepOptions o;
+  o.out_dir = dir;
+  o.threads = threads;
+  return o;
+}
+
 std::vector<std::string> CsvLines(const std::string& path) {
   std::ifstream in(path);
   std::vector<std::string> lines;
@@ -133,6 +141,13 @@ TEST(SweepConfigTest, LmoConfigRunsTheProtocolOnTheScans) {
   EXPECT_EQ(c.object_set, "lmo");
   EXPECT_EQ(c.objects, (std::vector<int>{1, 5, 6, 8, 9, 10, 11, 12}));
   EXPECT_EQ(c.Check(), "");
+  // The proposed pipeline is located by the detector trained on the scans (tools/detector.sh
+  // --object-set lmo), not by the paper set's model; the oracle stays as the ablation beside it.
+  EXPECT_EQ(c.detector_model, "out/detector_lmo/compact");
+  std::map<std::string, std::string> locate;
+  for (const SweepConfiguration& k : c.configurations) locate[k.name] = k.locate;
+  EXPECT_EQ(locate["proposed_200"], "detector");
+  EXPECT_EQ(locate["oracle_200"], "oracle");
   // The object set is part of what the results depend on: the same protocol on the other set hashes
   // differently, and a paper id that LM-O lacks is refused with the key named.
   const std::string lmo = R"({"format": "dlppf-sweep-1", "protocol": {"object_set": "lmo", "objects": [9]},
@@ -159,9 +174,7 @@ TEST(SweepTest, LmoSweepPutsThePapersDuckBesideTheScannedDuck) {
   "defaults": {"repeats": 1, "quick_repeats": 1},
   "configurations": [{"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"}]
 })", "lmo.json");
-  SweepOptions o;
-  o.out_dir = dir;
-  o.threads = 2;
+  SweepOptions o = SweepInto(dir);
   const SweepSummary s = RunSweep(config, o);
   ASSERT_TRUE(s.complete);
   EXPECT_EQ(s.samples, 2u);
@@ -177,9 +190,7 @@ TEST(SweepTest, LmoSweepPutsThePapersDuckBesideTheScannedDuck) {
 TEST(SweepTest, SmokeSweepWritesEveryReport) {
   const std::string dir = TempDir("smoke");
   const SweepConfig config = ParseSweepConfig(SmokeConfig(), "smoke.json");
-  SweepOptions o;
-  o.out_dir = dir;
-  o.threads = 2;
+  SweepOptions o = SweepInto(dir);
   const SweepSummary s = RunSweep(config, o);
   ASSERT_TRUE(s.complete);
   EXPECT_EQ(s.samples, 2u);
@@ -220,9 +231,7 @@ TEST(SweepTest, SmokeSweepWritesEveryReport) {
 TEST(SweepTest, ResumeAfterKillGivesIdenticalResults) {
   const SweepConfig config = ParseSweepConfig(SmokeConfig(false), "smoke.json");
   const std::string a = TempDir("a"), b = TempDir("b");
-  SweepOptions o;
-  o.out_dir = a;
-  o.threads = 2;
+  SweepOptions o = SweepInto(a);
   ASSERT_TRUE(RunSweep(config, o).complete);
 
   // Killed after the first sample, with half a line of the next one written.
@@ -271,9 +280,7 @@ TEST(SweepTest, ShardsMergeIntoTheSingleRunsFiles) {
   "configurations": [{"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"}]
 })", "shards.json");
   const std::string single = TempDir("single");
-  SweepOptions o;
-  o.out_dir = single;
-  o.threads = 2;
+  SweepOptions o = SweepInto(single);
   o.command = "dlppf sweep --config shards.json";
   const SweepSummary ref = RunSweep(config, o);
   ASSERT_TRUE(ref.complete);

@@ -75,6 +75,62 @@ Pose RandomCloseView(std::mt19937_64* rng, const TriangleMesh& mesh) {
   return MakePose(R, {0, 0, 200.0 - nearest});
 }
 
+// The object's symmetries and, where the view shows none of a tell-tale's surface, the near symmetries
+// it breaks: such a view cannot tell them apart (the glue with its KS side away, the paper's Fig. 21e),
+// and a pose off by one of them counts as found.
+std::vector<Eigen::Matrix4d> AmbiguousSymmetries(const ObjectModel& obj, const PointCloud& scene, const Pose& T_gt) {
+  std::vector<Eigen::Matrix4d> ambiguous = obj.info.symmetries_discrete;
+  for (const TellTale& t : obj.tell_tales) {
+    size_t seen = 0;
+    for (const Eigen::Vector3f& p : scene.points) {
+      const Eigen::Vector3d q = T_gt.inverse() * p.cast<double>();
+      seen += (q.array() >= t.region.min.array() - 1.0).all() && (q.array() <= t.region.max.array() + 1.0).all();
+    }
+    if (seen >= 20) continue;
+    for (const Pose& S : t.near_symmetries) ambiguous.push_back(S.matrix());
+  }
+  return ambiguous;
+}
+
+// The near symmetries the PPF model finds (half turns about its principal axes that verification
+// cannot tell apart: >= 90 % of the surface within 3 % of the diameter) are the carton's three half
+// turns and the glue's about its bottle axis, as the catalogue annotates them for their tell-tales.
+// The hole puncher's swapped ends and the drill's turns about its body, annotated too, leave 40-60 %
+// of the surface apart: verification tells them from the right pose, and no object without a
+// tell-tale has one. A saved and loaded model finds the same ones.
+TEST(PpfNearSymmetryTest, ModelFindsTheCartonsAndTheGluesHalfTurns) {
+  for (int id = 1; id <= 9; ++id) {
+    const ObjectModel obj = BuildCatalogueObject(id, 3.0);
+    const PpfModel model = BuildPpfModel(obj.mesh);
+    std::vector<Eigen::Matrix3d> annotated;
+    for (const TellTale& t : obj.tell_tales)
+      for (const Pose& S : t.near_symmetries) {
+        bool known = false;
+        for (const Eigen::Matrix3d& R : annotated) known |= RotationAngleBetween(R, S.linear()) < 1e-6;
+        if (!known) annotated.push_back(S.linear());
+      }
+    std::printf("%s: %zu near symmetries found, %zu annotated\n", obj.entry.name.c_str(), model.near_symmetries.size(),
+                annotated.size());
+    const bool near = obj.entry.name == "box" || obj.entry.name == "glue";
+    ASSERT_EQ(model.near_symmetries.size(), near ? annotated.size() : 0u) << obj.entry.name;
+    for (const Eigen::Matrix3d& R : annotated) {
+      if (!near) break;
+      double nearest = 180.0;
+      for (const Pose& S : model.near_symmetries) nearest = std::min(nearest, RotationAngleBetween(R, S.linear()) * 180 / M_PI);
+      EXPECT_LT(nearest, 2.0) << obj.entry.name << ": an annotated near symmetry was not found";
+    }
+    if (id == 4) {
+      const std::string path = ::testing::TempDir() + "/near_symmetry_box.ppf";
+      SavePpfModel(path, model);
+      const PpfModel loaded = LoadPpfModel(path);
+      ASSERT_EQ(loaded.near_symmetries.size(), model.near_symmetries.size());
+      for (size_t k = 0; k < model.near_symmetries.size(); ++k)
+        EXPECT_TRUE(loaded.near_symmetries[k].isApprox(model.near_symmetries[k], 1e-9));
+      std::remove(path.c_str());
+    }
+  }
+}
+
 class PpfD435Test : public ::testing::TestWithParam<int> {};
 
 // Each catalogue object seen by the D435 at 0.2 m is recovered within 5 mm / 3 deg (modulo its
@@ -93,18 +149,7 @@ TEST_P(PpfD435Test, RecoversCatalogueObjectsAtTwentyCentimetres) {
     ASSERT_FALSE(r.poses.empty());
     const double te = SymmetricTranslationErrorMm(obj.info.symmetries_discrete, r.poses[0].T_cam_obj, T_gt);
     const double re = SymmetricRotationErrorDeg(obj.info.symmetries_discrete, r.poses[0].T_cam_obj, T_gt);
-    // A view that shows none of a tell-tale's surface cannot tell its near symmetries apart (the glue
-    // with its KS side away, the paper's Fig. 21e): there, a pose off by one of them counts too.
-    std::vector<Eigen::Matrix4d> ambiguous = obj.info.symmetries_discrete;
-    for (const TellTale& t : obj.tell_tales) {
-      size_t seen = 0;
-      for (const Eigen::Vector3f& p : scene.points) {
-        const Eigen::Vector3d q = T_gt.inverse() * p.cast<double>();
-        seen += (q.array() >= t.region.min.array() - 1.0).all() && (q.array() <= t.region.max.array() + 1.0).all();
-      }
-      if (seen >= 20) continue;
-      for (const Pose& S : t.near_symmetries) ambiguous.push_back(S.matrix());
-    }
+    const std::vector<Eigen::Matrix4d> ambiguous = AmbiguousSymmetries(obj, scene, T_gt);
     const double te_amb = SymmetricTranslationErrorMm(ambiguous, r.poses[0].T_cam_obj, T_gt);
     const double re_amb = SymmetricRotationErrorDeg(ambiguous, r.poses[0].T_cam_obj, T_gt);
     recovered += te_amb < 5.0 && re_amb < 3.0;
@@ -139,9 +184,11 @@ TEST(PpfAssociationTest, ProjectiveFindsThePosesTheKdTreeFinds) {
       kd.projective_association = false;
       const PpfResult a = MatchPpf(model, scene), b = MatchPpf(model, scene, kd);
       ASSERT_FALSE(a.poses.empty() || b.poses.empty());
+      // Right within 5 mm / 3 deg, modulo the near symmetries of the tell-tales out of view (a carton
+      // seen without its flaps: the right pose and the half turn fit within 0.01 mm RMS).
+      const std::vector<Eigen::Matrix4d> ambiguous = AmbiguousSymmetries(obj, scene, T_gt);
       auto right = [&](const Pose& T) {
-        const Pose E = T_gt.inverse() * T;
-        return E.translation().norm() < 5.0 && RotationAngleBetween(E.linear(), Eigen::Matrix3d::Identity()) < 3.0 * M_PI / 180;
+        return SymmetricTranslationErrorMm(ambiguous, T, T_gt) < 5.0 && SymmetricRotationErrorDeg(ambiguous, T, T_gt) < 3.0;
       };
       const Pose D = a.poses[0].T_cam_obj.inverse() * b.poses[0].T_cam_obj;
       const bool agree = D.translation().norm() < 1.0 && RotationAngleBetween(D.linear(), Eigen::Matrix3d::Identity()) < 0.5 * M_PI / 180;
