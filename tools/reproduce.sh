@@ -9,16 +9,19 @@
 #   --resume                           continue an interrupted sweep (its journal under OUT_DIR)
 #   --maskrcnn                         also the paper's Mask R-CNN (a model cached in out/detector/maskrcnn,
 #                                      ~1.4 s per top view on 2 cores) as proposed_200_maskrcnn
+#   --tables                           the sweeps of Tables 3-5 only (the paper set and the lmo block):
+#                                      no sensor ablation and no Table 6 trials (full: ~35 min, not 70)
 #   --extras                           also the earlier reports: the turntable dataset, the PPF benchmark,
 #                                      the detector's held-out scores and the client-server pipeline
 # Also always: the nine objects (reports/objects.md) and the rig's calibration (reports/calibration.md),
-# which the sweep's calibrated GT uses. Usage: bash tools/reproduce.sh [--full] [--resume] [--extras] [OUT_DIR]
+# which the sweep's calibrated GT uses. Usage: bash tools/reproduce.sh [--full] [--resume] [--maskrcnn] [--tables] [--extras] [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MODE=quick
 RESUME=()
 EXTRAS=0
 MASKRCNN=0
+TABLES=0
 OUT=out
 for arg in "$@"; do
   case "$arg" in
@@ -26,7 +29,8 @@ for arg in "$@"; do
     --resume) RESUME=(--resume) ;;
     --extras) EXTRAS=1 ;;
     --maskrcnn) MASKRCNN=1 ;;
-    -*) echo "reproduce.sh: unknown option $arg (expected --full, --resume, --maskrcnn, --extras)" >&2; exit 2 ;;
+    --tables) TABLES=1 ;;
+    -*) echo "reproduce.sh: unknown option $arg (expected --full, --resume, --maskrcnn, --tables, --extras)" >&2; exit 2 ;;
     *) OUT=$arg ;;
   esac
 done
@@ -108,6 +112,8 @@ mkdir -p "$DEST/lmo"
   echo "holepuncher are the paper's own objects, quoted beside them). Tables 4-5 and the ablations: lmo/."
   sed -n '/^## 5cm5deg/,/^## Against/p' "$LMO_DIR/table3.md" | sed '$d' | sed 's/^## /## lmo: /'
 } >>"$DEST/table3.md"
+
+[[ $TABLES == 1 ]] && exit 0
 
 # The sensor ablation: the same protocol with the eye-in-hand depth from a rendered IR pair matched by
 # OpenCV's SGBM instead of the analytic stereo error model (eval/configs/paper_sgbm.json; quick ~3 min).

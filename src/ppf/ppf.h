@@ -142,6 +142,9 @@ struct PpfMatchOptions {
   // The best fully refined pose turned by each of the model's near symmetries (PpfModel::
   // near_symmetries) is refined and scored as well, and ranks with the others (MatchPpf).
   bool try_near_symmetries = true;
+  // A turned pose that scores within the tie replaces the best only with an ICP residual this fraction
+  // lower (the carton at 0.2 m: the right pose's 0.13-0.21 mm against the half turn's 0.18-0.26).
+  double near_symmetry_margin = 0.1;
   // Peaks per reference point (Vidal 2018 "each scene reference point yields its accumulator peak or
   // peaks"): besides the maximum, up to peaks_per_reference - 1 further local maxima along alpha (of any
   // model point) with at least peak_ratio x the maximum's votes become hypotheses. 1: Drost's single peak.

@@ -23,6 +23,7 @@ std::string PpfMatchOptions::Check() const {
   if (max_hypotheses < 1) return "max_hypotheses must be >= 1";
   if (max_clusters < 1 || coarse_refine < 1 || refine_top < 1) return "max_clusters, coarse_refine and refine_top must be >= 1";
   if (!(score_tie >= 0.0 && score_tie <= 1.0)) return "score_tie must be in [0, 1]";
+  if (!(near_symmetry_margin >= 0.0 && near_symmetry_margin < 1.0)) return "near_symmetry_margin must be in [0, 1)";
   if (icp_max_points < 10 || coarse_icp_points < 10) return "icp_max_points and coarse_icp_points must be >= 10";
   if (coarse_icp_iterations < 0) return "coarse_icp_iterations must be >= 0";
   if (icp_iterations < 0) return "icp_iterations must be >= 0";
@@ -676,15 +677,19 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   };
   rank();
   // The best pose turned by each of the model's near symmetries (try_near_symmetries) gets the full ICP
-  // and the dense score too, and the ranking is made again. The clusters often hold only one of two
+  // and the dense score too, and the ranking is made again with those that fit clearly better. The clusters often hold only one of two
   // near-symmetric poses (the right pose's votes went to the flipped one, which has as much surface to
   // agree with), and a flip that is a few mm of a seam or a flap off fits worse only once it is
   // refined: on the carton at 0.2 m the right pose, when refined, fit at 0.13-0.21 mm RMS against the
   // half turn's 0.18-0.26, but 6 of 24 quick-sweep views never refined it (the full ICP's three went
   // to the half turn and to poorer minima of it).
+  // A turned pose joins only where it is clearly the better one: it scores beyond the tie above the
+  // best, or within the tie with an ICP residual at least near_symmetry_margin lower. Where the sensor's
+  // noise is larger than the tell-tale (the carton at 1 m: 3-4 mm of noise, 2.5 mm flaps) the two fit
+  // alike and the residual would pick at random; there the votes' choice stands.
   if (icp && opt.try_near_symmetries && !hyps.empty() && hyps[0].level == 2) {
     const Pose best = hyps[0].h.T_cam_obj;
-    const double votes = hyps[0].h.votes;
+    const double votes = hyps[0].h.votes, best_score = hyps[0].h.score, best_rms = hyps[0].h.icp_rms_mm;
     const bool keep_support = opt.overlap_suppression > 0.0;
     for (const Pose& S : m.near_symmetries) {
       Stage st;
@@ -697,7 +702,10 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
       st.h.free_space_violation = v.violating;
       st.level = 2;
       st.has_support = keep_support;
-      hyps.push_back(std::move(st));
+      const bool clearly_better = st.h.score > best_score + opt.score_tie ||
+                                  (st.h.score >= best_score - opt.score_tie &&
+                                   st.h.icp_rms_mm < (1.0 - opt.near_symmetry_margin) * best_rms);
+      if (clearly_better) hyps.push_back(std::move(st));
     }
     rank();
   }

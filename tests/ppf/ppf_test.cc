@@ -70,6 +70,10 @@ TEST(PpfTest, ModelFileRoundTripAndCorruption) {
   PpfModelOptions bad;
   bad.alpha_bins = 40;
   EXPECT_NE(bad.Check(), "");
+  PpfMatchOptions match;
+  EXPECT_EQ(match.Check(), "");
+  match.near_symmetry_margin = 1.0;
+  EXPECT_NE(match.Check().find("near_symmetry_margin"), std::string::npos);
 }
 
 class PpfRecoveryTest : public ::testing::TestWithParam<int> {};
