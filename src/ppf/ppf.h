@@ -119,7 +119,7 @@ struct PpfMatchOptions {
   int coarse_icp_iterations = 8;
   int coarse_icp_points = 300;
   int refine_top = 3;
-  int icp_iterations = 40;
+  int icp_iterations = 20;
   int icp_max_points = 500;          // visible refinement points used by the full ICP
   double icp_max_distance_rel = 0.1;  // initial ICP inlier distance, x diameter (shrinks to a third)
   double icp_scene_sampling_rel = 0.01;  // the scene is voxel-averaged at this size for ICP and verification
