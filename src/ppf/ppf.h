@@ -67,11 +67,12 @@ struct PpfModel {
   // (alpha = alpha_s - alpha_m modulo 256, then mapped to the alpha_bins accumulator bins).
   std::vector<uint32_t> entries;
   // The model's near symmetries, T_obj_obj' (MatchPpf tries each on its best pose): the half turns
-  // about the principal axes (through the centroid) under which at least kNearSymmetrySupport of the
-  // refinement points land within kNearSymmetryDistanceRel x diameter of the surface. A carton's half
-  // turns, the glue turned onto its plain side, the hole puncher with its ends swapped: poses that
+  // about the principal axes (through the centroid, then aligned onto the model by ICP) under which at
+  // least kNearSymmetrySupport of the refinement points land within kNearSymmetryDistanceRel x diameter
+  // of the surface. The carton's three half turns and the glue turned onto its plain side: poses that
   // verification alone cannot tell from the right one, and that the clusters often miss because the
-  // right pose's votes went to the flipped one. Computed when the model is built or loaded, not stored.
+  // right pose's votes went to the flipped one (the hole puncher's swapped ends keep only 54-59 % and
+  // lose on score). Computed when the model is built or loaded, not stored.
   std::vector<Pose> near_symmetries;
   static constexpr double kNearSymmetrySupport = 0.9;
   static constexpr double kNearSymmetryDistanceRel = 0.03;
