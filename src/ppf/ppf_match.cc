@@ -597,6 +597,20 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
     bool has_support = false;
   };
   std::vector<Stage> hyps;
+  // The full ICP from the stage's pose (the camera-facing refinement points) and the dense score; the
+  // score's supported scene points are kept for the overlap check.
+  const bool keep_support = opt.overlap_suppression > 0.0;
+  auto refine_fully = [&](Stage* st) {
+    PoseHypothesis& h = st->h;
+    h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
+                                opt.icp_iterations, fine_icp_d, opt.icp_max_points, &h.icp_rms_mm);
+    const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
+                                  verify_d, keep_support ? &st->support : nullptr);
+    h.score = v.Score();
+    h.free_space_violation = v.violating;
+    st->level = 2;
+    st->has_support = keep_support;
+  };
   for (const ClusterAcc& cl : clusters) {
     Stage st;
     st.h.votes = cl.votes;
@@ -638,18 +652,7 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
       if (!duplicate) distinct.push_back(st);
     }
     hyps = std::move(distinct);
-    for (size_t k = 0; k < hyps.size() && static_cast<int>(k) < opt.refine_top; ++k) {
-      PoseHypothesis& h = hyps[k].h;
-      h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
-                                  opt.icp_iterations, fine_icp_d, opt.icp_max_points, &h.icp_rms_mm);
-      const bool keep_support = opt.overlap_suppression > 0.0;
-      const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
-                                    verify_d, keep_support ? &hyps[k].support : nullptr);
-      h.score = v.Score();
-      h.free_space_violation = v.violating;
-      hyps[k].level = 2;
-      hyps[k].has_support = keep_support;
-    }
+    for (size_t k = 0; k < hyps.size() && static_cast<int>(k) < opt.refine_top; ++k) refine_fully(&hyps[k]);
   }
   // Less refined hypotheses rank after more refined ones: their scores are shifted down by a whole
   // unit per missing stage (scores stay comparable within a stage).
@@ -677,12 +680,12 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   };
   rank();
   // The best pose turned by each of the model's near symmetries (try_near_symmetries) gets the full ICP
-  // and the dense score too, and the ranking is made again with those that fit clearly better. The clusters often hold only one of two
-  // near-symmetric poses (the right pose's votes went to the flipped one, which has as much surface to
-  // agree with), and a flip that is a few mm of a seam or a flap off fits worse only once it is
-  // refined: on the carton at 0.2 m the right pose, when refined, fit at 0.13-0.21 mm RMS against the
-  // half turn's 0.18-0.26, but 6 of 24 quick-sweep views never refined it (the full ICP's three went
-  // to the half turn and to poorer minima of it).
+  // and the dense score too, and the ranking is made again with those that fit clearly better. The
+  // clusters often hold only one of two near-symmetric poses (the right pose's votes went to the
+  // flipped one, which has as much surface to agree with), and a flip that is a few mm of a seam or a
+  // flap off fits worse only once it is refined: on the carton at 0.2 m the right pose, when refined,
+  // fit at 0.13-0.21 mm RMS against the half turn's 0.18-0.26, but 6 of 24 quick-sweep views never
+  // refined it (the full ICP's three went to the half turn and to poorer minima of it).
   // A turned pose joins only where it is clearly the better one: it scores beyond the tie above the
   // best, or within the tie with an ICP residual at least near_symmetry_margin lower. Where the sensor's
   // noise is larger than the tell-tale (the carton at 1 m: 3-4 mm of noise, 2.5 mm flaps) the two fit
@@ -690,18 +693,11 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   if (icp && opt.try_near_symmetries && !hyps.empty() && hyps[0].level == 2) {
     const Pose best = hyps[0].h.T_cam_obj;
     const double votes = hyps[0].h.votes, best_score = hyps[0].h.score, best_rms = hyps[0].h.icp_rms_mm;
-    const bool keep_support = opt.overlap_suppression > 0.0;
     for (const Pose& S : m.near_symmetries) {
       Stage st;
       st.h.votes = votes;
-      st.h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, best * S,
-                                     opt.icp_iterations, fine_icp_d, opt.icp_max_points, &st.h.icp_rms_mm);
-      const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, st.h.T_cam_obj,
-                                    verify_d, keep_support ? &st.support : nullptr);
-      st.h.score = v.Score();
-      st.h.free_space_violation = v.violating;
-      st.level = 2;
-      st.has_support = keep_support;
+      st.h.T_cam_obj = best * S;
+      refine_fully(&st);
       const bool clearly_better = st.h.score > best_score + opt.score_tie ||
                                   (st.h.score >= best_score - opt.score_tie &&
                                    st.h.icp_rms_mm < (1.0 - opt.near_symmetry_margin) * best_rms);
