@@ -160,14 +160,22 @@ $SIM >"$OUT/tt_summary.txt"
   ./build/bin/dlppf simulate noise
 } >reports/turntable.md.tmp
 mv reports/turntable.md.tmp reports/turntable.md
-BENCH="./build/bin/dlppf bench ppf --dataset $OUT/tt --split test_hand_200 --methods ppf --targets $OUT/tt/test_targets_turntable_test_hand_200.json"
+BENCH_ON="./build/bin/dlppf bench ppf --dataset $OUT/tt --split test_hand_200 --targets $OUT/tt/test_targets_turntable_test_hand_200.json"
+BENCH="$BENCH_ON --methods ppf"
+PEERS="$BENCH_ON --methods ppf,opencv-ppf,pcl-ppf --limit 9"
 {
   echo "# PPF estimator on the 0.2 m split (quick mode)"
   echo
   echo "Command: \`$BENCH\` on $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'))."
-  echo "The peers (\`--methods ppf,opencv-ppf,pcl-ppf --limit 9\`) take seconds per target and minutes of training."
   echo
   $BENCH 2>/dev/null
+  echo
+  echo "## Beside OpenCV's and PCL's PPF"
+  echo
+  echo "The same bench on 9 of those targets, evenly spaced over the file (one per object), all three"
+  echo "estimators in one run (the peers take seconds per target): \`$PEERS\`."
+  echo
+  $PEERS 2>/dev/null
 } >reports/ppf_bench.md.tmp
 mv reports/ppf_bench.md.tmp reports/ppf_bench.md
 # The 2D detectors (issue: detector): the default compact model (trained once, cached by tools/detector.sh)

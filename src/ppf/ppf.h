@@ -129,11 +129,13 @@ struct PpfMatchOptions {
   // scene's median point spacing: a small object far away is measured more coarsely than a few % of its
   // size (MatchPpf). 0: no floor.
   double distance_floor_spacing = 1.0;
-  // How the short ICP of the coarse stage finds a model point's scene point. Projective (the default):
-  // the point is projected into a z-buffer of the ICP scene on a grid of the scene's voxel size and
-  // paired with the nearest point of its 3x3 cells (KinectFusion's projective data association; a
-  // view's scene is one surface per ray, so this is the nearest point but on grazing surfaces). Else a
-  // kd-tree's exact nearest neighbour. The scores and the full ICP always use the kd-tree.
+  // How the short ICP of the coarse stage, and the full ICP while its inlier distance shrinks (its first
+  // half), find a model point's scene point. Projective (the default): the point is projected into a
+  // z-buffer of the ICP scene on a grid of the scene's voxel size and paired with the nearest point of
+  // its 3x3 cells (KinectFusion's projective data association; a view's scene is one surface per ray,
+  // so this is the nearest point but on grazing surfaces). Else a kd-tree's exact nearest neighbour.
+  // The scores and the full ICP's second half (whose residual ranks near-symmetric poses) always use
+  // the kd-tree.
   bool projective_association = true;
   // Fully refined hypotheses scoring within this of the best are ranked by ICP residual (near
   // symmetries: MatchPpf). Measured on the quick 0.2 m split: the glue turned onto its KS-less side

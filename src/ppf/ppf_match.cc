@@ -153,12 +153,19 @@ ModelView ViewModel(const std::vector<Eigen::Vector3f>& points, const std::vecto
   const Eigen::Vector3f t = T.translation().cast<float>();
   if (!(t.z() > 1e-3f)) return v;
   v.cell = static_cast<float>(2.0 * spacing / t.z());
+  // A point faces the camera when its normal points towards the camera centre: (R n) . (R x + t) < 0,
+  // i.e. n . (x - c) < 0 with c = -R^T t the camera centre in the model frame (one dot product per point;
+  // only the facing points are transformed).
+  const Eigen::Vector3f c = -R.transpose() * t;
   float u_max = -1e30f, v_max = -1e30f;
   std::vector<uint32_t> facing;
   std::vector<Eigen::Vector3f> cam;
+  facing.reserve(points.size() / 2);
+  cam.reserve(points.size() / 2);
   for (size_t i = 0; i < points.size(); ++i) {
+    if (normals[i].dot(points[i] - c) >= 0) continue;  // faces away from the camera
     const Eigen::Vector3f p = R * points[i] + t;
-    if ((R * normals[i]).dot(p) >= 0 || p.z() <= 1e-3f) continue;  // faces away from the camera
+    if (p.z() <= 1e-3f) continue;
     facing.push_back(static_cast<uint32_t>(i));
     cam.push_back(p);
     const float u = p.x() / p.z(), w = p.y() / p.z();
@@ -174,6 +181,9 @@ ModelView ViewModel(const std::vector<Eigen::Vector3f>& points, const std::vecto
     if (cells[k] >= 0) model_z[cells[k]] = std::min(model_z[cells[k]], cam[k].z());
   }
   const float self_tol = static_cast<float>(2.0 * spacing);
+  v.visible.reserve(cam.size());
+  v.visible_cam.reserve(cam.size());
+  v.visible_cell.reserve(cam.size());
   for (size_t k = 0; k < cam.size(); ++k) {
     if (cells[k] < 0 || cam[k].z() > model_z[cells[k]] + self_tol) continue;  // self-occluded
     v.visible.push_back(facing[k]);
@@ -231,9 +241,17 @@ class SceneLookup {
   }
 
   // The scene point nearest to `p` within `max_distance` (mm), -1 if none; projective: among the 3x3
-  // cells around p's projection.
-  int NearestWithin(const Eigen::Vector3f& p, float max_distance) const {
-    if (tree_) return tree_->NearestWithin(p, max_distance).index;
+  // cells around p's projection. `hint` (kd-tree only; -1 for none) is a scene point that is probably
+  // near p, e.g. p's match in the previous ICP iteration: the nearest point is no farther than it, so
+  // the search starts with that bound (it prunes more of the tree, and the answer is the same).
+  int NearestWithin(const Eigen::Vector3f& p, float max_distance, int hint = -1) const {
+    if (tree_) {
+      if (hint >= 0) {
+        const float bound = (scene_.points[hint] - p).norm() * (1.0f + 1e-5f) + 1e-6f;  // keeps the hint itself
+        max_distance = std::min(max_distance, bound);
+      }
+      return tree_->NearestWithin(p, max_distance).index;
+    }
     if (grid_.W == 0 || !(p.z() > 1e-3f)) return -1;
     const int x = grid_.Col(p), y = grid_.Row(p);
     int best = -1;
@@ -308,13 +326,16 @@ ViewScore ScoreView(const std::vector<Eigen::Vector3f>& points, const std::vecto
 // its ray (free space: the camera saw past it) is paired with that surface point instead. The second
 // kind pushes parts that the pose wrongly shows back behind the scene: a drill seen from above is a
 // capsule that ICP alone can turn about its axis, but only one turn hides the handle under the body.
+// `settle_lookup` (optional) replaces `lookup` once the inlier distance has shrunk (the second half of
+// the iterations), so that the final pairs and residual come from it.
 Pose RefineVisible(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
                    double spacing, const PointCloud& scene, const SceneLookup& lookup, const Pose& T0, int iterations,
-                   double max_dist, int max_points, double* rms_out) {
+                   double max_dist, int max_points, double* rms_out, const SceneLookup* settle_lookup = nullptr) {
   Pose T = T0;
   double rms = 0.0;
   const int shrink = std::max(1, iterations / 2);
   std::vector<int> scene_cell_point;
+  std::vector<int> last_match(points.size(), -1);  // per model point: the exact lookup's hint
   ModelView v;
   Pose T_view = T;
   for (int it = 0; it < iterations; ++it) {
@@ -342,7 +363,10 @@ Pose RefineVisible(const std::vector<Eigen::Vector3f>& points, const std::vector
       const size_t j = k * total / used;
       const Eigen::Vector3f pf = dT * v.visible_cam[j];
       const Eigen::Vector3d p = pf.cast<double>();
-      int match = lookup.NearestWithin(pf, static_cast<float>(d));
+      int& last = last_match[v.visible[j]];
+      int match = (settle_lookup && it >= shrink) ? settle_lookup->NearestWithin(pf, static_cast<float>(d), last)
+                                                  : lookup.NearestWithin(pf, static_cast<float>(d), last);
+      last = match;
       bool free_space = false;
       if (match < 0) {
         const int q = scene_cell_point[v.visible_cell[j]];
@@ -490,8 +514,11 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
     size_t best_i = 0;
     int best_bin = 0;
     for (size_t i = 0; i < n_model; ++i) {
+      // smoothed(i, j) without the modulo inside the row (the same sums, in the same order).
+      const float* a = &acc[i * n_alpha];
       for (int j = 0; j < n_alpha; ++j) {
-        const float v = smoothed(i, j);
+        const float left = a[j == 0 ? n_alpha - 1 : j - 1], right = a[j + 1 == n_alpha ? 0 : j + 1];
+        const float v = a[j] + 0.5f * (left + right);
         if (v > best) {
           best = v;
           best_i = i;
@@ -570,19 +597,26 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   // with few points and are scored again; the best `refine_top` of those get the full ICP (the
   // camera-facing refinement points, up to icp_max_points) and the dense view-dependent score.
   const PointCloud full = NormalAwareDownsample(scene_in, opt.icp_scene_sampling_rel * m.diameter, m.options.normal_cluster_deg);
-  // The short ICP pairs points by projection (PpfMatchOptions::projective_association). Every score and
-  // the full ICP use exact nearest neighbours: the scores pick which clusters go on (a projective score
-  // let a flipped carton crowd out the right pose), the full ICP's residuals rank near-symmetric poses
-  // (a few mm of a seam or a flap).
+  // The short ICP, and the full ICP while its inlier distance shrinks, pair points by projection
+  // (PpfMatchOptions::projective_association). Every score and the full ICP's second half use exact
+  // nearest neighbours: the scores pick which clusters go on (a projective score let a flipped carton
+  // crowd out the right pose), the full ICP's final residuals rank near-symmetric poses (a few mm of a
+  // seam or a flap). On the quick 0.2 m bench the projective first half took the full ICP from 6.2 to
+  // 4.9 ms per target.
   const SceneLookup exact_lookup(full, 0.0, /*projective=*/false);
+  const double median_spacing = exact_lookup.MedianSpacing();
+  // The projective grid's cells are a voxel wide, or the scene's own sampling step where the sensor is
+  // coarser (the duck at 1 m: 5 mm between measurements): finer cells would leave most 3x3 windows empty.
   std::optional<SceneLookup> projective_lookup;
-  if (opt.projective_association) projective_lookup.emplace(full, opt.icp_scene_sampling_rel * m.diameter, true);
+  if (opt.projective_association) {
+    projective_lookup.emplace(full, std::max(opt.icp_scene_sampling_rel * m.diameter, median_spacing), true);
+  }
   const SceneLookup& full_lookup = projective_lookup ? *projective_lookup : exact_lookup;
   // The verification and ICP distances are relative to the object's size, but never below the scene's
   // own sampling step: a small object seen from afar (the duck at 1 m: 5 mm between measurements, 3-4 mm
   // of depth noise) has no scene point within 3 % of its diameter for many of its model points, and
   // an ICP whose inlier and free-space band is below the noise pushes the right pose away.
-  const double spacing = opt.distance_floor_spacing > 0 ? opt.distance_floor_spacing * exact_lookup.MedianSpacing() : 0.0;
+  const double spacing = opt.distance_floor_spacing > 0 ? opt.distance_floor_spacing * median_spacing : 0.0;
   const double verify_d = std::max(opt.verify_distance_rel * m.diameter, spacing);
   // Both ICPs shrink their inlier distance to a third: the short one from icp_d, the full one from half
   // of it; neither ends below the spacing.
@@ -602,8 +636,8 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
   const bool keep_support = opt.overlap_suppression > 0.0;
   auto refine_fully = [&](Stage* st) {
     PoseHypothesis& h = st->h;
-    h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
-                                opt.icp_iterations, fine_icp_d, opt.icp_max_points, &h.icp_rms_mm);
+    h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, full_lookup, h.T_cam_obj,
+                                opt.icp_iterations, fine_icp_d, opt.icp_max_points, &h.icp_rms_mm, &exact_lookup);
     const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
                                   verify_d, keep_support ? &st->support : nullptr);
     h.score = v.Score();
