@@ -52,6 +52,13 @@ std::string BopPaths::RgbPath(const std::string& s, int sc, int im, const std::s
 std::string BopPaths::DepthPath(const std::string& s, int sc, int im, const std::string& ext) const {
   return Join(Join(SceneDir(s, sc), "depth"), Id6(im) + ext);
 }
+std::string BopPaths::FindDepthPath(const std::string& s, int sc, int im) const {
+  for (const char* ext : {".png", ".tif", ".tiff", ".exr"}) {
+    const std::string path = DepthPath(s, sc, im, ext);
+    if (FileExists(path)) return path;
+  }
+  return DepthPath(s, sc, im);
+}
 std::string BopPaths::MaskPath(const std::string& s, int sc, int im, int gt) const {
   return Join(Join(SceneDir(s, sc), "mask"), Id6(im) + "_" + Id6(gt) + ".png");
 }
@@ -71,6 +78,35 @@ std::vector<int> BopPaths::ListScenes(const std::string& split) const {
   }
   std::sort(ids.begin(), ids.end());
   return ids;
+}
+
+std::vector<std::string> BopPaths::ListSplits() const {
+  std::vector<std::string> splits;
+  if (!DirectoryExists(root_)) return splits;
+  for (const auto& entry : fs::directory_iterator(root_)) {
+    if (!entry.is_directory()) continue;
+    const std::string name = entry.path().filename().string();
+    std::error_code ec;
+    for (const auto& sub : fs::directory_iterator(entry.path(), ec)) {
+      const std::string s = sub.path().filename().string();
+      if (sub.is_directory() && s.size() == 6 && std::all_of(s.begin(), s.end(), ::isdigit)) {
+        splits.push_back(name);
+        break;
+      }
+    }
+  }
+  std::sort(splits.begin(), splits.end());
+  return splits;
+}
+
+void BopPaths::RequireSplit(const std::string& split) const {
+  if (!split.empty() && split.find('/') == std::string::npos && DirectoryExists(SplitDir(split))) return;
+  const std::vector<std::string> splits = ListSplits();
+  std::string have;
+  for (const std::string& s : splits) have += (have.empty() ? "" : ", ") + s;
+  ThrowError(root_, "split '" + split + "'", "not found; " +
+                                                 (splits.empty() ? std::string("the folder holds no BOP split")
+                                                                 : "the dataset's splits are " + have));
 }
 
 SceneAnnotations ReadScene(const BopPaths& paths, const std::string& split, int scene_id) {

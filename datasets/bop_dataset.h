@@ -35,11 +35,18 @@ class BopPaths {
   std::string SceneGtInfoJson(const std::string& split, int scene_id) const;
   std::string RgbPath(const std::string& split, int scene_id, int im_id, const std::string& ext = ".png") const;
   std::string DepthPath(const std::string& split, int scene_id, int im_id, const std::string& ext = ".png") const;
+  // The depth image that exists, in BOP's formats: .png, else .tif/.tiff (ITODD), else .exr; the .png
+  // path when none does (for the error).
+  std::string FindDepthPath(const std::string& split, int scene_id, int im_id) const;
   std::string MaskPath(const std::string& split, int scene_id, int im_id, int gt_id) const;
   std::string MaskVisibPath(const std::string& split, int scene_id, int im_id, int gt_id) const;
 
   // Scene ids present in a split (folders named with 6 digits), sorted.
   std::vector<int> ListScenes(const std::string& split) const;
+  // The dataset's splits: folders of the root that hold at least one scene folder, sorted.
+  std::vector<std::string> ListSplits() const;
+  // Throws an error naming the split and the splits the dataset has when `split` is not one of them.
+  void RequireSplit(const std::string& split) const;
 
  private:
   std::string root_;

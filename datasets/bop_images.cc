@@ -135,6 +135,33 @@ void WriteDepthExr(const std::string& path, const DepthImage& depth) {
   });
 }
 
+DepthImage ReadDepth(const std::string& path, double depth_scale) {
+  Require(depth_scale > 0 && std::isfinite(depth_scale), path, "depth_scale", "expected a positive number");
+  std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
+  for (char& c : ext) c = static_cast<char>(std::tolower(c));
+  if (ext == ".png") return ReadDepthPng(path, depth_scale);
+  DepthImage d;
+  if (ext == ".exr") {
+    d = ReadDepthExr(path);
+  } else if (ext == ".tif" || ext == ".tiff") {
+    const cv::Mat m = Decode(path, cv::IMREAD_UNCHANGED);
+    if (m.channels() != 1 || (m.depth() != CV_16U && m.depth() != CV_8U && m.depth() != CV_32F)) {
+      ThrowError(path, "", "expected a single-channel 16-bit or 32-bit float depth TIFF");
+    }
+    cv::Mat f;
+    m.convertTo(f, CV_32F);
+    d = DepthImage(f.cols, f.rows);
+    for (int y = 0; y < f.rows; ++y) {
+      const float* row = f.ptr<float>(y);
+      for (int x = 0; x < f.cols; ++x) d.at(x, y) = row[x];
+    }
+  } else {
+    ThrowError(path, "", "unsupported depth extension '" + ext + "', expected .png, .tif, .tiff or .exr");
+  }
+  for (float& v : d.data) v = (std::isfinite(v) && v > 0) ? static_cast<float>(v * depth_scale) : 0.0f;
+  return d;
+}
+
 MaskImage ReadMask(const std::string& path) {
   const cv::Mat m = Decode(path, cv::IMREAD_UNCHANGED);
   if (m.channels() != 1) ThrowError(path, "", "expected a single-channel mask");

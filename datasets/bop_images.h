@@ -17,6 +17,12 @@ void WriteDepthPng(const std::string& path, const DepthImage& depth_mm, double d
 
 // Float depth in mm in an OpenEXR file (single FLOAT channel "Z"; "Y" or "R" accepted when reading).
 DepthImage ReadDepthExr(const std::string& path);
+
+// A depth image in any format BOP datasets and BlenderProc write, chosen by the extension: 16-bit PNG,
+// TIFF (16-bit or 32-bit float, as ITODD's) or OpenEXR; depth_mm = value * depth_scale for all of them,
+// as bop_toolkit's inout.load_depth followed by the scene camera's depth_scale. Non-finite or negative
+// values read as 0 (no measurement).
+DepthImage ReadDepth(const std::string& path, double depth_scale);
 void WriteDepthExr(const std::string& path, const DepthImage& depth_mm);
 
 // Masks: any non-zero pixel is foreground on reading; written as 0/255 (calc_gt_masks.py).

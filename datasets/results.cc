@@ -1,5 +1,6 @@
 #include "datasets/results.h"
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -68,6 +69,34 @@ void CheckTiming(std::map<std::pair<int, int>, double>* times, int scene_id, int
   }
 }
 
+// The column of each BOP19 field (kColumns order) from a header line: every field exactly once, in
+// any order; a missing, unknown or repeated name is an error.
+std::array<size_t, 7> ColumnsFromHeader(const std::string& header, const std::string& file) {
+  static const std::array<const char*, 7> kColumns = {"scene_id", "im_id", "obj_id", "score", "R", "t", "time"};
+  const std::vector<std::string> names = Split(header, ',');
+  std::array<size_t, 7> column;
+  column.fill(names.size());
+  for (size_t c = 0; c < names.size(); ++c) {
+    const size_t b = names[c].find_first_not_of(" \t"), e = names[c].find_last_not_of(" \t");
+    const std::string n = b == std::string::npos ? "" : names[c].substr(b, e - b + 1);
+    size_t k = 0;
+    while (k < kColumns.size() && n != kColumns[k]) ++k;
+    if (k == kColumns.size()) {
+      ThrowError(file, "line 1 (header)", "unknown column '" + n.substr(0, 32) +
+                                              "', expected the columns scene_id,im_id,obj_id,score,R,t,time");
+    }
+    if (column[k] != names.size()) ThrowError(file, "line 1 (header)", "column '" + n + "' given twice");
+    column[k] = c;
+  }
+  for (size_t k = 0; k < kColumns.size(); ++k) {
+    if (column[k] == names.size()) {
+      ThrowError(file, "line 1 (header)", std::string("missing column '") + kColumns[k] +
+                                              "', expected the columns scene_id,im_id,obj_id,score,R,t,time");
+    }
+  }
+  return column;
+}
+
 }  // namespace
 
 std::vector<PoseEstimate> ParseBopResults(const std::string& text, const std::string& name) {
@@ -76,10 +105,17 @@ std::vector<PoseEstimate> ParseBopResults(const std::string& text, const std::st
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
+  // BOP's column order unless the header says otherwise. bop_toolkit (inout.load_bop_results) skips only
+  // the exact BOP19 header and reads by position; a header with the same names in another order is read
+  // here by name rather than by position (which would score scene ids as image ids).
+  std::array<size_t, 7> col = {0, 1, 2, 3, 4, 5, 6};
   while (std::getline(in, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line_no == 1 && line.find("scene_id") != std::string::npos) continue;  // header
+    if (line_no == 1 && line.find("scene_id") != std::string::npos) {
+      col = ColumnsFromHeader(line, name);
+      continue;
+    }
     if (line.find_first_not_of(" \t") == std::string::npos) continue;
     const std::string where = "line " + std::to_string(line_no);
     const std::vector<std::string> f = Split(line, ',');
@@ -88,16 +124,16 @@ std::vector<PoseEstimate> ParseBopResults(const std::string& text, const std::st
                                   std::to_string(f.size()));
     }
     PoseEstimate e;
-    e.scene_id = ParseInt(f[0], name, where + " scene_id");
-    e.im_id = ParseInt(f[1], name, where + " im_id");
-    e.obj_id = ParseInt(f[2], name, where + " obj_id");
-    e.score = ParseDouble(f[3], name, where + " score");
-    const std::vector<double> R = ParseList(f[4], 9, name, where + " R");
+    e.scene_id = ParseInt(f[col[0]], name, where + " scene_id");
+    e.im_id = ParseInt(f[col[1]], name, where + " im_id");
+    e.obj_id = ParseInt(f[col[2]], name, where + " obj_id");
+    e.score = ParseDouble(f[col[3]], name, where + " score");
+    const std::vector<double> R = ParseList(f[col[4]], 9, name, where + " R");
     e.R << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
     if (!IsRotation(e.R, 1e-3)) ThrowError(name, where + " R", "not a rotation matrix (R^T R != I within 1e-3 or det <= 0)");
-    const std::vector<double> t = ParseList(f[5], 3, name, where + " t");
+    const std::vector<double> t = ParseList(f[col[5]], 3, name, where + " t");
     e.t = Eigen::Vector3d(t[0], t[1], t[2]);
-    e.time = ParseDouble(f[6], name, where + " time");
+    e.time = ParseDouble(f[col[6]], name, where + " time");
     CheckTiming(&times, e.scene_id, e.im_id, e.time, name, where + " time");
     out.push_back(e);
   }

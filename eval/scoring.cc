@@ -131,6 +131,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
   if (!problem.empty()) ThrowError("", "EvalOptions", problem);
   const auto t0 = std::chrono::steady_clock::now();
   const BopPaths paths(dataset_dir);
+  paths.RequireSplit(split);
   EvalReport report;
   report.dataset = dataset_dir;
   report.split = split;
@@ -230,14 +231,14 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
     const SceneCamera& cam = s.cameras.at(tt.im_id);
     int width = 0, height = 0;
     if (need_vsd || Has(opt, "mspd")) {
-      t.depth_path = paths.DepthPath(split, tt.scene_id, tt.im_id);
+      t.depth_path = paths.FindDepthPath(split, tt.scene_id, tt.im_id);
       t.depth_scale = cam.depth_scale;
     }
     if (split_camera) {
       width = split_camera->intrinsics.width;
       height = split_camera->intrinsics.height;
     } else {
-      const DepthImage d = ReadDepthPng(paths.DepthPath(split, tt.scene_id, tt.im_id), cam.depth_scale);
+      const DepthImage d = ReadDepth(paths.FindDepthPath(split, tt.scene_id, tt.im_id), cam.depth_scale);
       width = d.width;
       height = d.height;
     }
@@ -258,7 +259,7 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
       try {
         const ObjectData& o = objects.at(t.obj_id);
         DepthImage depth;
-        if (need_vsd && !t.ests.empty() && !t.gts.empty()) depth = ReadDepthPng(t.depth_path, t.depth_scale);
+        if (need_vsd && !t.ests.empty() && !t.gts.empty()) depth = ReadDepth(t.depth_path, t.depth_scale);
         std::vector<double> taus;
         for (double tau : opt.vsd_taus) taus.push_back(tau * o.info.diameter);
         const ModelDepthRenderer render = BopDepthRenderer(*o.scene, o.box);

@@ -74,6 +74,7 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
   const std::string problem = opt.Check();
   if (!problem.empty()) ThrowError("", "EstimateSplitOptions", problem);
   const BopPaths paths(dataset_dir);
+  paths.RequireSplit(split);
   const std::string targets_path = opt.targets_file.empty() ? paths.FindTestTargets(split) : opt.targets_file;
   if (targets_path.empty()) ThrowError(dataset_dir, "targets", "no test_targets_bop19 file; pass one with --targets");
   std::vector<TestTarget> targets = ReadTestTargets(targets_path);
@@ -160,8 +161,9 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
   std::vector<Job> jobs(targets.size());
   for (size_t j = 0; j < targets.size(); ++j) jobs[j].run.target = targets[j];
   std::atomic<size_t> next{0};
-  std::mutex failure_mutex;
+  std::mutex failure_mutex;  // also serialises the progress calls
   std::string failure;
+  size_t finished = 0;
   auto worker = [&]() {
     for (size_t j = next++; j < jobs.size(); j = next++) {
       Job& job = jobs[j];
@@ -172,7 +174,7 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
         if (cam_it == s.cameras.end())
           ThrowError(paths.SceneCameraJson(split, t.scene_id), "[\"" + std::to_string(t.im_id) + "\"]", "image of a target missing");
         const SceneCamera& cam = cam_it->second;
-        const DepthImage aligned = ReadDepthPng(paths.DepthPath(split, t.scene_id, t.im_id), cam.depth_scale);
+        const DepthImage aligned = ReadDepth(paths.FindDepthPath(split, t.scene_id, t.im_id), cam.depth_scale);
         const DepthImage depth = SubsampleAlignedDepth(aligned, decimation);
         const PinholeIntrinsics K_color = PinholeIntrinsics::FromK(cam.cam_K, aligned.width, aligned.height);
         const PinholeIntrinsics K = DecimatedIntrinsics(K_color, decimation);
@@ -262,6 +264,10 @@ std::vector<PoseEstimate> EstimateSplit(const std::string& dataset_dir, const st
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(failure_mutex);
         if (failure.empty()) failure = e.what();
+      }
+      if (opt.progress) {
+        std::lock_guard<std::mutex> lock(failure_mutex);
+        opt.progress(++finished, jobs.size());
       }
     }
   };

@@ -2,6 +2,7 @@
 #ifndef DLPPF_SRC_PPF_ESTIMATOR_H_
 #define DLPPF_SRC_PPF_ESTIMATOR_H_
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -83,6 +84,9 @@ struct EstimateSplitOptions {
   // Sharding (a cluster's job array): shard_count > 0 keeps the targets whose index (after max_targets)
   // is shard_index modulo shard_count; `dlppf results merge` joins the shards' files.
   int shard_index = 0, shard_count = 0;
+  // Called after each target (done of total, models built), from one thread at a time: the CLI's
+  // progress bar.
+  std::function<void(size_t done, size_t total)> progress;
   std::string Check() const;
 };
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "src/core/error.h"
@@ -84,6 +85,72 @@ TEST_F(BopImagesTest, DepthExrInvalidValuesReadAsNoDepth) {
   WriteDepthExr(path, depth);
   const DepthImage back = ReadDepthExr(path);
   EXPECT_EQ(back.data, (std::vector<float>{0.0f, 0.0f, 10.0f}));
+}
+
+// A baseline TIFF (little-endian, one uncompressed strip, one grey sample per pixel) of 16-bit
+// unsigned or 32-bit float values, as ITODD's depth images and BlenderProc's float depth are written;
+// bytes by hand, so the test does not rely on the reader's own library to make its input.
+std::string GreyTiff(int w, int h, bool float32, const std::vector<float>& values) {
+  std::string b = "II";
+  auto u16 = [&](uint32_t v) { b += static_cast<char>(v & 0xff), b += static_cast<char>((v >> 8) & 0xff); };
+  auto u32 = [&](uint32_t v) { u16(v & 0xffff), u16(v >> 16); };
+  const uint32_t bytes_per = float32 ? 4 : 2, data_size = static_cast<uint32_t>(w * h) * bytes_per;
+  const uint32_t n_tags = 9, ifd = 8 + data_size;
+  u16(42), u32(ifd);
+  for (float v : values) {
+    if (float32) {
+      uint32_t bits;
+      std::memcpy(&bits, &v, 4);
+      u32(bits);
+    } else {
+      u16(static_cast<uint32_t>(v));
+    }
+  }
+  u16(n_tags);
+  auto tag = [&](uint32_t id, uint32_t type, uint32_t value) {
+    u16(id), u16(type), u32(1);
+    if (type == 3) u16(value), u16(0);
+    else u32(value);
+  };
+  tag(256, 4, w);                    // ImageWidth
+  tag(257, 4, h);                    // ImageLength
+  tag(258, 3, bytes_per * 8);        // BitsPerSample
+  tag(259, 3, 1);                    // Compression: none
+  tag(262, 3, 1);                    // Photometric: black is zero
+  tag(273, 4, 8);                    // StripOffsets
+  tag(278, 4, h);                    // RowsPerStrip
+  tag(279, 4, data_size);            // StripByteCounts
+  tag(339, 3, float32 ? 3 : 1);      // SampleFormat: IEEE float or unsigned
+  u32(0);                            // no next IFD
+  return b;
+}
+
+TEST_F(BopImagesTest, DepthInEveryBopFormatIsScaledByDepthScale) {
+  // bop_toolkit: inout.load_depth (any format) times the scene camera's depth_scale.
+  const std::vector<float> raw = {0, 1000, 1234, 65535, 7, 300};
+  WriteFileAtomic(dir_ + "/d16.tif", GreyTiff(3, 2, false, raw));
+  const DepthImage t16 = ReadDepth(dir_ + "/d16.tif", 0.1);
+  ASSERT_EQ(t16.width, 3);
+  ASSERT_EQ(t16.height, 2);
+  for (size_t i = 0; i < raw.size(); ++i) EXPECT_FLOAT_EQ(t16.data[i], static_cast<float>(raw[i] * 0.1)) << i;
+  const std::vector<float> mm = {0.0f, 812.25f, -3.0f, std::numeric_limits<float>::quiet_NaN(), 1500.5f, 99.0f};
+  WriteFileAtomic(dir_ + "/f32.tiff", GreyTiff(2, 3, true, mm));
+  const DepthImage t32 = ReadDepth(dir_ + "/f32.tiff", 1.0);
+  ASSERT_EQ(t32.width, 2);
+  EXPECT_EQ(t32.data, (std::vector<float>{0.0f, 812.25f, 0.0f, 0.0f, 1500.5f, 99.0f}));  // invalid -> 0
+  DepthImage depth(4, 2, 1, 640.0f);
+  depth.at(1, 1) = 0.0f;
+  WriteDepthExr(dir_ + "/d.exr", depth);
+  EXPECT_EQ(ReadDepth(dir_ + "/d.exr", 1.0).data, depth.data);
+  EXPECT_FLOAT_EQ(ReadDepth(dir_ + "/d.exr", 0.5).data[0], 320.0f);
+  WriteDepthPng(dir_ + "/d.png", depth, 0.1);
+  EXPECT_EQ(ReadDepth(dir_ + "/d.png", 0.1).data, ReadDepthPng(dir_ + "/d.png", 0.1).data);
+  // Other extensions and broken files: one clear error.
+  WriteFileAtomic(dir_ + "/d.bmp", "BM");
+  EXPECT_THROW(ReadDepth(dir_ + "/d.bmp", 1.0), Error);
+  WriteFileAtomic(dir_ + "/broken.tif", GreyTiff(3, 2, false, raw).substr(0, 20));
+  EXPECT_THROW(ReadDepth(dir_ + "/broken.tif", 1.0), Error);
+  EXPECT_THROW(ReadDepth(dir_ + "/d16.tif", 0.0), Error);
 }
 
 TEST_F(BopImagesTest, MaskRoundTripIsBinary) {

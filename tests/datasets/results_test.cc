@@ -87,6 +87,38 @@ TEST(BopResultsTest, ParsesBopToolkitStyleLines) {
             2u);
 }
 
+TEST(BopResultsTest, ReadsColumnsByTheHeadersNames) {
+  // The BOP19 names in another order: read by name, not by position (which would take the object id
+  // for the image id).
+  const std::vector<PoseEstimate> r = ParseBopResults(
+      "scene_id,obj_id,im_id,score,R,t,time\n2,6,96,0.5,1 0 0 0 1 0 0 0 1,1 2 3,4\n", "reordered.csv");
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].scene_id, 2);
+  EXPECT_EQ(r[0].im_id, 96);
+  EXPECT_EQ(r[0].obj_id, 6);
+  EXPECT_EQ(r[0].t, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(r[0].time, 4.0);
+  const std::vector<PoseEstimate> spaced = ParseBopResults(
+      "time, t, R, score, obj_id, im_id, scene_id\n4,1 2 3,1 0 0 0 1 0 0 0 1,0.5,6,96,2", "spaced.csv");
+  ASSERT_EQ(spaced.size(), 1u);
+  EXPECT_EQ(spaced[0].im_id, 96);
+  EXPECT_EQ(spaced[0].score, 0.5);
+  // A missing, unknown or repeated column is refused, naming it.
+  const std::string row = "\n2,96,6,0.5,1 0 0 0 1 0 0 0 1,1 2 3,4";
+  for (const auto& [header, says] : std::vector<std::pair<std::string, std::string>>{
+           {"scene_id,im_id,obj_id,score,R,t,cost", "unknown column 'cost'"},
+           {"scene_id,im_id,obj_id,score,R,t", "missing column 'time'"},
+           {"scene_id,im_id,im_id,score,R,t,time", "column 'im_id' given twice"}}) {
+    try {
+      ParseBopResults(header + row, "bad_header.csv");
+      ADD_FAILURE() << header;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad_header.csv"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(BopResultsTest, EmptyFileHasNoEstimates) {
   // As inout.load_bop_results: no lines, no estimates (not an error).
   EXPECT_TRUE(ParseBopResults("", "empty.csv").empty());

@@ -358,4 +358,31 @@ TEST(EstimateSplitTest, TimeColumnExcludesModelBuilding) {
   for (const PoseEstimate& e : results) EXPECT_LT(e.time, 1.0) << e.scene_id << "/" << e.im_id;
 }
 
+TEST(EstimateSplitTest, ReportsProgressPerTargetAndNamesAWrongSplit) {
+  const SlowModelEstimator estimator;
+  EstimateSplitOptions o;
+  o.threads = 2;
+  std::vector<size_t> done;
+  size_t total = 0;
+  o.progress = [&](size_t d, size_t t) {
+    done.push_back(d);
+    total = t;
+  };
+  std::vector<TargetRun> runs;
+  EstimateSplit(Dataset(), kSplit, estimator, o, &runs);
+  ASSERT_EQ(total, runs.size());
+  ASSERT_EQ(done.size(), runs.size());
+  for (size_t k = 0; k < done.size(); ++k) EXPECT_EQ(done[k], k + 1);  // one call per target, in order
+  // A split the dataset does not have: the error names it and the splits there are (not a missing
+  // targets file).
+  try {
+    EstimateSplit(Dataset(), "test_hand200", estimator, EstimateSplitOptions());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("split 'test_hand200'"), std::string::npos) << what;
+    EXPECT_NE(what.find(kSplit), std::string::npos) << what;
+  }
+}
+
 }  // namespace dlppf

@@ -242,3 +242,41 @@ def test_scene_bad_input_gets_one_clear_error(dlppf, split, tmp_path, extra, nee
     err = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(err) == 1 and needle in err[0], proc.stderr
     assert not out.exists() and not (tmp_path / "pose.png").exists()
+
+
+def test_tiff_depth_gives_the_same_estimates_and_scores(dlppf, split, tmp_path):
+    """BOP datasets (ITODD) and BlenderProc write depth as TIFF as well as PNG: estimate and eval read it."""
+    import shutil
+    tif = tmp_path / "tif"
+    shutil.copytree(split, tif)
+    converted = 0
+    for png in sorted((tif / SPLIT).glob("*/depth/*.png")):
+        depth = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
+        assert depth.dtype == np.uint16
+        assert cv2.imwrite(str(png.with_suffix(".tif")), depth)
+        png.unlink()
+        converted += 1
+    assert converted > 0
+    targets = split / f"test_targets_turntable_{SPLIT}.json"
+    rows, recalls = {}, {}
+    for name, ds in (("png", split), ("tif", tif)):
+        out = tmp_path / f"{name}.csv"
+        dlppf("estimate", "--dataset", ds, "--split", SPLIT, "--crop", "gt-mask", "--targets", targets,
+              "--threads", "1", "--out", out)
+        rows[name] = [l.rsplit(",", 1)[0] for l in out.read_text().splitlines()]  # all but the time
+        dlppf("eval", "--dataset", ds, "--split", SPLIT, "--results", out, "--targets", targets,
+              "--out", tmp_path / f"{name}.json", "--metrics", "vsd,add-s")
+        recalls[name] = json.loads((tmp_path / f"{name}.json").read_text())["metrics"]
+    assert len(rows["png"]) > 1 and rows["tif"] == rows["png"]
+    assert recalls["tif"] == recalls["png"]
+
+
+def test_a_wrong_split_is_named_with_the_splits_there_are(dlppf, split, tmp_path):
+    (tmp_path / "empty.csv").write_text("scene_id,im_id,obj_id,score,R,t,time")
+    for command in (["estimate", "--method", "ppf"], ["eval", "--results", tmp_path / "empty.csv"]):
+        proc = dlppf(*command, "--dataset", split, "--split", "test_hand200", "--out", tmp_path / "x.out",
+                     check=False)
+        err = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(err) == 1, proc.stderr
+        assert "split 'test_hand200'" in err[0] and "test_hand_200" in err[0] and "test_top" in err[0], err[0]
+        assert not (tmp_path / "x.out").exists()

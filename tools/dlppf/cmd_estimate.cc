@@ -27,6 +27,7 @@
 #include "src/ppf/estimator.h"
 #include "tools/dlppf/args.h"
 #include "tools/dlppf/commands.h"
+#include "tools/dlppf/progress.h"
 
 namespace dlppf {
 namespace {
@@ -34,7 +35,7 @@ namespace {
 constexpr const char* kHelp =
     "usage: dlppf estimate --dataset DIR --split S --method ppf|ppf-scene|opencv-ppf|pcl-ppf --out results.csv\n"
     "                      [--targets FILE] [--crop none|gt-mask|gt-sphere|detection-mask|detection-box]\n"
-    "                      [--detections FILE [--skip-unknown-classes]] [--threads N] [--shard K/N]\n\n"
+    "                      [--detections FILE [--skip-unknown-classes]] [--threads N] [--shard K/N] [--quiet]\n\n"
     "Runs a pose estimator on every target of a BOP split and writes a BOP19 results CSV (the time of each\n"
     "image filled in). The scene cloud comes from the depth image with organized normals; --crop gt-mask\n"
     "keeps the target's visible mask, --crop gt-sphere the points within the object's radius of its GT\n"
@@ -45,7 +46,8 @@ constexpr const char* kHelp =
     "class without a model is an error, or skipped with --skip-unknown-classes. Methods: ppf (dlppf's point pair features),\n"
     "opencv-ppf (OpenCV's PPF3DDetector + ICP, a peer), pcl-ppf (PCL's PPFRegistration, a peer).\n"
     "Every object's model is built before the first image and its build time printed apart: the CSV's\n"
-    "time column is BOP's, the per-image run time with the models ready.\n\n"
+    "time column is BOP's, the per-image run time with the models ready. A progress bar with ETA is drawn on\n"
+    "stderr when it is a terminal (not with --quiet). Depth images may be .png, .tif/.tiff or .exr.\n\n"
     "       dlppf estimate --scene DEPTH.png|SCAN.ply --model MODEL.ply --out POSE.json [--method M]\n"
     "                      [--camera camera.json | --intrinsics fx,fy,cx,cy] [--depth-scale S] [--rgb RGB.png]\n\n"
     "One scene: a depth PNG (value x depth scale = mm; intrinsics from a BOP camera.json or --intrinsics; the\n"
@@ -271,7 +273,7 @@ int RunEstimate(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
   const Args a(argv, {"dataset", "split", "method", "out", "targets", "crop", "detections", "threads", "shard", "scene",
-                      "model", "camera", "intrinsics", "depth-scale", "rgb"}, {"skip-unknown-classes"});
+                      "model", "camera", "intrinsics", "depth-scale", "rgb"}, {"skip-unknown-classes", "quiet"});
   if (a.Has("scene")) return RunEstimateScene(a);
   for (const char* scene_only : {"model", "camera", "intrinsics", "depth-scale", "rgb"})
     if (a.Has(scene_only)) ThrowError("", std::string("--") + scene_only, "is for --scene");
@@ -305,7 +307,10 @@ int RunEstimate(const std::vector<std::string>& argv) {
   const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator(method, BopPaths(dataset).ModelsDir());
   const auto t0 = std::chrono::steady_clock::now();
   ModelBuildTimes built;
+  ProgressBar bar("estimate", a.Flag("quiet"));
+  o.progress = [&](size_t done, size_t total) { bar.Update(done, total); };
   const std::vector<PoseEstimate> results = EstimateSplit(dataset, split, *estimator, o, nullptr, &built);
+  bar.Finish();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("built %zu models in %.2f s (not in the time column):", built.seconds.size(), built.Total());
   for (const auto& kv : built.seconds) std::printf(" obj %d %.2f s", kv.first, kv.second);
