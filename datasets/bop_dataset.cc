@@ -104,9 +104,19 @@ void BopPaths::RequireSplit(const std::string& split) const {
   const std::vector<std::string> splits = ListSplits();
   std::string have;
   for (const std::string& s : splits) have += (have.empty() ? "" : ", ") + s;
+  // dlppf named its eye-in-hand splits test_hand_<mm> until their split type had to survive bop_toolkit's
+  // result file names, which end the split type at the first '_'.
+  std::string renamed;
+  const std::string old_prefix = "test_hand_";
+  if (split.rfind(old_prefix, 0) == 0) {
+    const std::string now = "test_hand" + split.substr(old_prefix.size());
+    if (std::find(splits.begin(), splits.end(), now) != splits.end()) {
+      renamed = " (dlppf names it " + now + " now: bop_toolkit's result file names end a split type at '_')";
+    }
+  }
   ThrowError(root_, "split '" + split + "'", "not found; " +
                                                  (splits.empty() ? std::string("the folder holds no BOP split")
-                                                                 : "the dataset's splits are " + have));
+                                                                 : "the dataset's splits are " + have) + renamed);
 }
 
 SceneAnnotations ReadScene(const BopPaths& paths, const std::string& split, int scene_id) {

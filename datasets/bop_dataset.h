@@ -26,7 +26,7 @@ class BopPaths {
   // test_targets_bop19.json if present, else "".
   std::string FindTestTargets(const std::string& split) const;
   // camera_<type>.json of a split, type = the split name without a leading "test_" (BOP's
-  // camera[_CAMTYPE].json), e.g. camera_hand_200.json for test_hand_200.
+  // camera[_CAMTYPE].json), e.g. camera_hand200.json for test_hand200.
   std::string SplitCameraJson(const std::string& split) const;
   std::string SplitDir(const std::string& split) const;
   std::string SceneDir(const std::string& split, int scene_id) const;  // split/000001

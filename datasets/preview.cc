@@ -31,7 +31,7 @@ void WriteDatasetPreview(const std::string& dir, const std::string& out_png, con
       if (name.rfind("models", 0) == 0) continue;
       if (!paths.ListScenes(name).empty()) splits.push_back(name);
     }
-    // Natural order: names with numbers sort by value (test_hand_200 before test_hand_850 before 1000).
+    // Natural order: names with numbers sort by value (test_hand200 before test_hand850 before 1000).
     std::sort(splits.begin(), splits.end(), [](const std::string& a, const std::string& b) {
       const size_t ia = a.find_first_of("0123456789"), ib = b.find_first_of("0123456789");
       if (ia != std::string::npos && ib != std::string::npos && a.substr(0, ia) == b.substr(0, ib)) {

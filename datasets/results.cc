@@ -3,9 +3,13 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <algorithm>
 #include <map>
+#include <tuple>
 #include <sstream>
 
+#include "datasets/bop.h"
+#include "datasets/bop_dataset.h"
 #include "datasets/json_util.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
@@ -142,6 +146,73 @@ std::vector<PoseEstimate> ParseBopResults(const std::string& text, const std::st
 
 std::vector<PoseEstimate> ReadBopResults(const std::string& path) {
   return ParseBopResults(ReadFileToString(path), path);
+}
+
+bool ParseBopResultName(const std::string& path, BopResultName* name, std::string* why) {
+  // inout.parse_result_filename: the base name up to its first '.', split at '_' (method, then
+  // dataset-split[-type]; any further parts are an optional id) and the second part at '-'.
+  const size_t slash = path.find_last_of('/');
+  const std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
+  const size_t dot = base.find('.');
+  const std::string result_name = base.substr(0, dot);
+  BopResultName n;
+  n.ext = dot == std::string::npos ? "" : base.substr(dot + 1);
+  const std::vector<std::string> info = Split(result_name, '_');
+  const std::string expected = "expected METHOD_DATASET-SPLIT[-SPLITTYPE].csv (bop_toolkit's result file names)";
+  if (info.size() < 2 || info[0].empty()) {
+    if (why) *why = "'" + base + "' has no '_' between method and dataset: " + expected;
+    return false;
+  }
+  const std::vector<std::string> d = Split(info[1], '-');
+  if (d.size() < 2 || d[0].empty() || d[1].empty()) {
+    if (why) *why = "'" + base + "' has no DATASET-SPLIT after the method: " + expected;
+    return false;
+  }
+  n.method = info[0];
+  n.dataset = d[0];
+  n.split = d[1];
+  n.split_type = d.size() > 2 ? d[2] : "";
+  if (name) *name = n;
+  return true;
+}
+
+ResultsCheck CheckBopResults(const std::string& path, const ResultsCheckOptions& opt) {
+  ResultsCheck c;
+  const std::vector<PoseEstimate> results = ReadBopResults(path);
+  if (results.empty()) ThrowError(path, "", "no estimates (bop_toolkit: \"Empty results\")");
+  std::map<std::pair<int, int>, bool> image_timed;
+  std::map<int, int> objects;
+  for (const PoseEstimate& e : results) {
+    image_timed[{e.scene_id, e.im_id}] = e.time >= 0;
+    ++objects[e.obj_id];
+  }
+  c.estimates = results.size();
+  c.images = image_timed.size();
+  c.objects = objects.size();
+  for (const auto& kv : image_timed) c.images_without_time += !kv.second;
+  c.name_parses = ParseBopResultName(path, &c.name, &c.name_problem);
+  if (opt.dataset_dir.empty()) return c;
+  const BopPaths paths(opt.dataset_dir);
+  c.split = !opt.split.empty() ? opt.split : c.name_parses ? c.name.SplitFolder() : "";
+  if (c.split.empty()) ThrowError(path, "--split", "the file name gives no split (" + c.name_problem + "); pass --split");
+  paths.RequireSplit(c.split);
+  const std::string targets_path = !opt.targets_file.empty() ? opt.targets_file : paths.FindTestTargets(c.split);
+  if (targets_path.empty()) ThrowError(opt.dataset_dir, "targets", "no test_targets_bop19 file for split '" + c.split + "'; pass --targets");
+  std::map<std::tuple<int, int, int>, int> estimated;
+  for (const PoseEstimate& e : results) ++estimated[{e.scene_id, e.im_id, e.obj_id}];
+  std::map<std::tuple<int, int, int>, int> targets;
+  for (const TestTarget& t : ReadTestTargets(targets_path)) {
+    targets[{t.scene_id, t.im_id, t.obj_id}] += t.inst_count;
+    c.target_instances += t.inst_count;
+  }
+  for (const auto& [key, instances] : targets) {
+    const auto it = estimated.find(key);
+    if (it != estimated.end()) c.targets_estimated += std::min(instances, it->second);
+  }
+  for (const auto& [key, n] : estimated) {
+    if (!targets.count(key)) c.estimates_of_no_target += n;
+  }
+  return c;
 }
 
 std::string SerializeBopResults(const std::vector<PoseEstimate>& results) {

@@ -30,8 +30,8 @@ fi
 cp "$tmp/tt/models/obj_000003.ply" "$out/ply/duck.ply"
 for f in "$shared"/data/lmo/models/obj_000001.ply; do [ -f "$f" ] && cp "$f" "$out/ply/lmo_$(basename "$f")"; done
 
-"$dlppf" results from-gt --dataset "$tmp/tt" --split test_hand_200 --out "$out/results_csv/gt.csv"
-"$dlppf" results from-gt --dataset "$tmp/tt" --split test_hand_200 --out "$out/results_csv/perturbed.csv" \
+"$dlppf" results from-gt --dataset "$tmp/tt" --split test_hand200 --out "$out/results_csv/gt.csv"
+"$dlppf" results from-gt --dataset "$tmp/tt" --split test_hand200 --out "$out/results_csv/perturbed.csv" \
   --translation 5 --rotation 3 --seed 2
 
 "$dlppf" ppf train --model "$tmp/tt/models/obj_000003.ply" --out "$out/ppf_model/duck.ppf" --sampling 0.1

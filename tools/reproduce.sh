@@ -142,7 +142,7 @@ $SIM >"$OUT/tt_summary.txt"
   echo
   sed -n '1p' "$OUT/tt_summary.txt" | sed 's/ in [0-9.]* s.*//'
   echo
-  echo "Mean number of measured depth points on the visible target (D435 at 320x240 for test_hand_*,"
+  echo "Mean number of measured depth points on the visible target (D435 at 320x240 for test_hand*,"
   echo "rc_visard 65 at 640x480 for test_top), object ids as in Table 1:"
   echo
   sed -n '3,/^calibrated GT/p' "$OUT/tt_summary.txt" | grep -v '^calibrated GT' | sed '2i|---|---|---|---|---|---|---|---|---|---|'
@@ -160,7 +160,7 @@ $SIM >"$OUT/tt_summary.txt"
   ./build/bin/dlppf simulate noise
 } >reports/turntable.md.tmp
 mv reports/turntable.md.tmp reports/turntable.md
-BENCH_ON="./build/bin/dlppf bench ppf --dataset $OUT/tt --split test_hand_200 --targets $OUT/tt/test_targets_turntable_test_hand_200.json"
+BENCH_ON="./build/bin/dlppf bench ppf --dataset $OUT/tt --split test_hand200 --targets $OUT/tt/test_targets_turntable_test_hand200.json"
 BENCH="$BENCH_ON --methods ppf"
 PEERS="$BENCH_ON --methods ppf,opencv-ppf,pcl-ppf --limit 9"
 {

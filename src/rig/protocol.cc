@@ -151,7 +151,7 @@ LightOptions RandomizedLight(uint64_t seed) {
 }
 
 std::string HandSplitName(double distance_mm) {
-  return "test_hand_" + std::to_string(static_cast<int>(std::lround(distance_mm)));
+  return "test_hand" + std::to_string(static_cast<int>(std::lround(distance_mm)));
 }
 
 namespace {

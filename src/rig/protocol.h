@@ -58,7 +58,7 @@ struct ProtocolProgress {
 };
 
 struct TurntableDatasetSummary {
-  std::vector<std::string> splits;      // test_top, test_hand_1000, ...
+  std::vector<std::string> splits;      // test_top, test_hand1000, ...
   size_t samples_per_split = 0;         // R * O * P
   double seconds = 0.0;
   // Mean number of measured depth points on the visible target, per split and object (native depth
@@ -86,7 +86,7 @@ std::vector<SimWorld::PlacedObject> PlaceTurntableScene(SimWorld* world, int obj
 // ambient and diffuse terms varied, drawn from `seed` (domain randomisation of the colour images).
 LightOptions RandomizedLight(uint64_t seed);
 
-// Split name of the eye-in-hand captures at `distance_mm` ("test_hand_1000").
+// Split name of the eye-in-hand captures at `distance_mm` ("test_hand1000").
 std::string HandSplitName(double distance_mm);
 
 // Runs the protocol on the simulated rig and writes the dataset under `out_dir`: the splits, a

@@ -54,19 +54,21 @@ TEST(BopPathsTest, ListScenesFindsSixDigitFolders) {
 TEST(BopPathsTest, AWrongSplitIsNamedWithTheSplitsTheDatasetHas) {
   const std::string root = testing_util::MakeTempDir();
   const BopPaths p(root);
-  for (const char* d : {"test_top/000001", "test_hand_200/000003", "models", "test_empty"}) {
+  for (const char* d : {"test_top/000001", "test_hand200/000003", "models", "test_empty"}) {
     MakeDirectories(root + "/" + d);
   }
-  EXPECT_EQ(p.ListSplits(), (std::vector<std::string>{"test_hand_200", "test_top"}));
+  EXPECT_EQ(p.ListSplits(), (std::vector<std::string>{"test_hand200", "test_top"}));
   EXPECT_NO_THROW(p.RequireSplit("test_top"));
-  for (const std::string split : {"test_hand200", "", "../test_top"}) {
+  for (const std::string split : {"test_hand_200", "", "../test_top"}) {
     try {
       p.RequireSplit(split);
       ADD_FAILURE() << split;
     } catch (const Error& e) {
       const std::string what = e.what();
       EXPECT_NE(what.find("split '" + split + "'"), std::string::npos) << what;
-      EXPECT_NE(what.find("the dataset's splits are test_hand_200, test_top"), std::string::npos) << what;
+      EXPECT_NE(what.find("the dataset's splits are test_hand200, test_top"), std::string::npos) << what;
+      // The old name of the split is pointed to the new one.
+      EXPECT_EQ(what.find("dlppf names it test_hand200 now") != std::string::npos, split == "test_hand_200") << what;
     }
   }
 }

@@ -119,6 +119,58 @@ TEST(BopResultsTest, ReadsColumnsByTheHeadersNames) {
   }
 }
 
+TEST(BopResultsTest, NamesSplitAsBopToolkitSplitsThem) {
+  // inout.parse_result_filename: method, then dataset-split[-type]; further '_' parts are an id.
+  struct Case {
+    std::string file, method, dataset, split, type, folder;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"/r/ppf_tt-test-hand200.csv", "ppf", "tt", "test", "hand200", "test_hand200"},
+           {"cnos_lmo-test.csv", "cnos", "lmo", "test", "", "test"},
+           {"gdrnpp_tless-test-primesense_run2.csv", "gdrnpp", "tless", "test", "primesense", "test_primesense"},
+           {"x_ycbv-test.json.gz", "x", "ycbv", "test", "", "test"},
+           // dlppf's old split names: "hand_200" is cut at its '_' (split type "hand").
+           {"ppf_tt-test-hand_200.csv", "ppf", "tt", "test", "hand", "test_hand"}}) {
+    BopResultName n;
+    std::string why;
+    ASSERT_TRUE(ParseBopResultName(c.file, &n, &why)) << c.file << ": " << why;
+    EXPECT_EQ(n.method, c.method) << c.file;
+    EXPECT_EQ(n.dataset, c.dataset) << c.file;
+    EXPECT_EQ(n.split, c.split) << c.file;
+    EXPECT_EQ(n.split_type, c.type) << c.file;
+    EXPECT_EQ(n.SplitFolder(), c.folder) << c.file;
+  }
+  for (const std::string bad : {"results.csv", "ppf_tt.csv", "_tt-test.csv", "ppf_-test.csv"}) {
+    std::string why;
+    EXPECT_FALSE(ParseBopResultName(bad, nullptr, &why)) << bad;
+    EXPECT_NE(why.find("METHOD_DATASET-SPLIT"), std::string::npos) << why;
+  }
+}
+
+TEST(BopResultsTest, CheckCountsAndRefusesWhatBopRefuses) {
+  const std::string dir = testing_util::MakeTempDir();
+  const std::string good = dir + "/ppf_tt-test-top.csv";
+  PoseEstimate a = Estimate(1, 0, 5, 0.9, 0.3, 0.5), b = Estimate(1, 0, 8, 0.2, 2.9, 0.5),
+               c = Estimate(2, 4, 5, 0.7, 1.0, -1.0);
+  WriteBopResults(good, {a, b, c});
+  const ResultsCheck r = CheckBopResults(good);
+  EXPECT_EQ(r.estimates, 3u);
+  EXPECT_EQ(r.images, 2u);
+  EXPECT_EQ(r.objects, 2u);
+  EXPECT_EQ(r.images_without_time, 1u);
+  ASSERT_TRUE(r.name_parses);
+  EXPECT_EQ(r.name.SplitFolder(), "test_top");
+  // Empty, and one image with two times: bop_toolkit's check fails both.
+  WriteBopResults(dir + "/ppf_tt-test-top.csv", {});
+  EXPECT_THROW(CheckBopResults(dir + "/ppf_tt-test-top.csv"), Error);
+  b.time = 0.7;
+  WriteFileAtomic(dir + "/times.csv", SerializeBopResults({a}) + "\n" + SerializeBopResults({b}).substr(37));
+  EXPECT_THROW(CheckBopResults(dir + "/times.csv"), Error);
+  // A name bop_toolkit cannot parse is reported, not fatal.
+  WriteBopResults(dir + "/results.csv", {a});
+  EXPECT_FALSE(CheckBopResults(dir + "/results.csv").name_parses);
+}
+
 TEST(BopResultsTest, EmptyFileHasNoEstimates) {
   // As inout.load_bop_results: no lines, no estimates (not an error).
   EXPECT_TRUE(ParseBopResults("", "empty.csv").empty());

@@ -23,7 +23,7 @@
 namespace dlppf {
 namespace {
 
-const std::string kSplit = "test_hand_200";
+const std::string kSplit = "test_hand200";
 
 // A small dataset (duck and glue, 2 steps, 1 repeat, at 0.2 m), made once per test process.
 const std::string& Dataset() {
@@ -376,12 +376,12 @@ TEST(EstimateSplitTest, ReportsProgressPerTargetAndNamesAWrongSplit) {
   // A split the dataset does not have: the error names it and the splits there are (not a missing
   // targets file).
   try {
-    EstimateSplit(Dataset(), "test_hand200", estimator, EstimateSplitOptions());
+    EstimateSplit(Dataset(), "test_hand_200", estimator, EstimateSplitOptions());
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("split 'test_hand200'"), std::string::npos) << what;
-    EXPECT_NE(what.find(kSplit), std::string::npos) << what;
+    EXPECT_NE(what.find("split 'test_hand_200'"), std::string::npos) << what;
+    EXPECT_NE(what.find("dlppf names it " + kSplit + " now"), std::string::npos) << what;
   }
 }
 

@@ -30,7 +30,7 @@ sys.modules["imageio"].v2 = sys.modules["imageio.v2"]
 inout = pytest.importorskip("bop_toolkit_lib.inout")
 
 OBJECTS = (8, 10, 11)  # driller; eggbox and glue carry LM-O's discrete symmetries
-SPLIT = "test_hand_200"
+SPLIT = "test_hand200"
 TAUS = [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5]
 
 
@@ -222,3 +222,86 @@ def test_rotation_error_uses_the_inverse_on_scaled_gt():
     expected = np.degrees(np.arccos(0.5 * (3 / 1.001 - 1)))
     assert pose_error.re(R, 1.001 * R) == pytest.approx(expected, rel=1e-12)
     assert expected == pytest.approx(3.137, abs=1e-3)
+
+
+GOOD_ROW = "2,96,6,0.5,1 0 0 0 1 0 0 0 1,1 2 3,{time}"
+
+
+@pytest.mark.parametrize("name,body,passes", [
+    ("ppf_tt-test-hand200.csv", [GOOD_ROW.format(time=1.5), GOOD_ROW.format(time=1.5)], True),
+    ("ppf_tt-test-top_run2.csv", [GOOD_ROW.format(time=-1)], True),
+    ("ppf_tt-test-hand_200.csv", [GOOD_ROW.format(time=1.5)], True),  # parses, with split type "hand"
+    ("ppf_tt-test-top.csv", [], False),  # empty
+    ("ppf_tt-test-top.csv", [GOOD_ROW.format(time=1.5), GOOD_ROW.format(time=1.6)], False),  # two times
+    ("ppf_tt-test-top.csv", ["2,96,6,0.5,1 0 0 0 1 0 0 0 1,1 2 3"], False),  # 6 fields
+])
+def test_results_check_agrees_with_bop_toolkits_check_and_name_parser(dlppf, tmp_path, name, body, passes):
+    path = tmp_path / name
+    path.write_text("\n".join(["scene_id,im_id,obj_id,score,R,t,time"] + body))
+    bop_passed, _ = inout.check_bop_results(str(path), version="bop19")
+    proc = dlppf("results", "check", path, check=False)
+    assert bop_passed == passes and (proc.returncode == 0) == passes, (proc.stdout, proc.stderr)
+    if not passes:
+        assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        return
+    _, method, dataset, split, split_type, _ = inout.parse_result_filename(str(path))
+    assert (f"name: method '{method}', dataset '{dataset}', split '{split}', "
+            f"split type '{split_type or '(none)'}'") in proc.stdout, proc.stdout
+
+
+def test_gt_info_equals_bop_toolkits_calc_gt_info(dlppf, quirky_split, tmp_path):
+    """`dlppf dataset gt-info` against calc_gt_info.py's computation, step by step with bop_toolkit's own
+    functions (depth_im_to_dist_im_fast, estimate_visib_mask_gt, calc_2d_bbox) and the independent
+    pixel-centre rasterizer on the 3x canvas, on GT rotations that are not orthonormal."""
+    import shutil
+    visibility = pytest.importorskip("bop_toolkit_lib.visibility")
+    ds = tmp_path / "ds"
+    shutil.copytree(quirky_split[0], ds)
+    # Both sides render the same meshes: models/ gets models_eval's (the reader here takes x y z + faces).
+    shutil.rmtree(ds / "models")
+    shutil.copytree(ds / "models_eval", ds / "models")
+    for scene in (ds / SPLIT).iterdir():
+        (scene / "scene_gt_info.json").unlink()
+        shutil.rmtree(scene / "mask")
+        shutil.rmtree(scene / "mask_visib")
+    dlppf("dataset", "gt-info", "--dataset", ds, "--split", SPLIT)
+    meshes = {o: read_ply_vertices_faces(ds / "models" / f"obj_{o:06d}.ply") for o in OBJECTS}
+    compared = 0
+    for scene in sorted((ds / SPLIT).iterdir()):
+        gts = json.loads((scene / "scene_gt.json").read_text())
+        cams = json.loads((scene / "scene_camera.json").read_text())
+        ours = json.loads((scene / "scene_gt_info.json").read_text())
+        for im_id, instances in gts.items():
+            cam = cams[im_id]
+            depth = cv2.imread(str(scene / "depth" / f"{int(im_id):06d}.png"), cv2.IMREAD_ANYDEPTH)
+            depth = depth.astype(np.float64) * cam["depth_scale"]
+            H, W = depth.shape
+            K = np.array(cam["cam_K"]).reshape(3, 3)
+            ren = PixelCentreRasterizer(3 * W, 3 * H, meshes)
+            for gt_id, g in enumerate(instances):
+                large = ren.render_object(g["obj_id"], np.array(g["cam_R_m2c"]).reshape(3, 3), g["cam_t_m2c"],
+                                          K[0, 0], K[1, 1], K[0, 2] + W, K[1, 2] + H)["depth"]
+                depth_gt = large[H:2 * H, W:2 * W]
+                dist_gt = misc.depth_im_to_dist_im_fast(depth_gt, K)
+                dist_im = misc.depth_im_to_dist_im_fast(depth, K)
+                visib = visibility.estimate_visib_mask_gt(dist_im, dist_gt, 15, visib_mode="bop19")
+                px_all, px_visib = int((large > 0).sum()), int(visib.sum())
+                px_valid = int((dist_im[dist_gt > 0] > 0).sum())
+                ys, xs = (large > 0).nonzero()
+                bbox = misc.calc_2d_bbox(xs - W, ys - H, (W, H)) if px_visib > 0 else [-1] * 4
+                ys, xs = visib.nonzero()
+                bbox_visib = misc.calc_2d_bbox(xs, ys, (W, H)) if px_visib > 0 else [-1] * 4
+                a = ours[im_id][gt_id]
+                # The two rasterizers may disagree on pixel centres that lie on a triangle's edge.
+                for name, theirs in (("px_count_all", px_all), ("px_count_valid", px_valid),
+                                     ("px_count_visib", px_visib)):
+                    assert abs(a[name] - theirs) <= 2 + 0.002 * theirs, (scene.name, im_id, gt_id, name, a, theirs)
+                assert abs(a["visib_fract"] - px_visib / max(px_all, 1)) <= 0.002, (a, px_visib, px_all)
+                assert np.abs(np.array(a["bbox_obj"]) - bbox).max() <= 1, (a, bbox)
+                assert np.abs(np.array(a["bbox_visib"]) - bbox_visib).max() <= 1, (a, bbox_visib)
+                mask = cv2.imread(str(scene / "mask_visib" / f"{int(im_id):06d}_{gt_id:06d}.png"), cv2.IMREAD_UNCHANGED)
+                assert set(np.unique(mask)) <= {0, 255}
+                m = mask > 0
+                assert (m ^ visib).sum() <= 2 + 0.002 * visib.sum(), (scene.name, im_id, gt_id)
+                compared += 1
+    assert compared >= 9

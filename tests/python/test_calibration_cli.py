@@ -55,7 +55,7 @@ def test_turntable_dataset_carries_the_calibrated_gt(dlppf, calibrated, tmp_path
                  "--repeats", "1", "--distances", "1.0,0.2", "--calibration", root / "res",
                  "--placement-noise", "2,2", "--quiet")
     assert "calibrated GT of the target" in proc.stdout
-    scene = out / "test_hand_200" / "000003"
+    scene = out / "test_hand200" / "000003"
     gt = json.loads((scene / "scene_gt.json").read_text())
     gt_true = json.loads((scene / "scene_gt_true.json").read_text())
     errors = json.loads((scene / "scene_gt_error.json").read_text())
@@ -72,11 +72,11 @@ def test_bench_ppf_prints_the_table_and_details(dlppf, tmp_path):
     out = tmp_path / "tt"
     dlppf("simulate", "turntable", "--out", out, "--objects", "5", "--steps", "2", "--repeats", "1",
           "--distances", "0.2", "--quiet", "--no-masks")
-    proc = dlppf("bench", "ppf", "--dataset", out, "--split", "test_hand_200", "--methods", "ppf",
-                 "--targets", out / "test_targets_turntable_test_hand_200.json", "--out", tmp_path / "b.md",
+    proc = dlppf("bench", "ppf", "--dataset", out, "--split", "test_hand200", "--methods", "ppf",
+                 "--targets", out / "test_targets_turntable_test_hand200.json", "--out", tmp_path / "b.md",
                  "--details", tmp_path / "d.csv")
     assert "| ppf | 2 |" in proc.stdout and (tmp_path / "b.md").read_text() == proc.stdout
     lines = (tmp_path / "d.csv").read_text().splitlines()
     assert lines[0].startswith("method,scene_id,im_id,obj_id") and len(lines) == 3
-    proc = dlppf("bench", "ppf", "--dataset", out, "--split", "test_hand_200", "--methods", "ppf,nope", check=False)
+    proc = dlppf("bench", "ppf", "--dataset", out, "--split", "test_hand200", "--methods", "ppf,nope", check=False)
     assert proc.returncode == 2 and "--method" in proc.stderr

@@ -65,11 +65,11 @@ def test_simulate_turntable_preview_and_render(dlppf, tmp_path):
     proc = dlppf("simulate", "turntable", "--out", out, "--objects", "3,5", "--steps", "2", "--repeats", "1",
                  "--distances", "0.85,0.2", "--quiet")
     assert "3 splits x 4 samples" in proc.stdout
-    for split in ("test_top", "test_hand_850", "test_hand_200"):
+    for split in ("test_top", "test_hand850", "test_hand200"):
         assert sorted(p.name for p in (out / split).iterdir()) == ["000003", "000005"]
         assert len(list((out / split / "000003" / "rgb").iterdir())) == 2
     assert (out / "rig.json").exists() and not (tmp_path / "tt.partial").exists()
-    check = dlppf("dataset", "check", "--dataset", out, "--split", "test_hand_200").stdout
+    check = dlppf("dataset", "check", "--dataset", out, "--split", "test_hand200").stdout
     assert "2 scenes, 4 images, 4 GT instances" in check
     dlppf("dataset", "preview", out, "--out", tmp_path / "sheet.png")
     assert (tmp_path / "sheet.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -125,8 +125,8 @@ def small_split(dlppf, tmp_path_factory):
 
 def test_eval_gt_scores_100_and_perturbed_as_predicted(dlppf, small_split, tmp_path):
     gt = tmp_path / "gt.csv"
-    dlppf("results", "from-gt", "--dataset", small_split, "--split", "test_hand_200", "--out", gt)
-    out = dlppf("eval", "--dataset", small_split, "--split", "test_hand_200", "--results", gt,
+    dlppf("results", "from-gt", "--dataset", small_split, "--split", "test_hand200", "--out", gt)
+    out = dlppf("eval", "--dataset", small_split, "--split", "test_hand200", "--results", gt,
                 "--out", tmp_path / "gt.json", "--per-object").stdout
     assert "| Metric (%) | Duck | Glue | Average |" in out
     for row in [l for l in out.splitlines() if l.startswith("| ") and "Metric" not in l]:
@@ -135,9 +135,9 @@ def test_eval_gt_scores_100_and_perturbed_as_predicted(dlppf, small_split, tmp_p
     assert report["AR"] == 1.0 and report["num_targets"] == 4 and len(report["samples"]) == 4
     assert (tmp_path / "gt.md").read_text().startswith("| Metric (%) |")
     moved = tmp_path / "moved.csv"
-    dlppf("results", "from-gt", "--dataset", small_split, "--split", "test_hand_200", "--out", moved,
+    dlppf("results", "from-gt", "--dataset", small_split, "--split", "test_hand200", "--out", moved,
           "--translation", "40", "--rotation", "4")
-    dlppf("eval", "--dataset", small_split, "--split", "test_hand_200", "--results", moved,
+    dlppf("eval", "--dataset", small_split, "--split", "test_hand200", "--results", moved,
           "--out", tmp_path / "moved.json", "--metrics", "5cm5deg,3cm3deg")
     metrics = json.loads((tmp_path / "moved.json").read_text())["metrics"]
     assert metrics["5cm5deg"]["recall"] == 1.0 and metrics["3cm3deg"]["recall"] == 0.0
@@ -152,7 +152,7 @@ def test_eval_gt_scores_100_and_perturbed_as_predicted(dlppf, small_split, tmp_p
 def test_eval_rejects_bad_results_with_line_number(dlppf, small_split, tmp_path, line, needle):
     bad = tmp_path / "bad.csv"
     bad.write_text("scene_id,im_id,obj_id,score,R,t,time\n" + line + "\n")
-    proc = dlppf("eval", "--dataset", small_split, "--split", "test_hand_200", "--results", bad,
+    proc = dlppf("eval", "--dataset", small_split, "--split", "test_hand200", "--results", bad,
                  "--out", tmp_path / "r.json", check=False)
     assert proc.returncode == 2
     err = proc.stderr.strip().splitlines()
@@ -170,18 +170,18 @@ def test_ppf_train_writes_a_model_and_rejects_bad_input(dlppf, exported_objects,
 
 
 def test_estimate_ppf_on_the_close_split_writes_valid_bop_results(dlppf, small_split, tmp_path):
-    targets = small_split / "test_targets_turntable_test_hand_200.json"
+    targets = small_split / "test_targets_turntable_test_hand200.json"
     out = tmp_path / "ppf.csv"
-    dlppf("estimate", "--dataset", small_split, "--split", "test_hand_200", "--method", "ppf",
+    dlppf("estimate", "--dataset", small_split, "--split", "test_hand200", "--method", "ppf",
           "--crop", "gt-sphere", "--targets", targets, "--out", out)
     lines = out.read_text().splitlines()
     assert lines[0] == "scene_id,im_id,obj_id,score,R,t,time" and len(lines) == 5
     assert all(float(l.split(",")[6]) > 0 for l in lines[1:])  # times filled in
-    dlppf("eval", "--dataset", small_split, "--split", "test_hand_200", "--results", out, "--targets", targets,
+    dlppf("eval", "--dataset", small_split, "--split", "test_hand200", "--results", out, "--targets", targets,
           "--out", tmp_path / "ppf.json", "--metrics", "add-s,mssd")
     metrics = json.loads((tmp_path / "ppf.json").read_text())["metrics"]
     assert metrics["add-s"]["recall"] >= 0.75  # duck and glue from above at 0.2 m, GT-sphere crop
-    proc = dlppf("estimate", "--dataset", small_split, "--split", "test_hand_200", "--method", "magic",
+    proc = dlppf("estimate", "--dataset", small_split, "--split", "test_hand200", "--method", "magic",
                  "--out", tmp_path / "x.csv", check=False)
     assert proc.returncode == 2 and "--method" in proc.stderr and not (tmp_path / "x.csv").exists()
 
@@ -189,7 +189,7 @@ def test_estimate_ppf_on_the_close_split_writes_valid_bop_results(dlppf, small_s
     shards = []
     for k in (2, 0, 1):
         shard = tmp_path / f"ppf_{k}.csv"
-        dlppf("estimate", "--dataset", small_split, "--split", "test_hand_200", "--method", "ppf",
+        dlppf("estimate", "--dataset", small_split, "--split", "test_hand200", "--method", "ppf",
               "--crop", "gt-sphere", "--targets", targets, "--out", shard, "--shard", f"{k}/3")
         assert json.loads((tmp_path / f"ppf_{k}.csv.shard.json").read_text())["shard"] == [k, 3]
         shards.append(shard)
@@ -201,6 +201,6 @@ def test_estimate_ppf_on_the_close_split_writes_valid_bop_results(dlppf, small_s
     assert proc.returncode == 2 and "shard 1/3 is missing" in proc.stderr and not (tmp_path / "bad.csv").exists()
     proc = dlppf("results", "merge", "--out", tmp_path / "bad.csv", *shards, shards[0], check=False)
     assert proc.returncode == 2 and "given twice" in proc.stderr
-    proc = dlppf("estimate", "--dataset", small_split, "--split", "test_hand_200", "--out", tmp_path / "x.csv",
+    proc = dlppf("estimate", "--dataset", small_split, "--split", "test_hand200", "--out", tmp_path / "x.csv",
                  "--shard", "3/3", check=False)
     assert proc.returncode == 2 and "--shard" in proc.stderr and not (tmp_path / "x.csv").exists()

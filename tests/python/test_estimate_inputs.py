@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-SPLIT = "test_hand_200"
+SPLIT = "test_hand200"
 
 
 def rle(mask):
@@ -208,7 +208,7 @@ def test_scene_depth_png_finds_the_duck(dlppf, split, tmp_path, method):
     scene = split / SPLIT / "000003"
     gt = json.loads((scene / "scene_gt.json").read_text())["0"][0]
     out = tmp_path / "duck.json"
-    dlppf("estimate", "--scene", scene / "depth" / "000000.png", "--camera", split / "camera_hand_200.json",
+    dlppf("estimate", "--scene", scene / "depth" / "000000.png", "--camera", split / "camera_hand200.json",
           "--rgb", scene / "rgb" / "000000.png", "--model", split / "models" / "obj_000003.ply", "--out", out,
           "--method", method)
     R, t = read_pose(out)
@@ -231,7 +231,7 @@ def test_scene_depth_png_finds_the_duck(dlppf, split, tmp_path, method):
 def test_scene_bad_input_gets_one_clear_error(dlppf, split, tmp_path, extra, needle):
     (tmp_path / "broken.ply").write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n")
     values = {"tmp": tmp_path, "depth": split / SPLIT / "000003" / "depth" / "000000.png",
-              "camera": split / "camera_hand_200.json", "model": split / "models" / "obj_000003.ply"}
+              "camera": split / "camera_hand200.json", "model": split / "models" / "obj_000003.ply"}
     args = [a.format(**values) for a in extra]
     if "--model" not in args:
         args += ["--model", str(values["model"])]
@@ -274,9 +274,68 @@ def test_tiff_depth_gives_the_same_estimates_and_scores(dlppf, split, tmp_path):
 def test_a_wrong_split_is_named_with_the_splits_there_are(dlppf, split, tmp_path):
     (tmp_path / "empty.csv").write_text("scene_id,im_id,obj_id,score,R,t,time")
     for command in (["estimate", "--method", "ppf"], ["eval", "--results", tmp_path / "empty.csv"]):
-        proc = dlppf(*command, "--dataset", split, "--split", "test_hand200", "--out", tmp_path / "x.out",
+        proc = dlppf(*command, "--dataset", split, "--split", "test_hand_200", "--out", tmp_path / "x.out",
                      check=False)
         err = proc.stderr.strip().splitlines()
         assert proc.returncode == 2 and len(err) == 1, proc.stderr
-        assert "split 'test_hand200'" in err[0] and "test_hand_200" in err[0] and "test_top" in err[0], err[0]
+        assert "split 'test_hand_200'" in err[0] and "splits are test_hand200, test_top" in err[0], err[0]
+        assert "dlppf names it test_hand200 now" in err[0], err[0]  # dlppf's old name
         assert not (tmp_path / "x.out").exists()
+
+
+def test_results_check_counts_the_splits_targets(dlppf, split, tmp_path):
+    results = tmp_path / "gt_tt-test-hand200.csv"
+    dlppf("results", "from-gt", "--dataset", split, "--split", SPLIT, "--out", results,
+          "--targets", split / f"test_targets_turntable_{SPLIT}.json")
+    targets = json.loads((split / f"test_targets_turntable_{SPLIT}.json").read_text())
+    n = sum(t["inst_count"] for t in targets)
+    # The split comes from the name, as eval_bop19_pose.py takes it.
+    proc = dlppf("results", "check", results, "--dataset", split,
+                 "--targets", split / f"test_targets_turntable_{SPLIT}.json")
+    assert "split folder test_hand200" in proc.stdout, proc.stdout
+    assert f"split {SPLIT}: {n} of {n} target instances estimated, 0 estimates of no target" in proc.stdout
+    # dlppf's old split name "test_hand_200" in a result name is cut at its '_': split folder test_hand.
+    old = tmp_path / "gt_tt-test-hand_200.csv"
+    old.write_text(results.read_text())
+    proc = dlppf("results", "check", old, "--dataset", split, check=False)
+    err = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(err) == 1 and "split 'test_hand'" in err[0] and SPLIT in err[0], proc.stderr
+
+
+def test_dataset_gt_info_restores_what_the_simulator_wrote(dlppf, split, tmp_path):
+    """`dlppf dataset gt-info` on a split stripped of scene_gt_info and masks: bop_toolkit's rule (pixel
+    centres at i + 0.5) against the simulator's own (rays through i): the same instances, visibilities within
+    a few %, boxes within a few pixels, visible masks overlapping."""
+    import shutil
+    ds = tmp_path / "stripped"
+    shutil.copytree(split, ds)
+    for scene in (ds / SPLIT).iterdir():
+        (scene / "scene_gt_info.json").unlink()
+        shutil.rmtree(scene / "mask")
+        shutil.rmtree(scene / "mask_visib")
+    proc = dlppf("dataset", "gt-info", "--dataset", ds, "--split", SPLIT)
+    assert "scene_gt_info and masks of" in proc.stdout, proc.stdout
+    compared = 0
+    for scene in sorted((split / SPLIT).iterdir()):
+        ours = json.loads((ds / SPLIT / scene.name / "scene_gt_info.json").read_text())
+        sim = json.loads((scene / "scene_gt_info.json").read_text())
+        assert ours.keys() == sim.keys()
+        for im, infos in sim.items():
+            assert len(ours[im]) == len(infos)
+            for g, (a, b) in enumerate(zip(ours[im], infos)):
+                if b["visib_fract"] < 0.1:
+                    continue
+                assert abs(a["visib_fract"] - b["visib_fract"]) < 0.05, (scene.name, im, g, a, b)
+                assert max(abs(x - y) for x, y in zip(a["bbox_visib"], b["bbox_visib"])) <= 3, (a, b)
+                name = f"{int(im):06d}_{g:06d}.png"
+                m_ours = cv2.imread(str(ds / SPLIT / scene.name / "mask_visib" / name), cv2.IMREAD_UNCHANGED) > 0
+                m_sim = cv2.imread(str(scene / "mask_visib" / name), cv2.IMREAD_UNCHANGED) > 0
+                assert (m_ours & m_sim).sum() / (m_ours | m_sim).sum() > 0.9
+                compared += 1
+    assert compared >= 4
+    # It does not overwrite unless asked; a bad tolerance is refused.
+    proc = dlppf("dataset", "gt-info", "--dataset", ds, "--split", SPLIT, check=False)
+    assert proc.returncode == 2 and "--overwrite" in proc.stderr
+    dlppf("dataset", "gt-info", "--dataset", ds, "--split", SPLIT, "--overwrite", "--no-masks")
+    proc = dlppf("dataset", "gt-info", "--dataset", ds, "--split", SPLIT, "--overwrite", "--delta", "0", check=False)
+    assert proc.returncode == 2 and "--delta" in proc.stderr

@@ -85,7 +85,7 @@ def test_results_writer_on_a_full_disk_leaves_no_file(in_namespace, tmp_path):
     disk.mkdir()
     p = in_namespace('mount -t tmpfs -o size=64k tmpfs "$DISK" || exit 99\n'
                      'dd if=/dev/zero of="$DISK/filler" bs=4k 2> /dev/null\n'
-                     '"$DLPPF" results from-gt --dataset "$DS" --split test_hand_200 --out "$DISK/r.csv" 2> "$OUT/err"\n'
+                     '"$DLPPF" results from-gt --dataset "$DS" --split test_hand200 --out "$DISK/r.csv" 2> "$OUT/err"\n'
                      'rc=$?; ls -A "$DISK" > "$OUT/listing"; exit $rc', DISK=disk, OUT=out, DS=ds)
     assert p.returncode == 2, (p.returncode, p.stderr)
     _one_error_line((out / "err").read_text(), "r.csv", "No space left on device")

@@ -69,7 +69,7 @@ std::map<std::string, std::string> ReadTree(const std::string& root) {
 TEST(ProtocolTest, WritesROPSamplesPerSplitWithConsistentIds) {
   const TurntableProtocolOptions o = SmallProtocol();
   const BopPaths paths(SmallDataset());
-  const std::vector<std::string> splits = {"test_top", "test_hand_1000", "test_hand_200"};
+  const std::vector<std::string> splits = {"test_top", "test_hand1000", "test_hand200"};
   for (const std::string& split : splits) {
     EXPECT_EQ(paths.ListScenes(split), std::vector<int>({3, 5})) << split;
     size_t samples = 0;
@@ -114,8 +114,8 @@ TEST(ProtocolTest, WritesROPSamplesPerSplitWithConsistentIds) {
 
 TEST(ProtocolTest, PosesAndGeometryAreConsistent) {
   const BopPaths paths(SmallDataset());
-  const SceneAnnotations far = ReadScene(paths, "test_hand_1000", 3);
-  const SceneAnnotations close = ReadScene(paths, "test_hand_200", 3);
+  const SceneAnnotations far = ReadScene(paths, "test_hand1000", 3);
+  const SceneAnnotations close = ReadScene(paths, "test_hand200", 3);
   const CatalogueEntry& duck = CatalogueLookup(3);
   for (int im = 0; im < 4; ++im) {
     // The working distance is measured to the target's highest point along the optical axis (close)
@@ -143,7 +143,7 @@ TEST(ProtocolTest, PosesAndGeometryAreConsistent) {
 
 TEST(ProtocolTest, MasksAndGtInfoFollowTheBopVisibilityRule) {
   const BopPaths paths(SmallDataset());
-  for (const std::string split : {"test_hand_200", "test_hand_1000"}) {
+  for (const std::string split : {"test_hand200", "test_hand1000"}) {
     const int scene = 5, im = 1;
     const SceneAnnotations s = ReadScene(paths, split, scene);
     const SceneCamera& sc = s.cameras.at(im);
@@ -199,8 +199,8 @@ TEST(ProtocolTest, SameSeedGivesByteIdenticalFiles) {
   const std::string third = UniqueTemp("protocol_seed12");
   fs::remove_all(third);
   CollectTurntableDataset(third, o);
-  EXPECT_NE(ReadFileToString(third + "/test_hand_200/000003/depth/000000.png"),
-            a.at("test_hand_200/000003/depth/000000.png"));
+  EXPECT_NE(ReadFileToString(third + "/test_hand200/000003/depth/000000.png"),
+            a.at("test_hand200/000003/depth/000000.png"));
 }
 
 TEST(ProtocolTest, RejectsBadOptions) {
@@ -235,11 +235,11 @@ TEST(ProtocolTest, LmoScansOnTheTurntable) {
   const std::string dir = UniqueTemp("lmo");
   const TurntableDatasetSummary s = CollectTurntableDataset(dir, o);
   const BopPaths paths(dir);
-  EXPECT_EQ(paths.ListScenes("test_hand_200"), std::vector<int>({9, 11}));
+  EXPECT_EQ(paths.ListScenes("test_hand200"), std::vector<int>({9, 11}));
   for (int obj : {9, 11}) {
     EXPECT_GT(s.target_points.at("test_top").at(obj), 200) << obj;
-    EXPECT_GT(s.target_points.at("test_hand_200").at(obj), 800) << obj;
-    const SceneAnnotations scene = ReadScene(paths, "test_hand_200", obj);
+    EXPECT_GT(s.target_points.at("test_hand200").at(obj), 800) << obj;
+    const SceneAnnotations scene = ReadScene(paths, "test_hand200", obj);
     EXPECT_GT(scene.gt_info.at(0)[0].visib_fract, 0.5) << obj;
     EXPECT_NE(scene.gt.at(0)[1].obj_id, obj);  // the occluder is another LM-O object
   }

@@ -8,6 +8,7 @@
 #include "datasets/bop.h"
 #include "datasets/bop_dataset.h"
 #include "datasets/preview.h"
+#include "eval/gt_info.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
@@ -19,12 +20,17 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: dlppf dataset check --dataset DIR [--split test] [--models-type TYPE]\n"
-    "       dlppf dataset preview DIR --out PNG [--splits a,b] [--thumb-width PX] [--im-id N]\n\n"
+    "       dlppf dataset preview DIR --out PNG [--splits a,b] [--thumb-width PX] [--im-id N]\n"
+    "       dlppf dataset gt-info --dataset DIR --split S [--delta MM] [--no-masks] [--overwrite]\n\n"
     "Reads and validates a BOP dataset: camera.json (if present), models[_TYPE]/models_info.json and every\n"
     "model PLY it lists, and scene_camera/scene_gt/scene_gt_info of every scene of the split. Prints a\n"
     "summary; the first problem found is reported as an error (exit code 2).\n"
     "preview draws a contact sheet: one row per split, one column per scene, the first image of each\n"
-    "scene with its visible masks outlined (the target green, others yellow).\n";
+    "scene with its visible masks outlined (the target green, others yellow).\n"
+    "gt-info writes what a split with scene_gt but without masks lacks, as bop_toolkit's calc_gt_info.py and\n"
+    "calc_gt_masks.py make it: scene_gt_info.json, mask/ and mask_visib/ (each GT instance's full model\n"
+    "rendered alone at bop_toolkit's pixel centres against the image's depth; --delta: the visibility\n"
+    "tolerance, 15 mm as BOP's, 5 for ITODD and PBR splits).\n";
 
 }  // namespace
 
@@ -50,7 +56,24 @@ int RunDataset(const std::vector<std::string>& argv) {
     std::printf("wrote %s\n", out.c_str());
     return 0;
   }
-  if (argv[0] != "check") ThrowError("", argv[0], "unknown dataset action, expected check or preview");
+  if (argv[0] == "gt-info") {
+    const Args a(rest, {"dataset", "split", "delta"}, {"no-masks", "overwrite"});
+    const std::string dataset = a.RequiredString("dataset");
+    if (!DirectoryExists(dataset)) ThrowError(dataset, "--dataset", "not a directory");
+    GtInfoOptions o;
+    o.delta_mm = a.Double("delta", o.delta_mm);
+    o.write_masks = !a.Flag("no-masks");
+    o.overwrite = a.Flag("overwrite");
+    const std::string problem = o.Check();
+    if (!problem.empty()) ThrowError("", "--delta", problem);
+    const std::string split = a.RequiredString("split");
+    const GtInfoReport r = WriteSplitGtInfo(dataset, split, o);
+    std::printf("%s/%s: scene_gt_info%s of %zu instances in %zu images of %zu scenes, mean visib_fract %.3f\n",
+                dataset.c_str(), split.c_str(), o.write_masks ? " and masks" : "", r.instances, r.images, r.scenes,
+                r.mean_visib_fract);
+    return 0;
+  }
+  if (argv[0] != "check") ThrowError("", argv[0], "unknown dataset action, expected check, preview or gt-info");
   const Args a(rest, {"dataset", "split", "models-type"}, {});
   const BopPaths paths(a.RequiredString("dataset"));
   if (!DirectoryExists(paths.root())) ThrowError(paths.root(), "--dataset", "not a directory");

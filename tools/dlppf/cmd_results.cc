@@ -1,4 +1,4 @@
-// dlppf results from-gt
+// dlppf results from-gt | merge | check
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -27,7 +27,14 @@ constexpr const char* kHelp =
     "usage: dlppf results merge --out FILE.csv SHARD.csv...\n\n"
     "Joins the results of `dlppf estimate --shard K/N` (each with its SHARD.csv.shard.json): every shard of\n"
     "one N exactly once, all of the same dataset, split, method and crop; the rows in (scene, image, object)\n"
-    "order, the order of a single run over BOP's sorted targets.\n";
+    "order, the order of a single run over BOP's sorted targets.\n\n"
+    "usage: dlppf results check FILE.csv [--dataset DIR [--split S] [--targets FILE]]\n\n"
+    "Checks a results file by BOP's rules (bop_toolkit's check_results_bop19.py: it loads, is not empty, and\n"
+    "all estimates of an image share one time; dlppf also requires R to be a rotation within 1e-3) and\n"
+    "whether its name parses as bop_toolkit's METHOD_DATASET-SPLIT[-SPLITTYPE].csv, which eval_bop19_pose.py\n"
+    "takes the dataset and split from. With --dataset: the split (--split, else the name's) exists, and how\n"
+    "many of its targets have estimates and how many estimates are of no target (BOP ignores those).\n"
+    "Exit 0 when BOP's check passes (a name or target remark is printed, not fatal), 2 with the reason when not.\n";
 
 // dlppf results merge --out FILE SHARD...
 int Merge(const std::vector<std::string>& argv) {
@@ -87,12 +94,53 @@ int Merge(const std::vector<std::string>& argv) {
 
 }  // namespace
 
+// dlppf results check FILE [--dataset DIR [--split S] [--targets FILE]]
+int Check(const std::vector<std::string>& rest) {
+  std::vector<std::string> options, files;
+  for (size_t i = 0; i < rest.size(); ++i) {
+    if (rest[i].rfind("--", 0) == 0) {
+      options.push_back(rest[i]);
+      if (i + 1 < rest.size()) options.push_back(rest[++i]);
+    } else {
+      files.push_back(rest[i]);
+    }
+  }
+  if (files.size() != 1) ThrowError("", "results check", "expected one results file, got " + std::to_string(files.size()));
+  const Args a(options, {"dataset", "split", "targets"}, {});
+  ResultsCheckOptions o;
+  o.dataset_dir = a.String("dataset", "");
+  o.split = a.String("split", "");
+  o.targets_file = a.String("targets", "");
+  if (o.dataset_dir.empty() && (!o.split.empty() || !o.targets_file.empty())) {
+    ThrowError("", o.split.empty() ? "--targets" : "--split", "needs --dataset");
+  }
+  if (!o.dataset_dir.empty() && !DirectoryExists(o.dataset_dir)) ThrowError(o.dataset_dir, "--dataset", "not a directory");
+  const ResultsCheck c = CheckBopResults(files[0], o);
+  std::printf("%s: BOP19 check passed: %zu estimates of %zu objects in %zu images", files[0].c_str(), c.estimates,
+              c.objects, c.images);
+  if (c.images_without_time) std::printf(", %zu without a time (-1: no run time reported)", c.images_without_time);
+  std::printf("\n");
+  if (c.name_parses) {
+    std::printf("name: method '%s', dataset '%s', split '%s', split type '%s' -> split folder %s\n",
+                c.name.method.c_str(), c.name.dataset.c_str(), c.name.split.c_str(),
+                c.name.split_type.empty() ? "(none)" : c.name.split_type.c_str(), c.name.SplitFolder().c_str());
+  } else {
+    std::printf("name: %s\n", c.name_problem.c_str());
+  }
+  if (!o.dataset_dir.empty()) {
+    std::printf("split %s: %zu of %zu target instances estimated, %zu estimates of no target\n", c.split.c_str(),
+                c.targets_estimated, c.target_instances, c.estimates_of_no_target);
+  }
+  return 0;
+}
+
 int RunResults(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
   if (argv[0] == "merge") return Merge(argv);
-  if (argv[0] != "from-gt") ThrowError("", argv[0], "unknown results action, expected from-gt or merge");
+  if (argv[0] == "check") return Check(rest);
+  if (argv[0] != "from-gt") ThrowError("", argv[0], "unknown results action, expected from-gt, merge or check");
   const Args a(rest, {"dataset", "split", "out", "translation", "rotation", "targets", "seed"}, {});
   GtResultsOptions o;
   o.translation_mm = a.Double("translation", 0.0);

@@ -29,7 +29,7 @@ constexpr const char* kHelp =
     "                                [--distances 1.0,0.85,0.2] [--occluders N] [--seed S] [--quiet]\n\n"
     "The paper's turntable protocol (Section 4.2) on the simulated rig: for each object, each rotation step\n"
     "and each repeat, one top-view rc_visard capture and one eye-in-hand D435 capture per working distance\n"
-    "(metres, to the target's highest point). Writes a BOP dataset: splits test_top and test_hand_<mm>,\n"
+    "(metres, to the target's highest point). Writes a BOP dataset: splits test_top and test_hand<mm>,\n"
     "models/, camera_<split>.json, test_targets_bop19_<split>.json and rig.json (every true transform).\n\n"
     "  --object-set SET   paper: Table 1's nine procedural objects (default); lmo: the eight real LineMOD\n"
     "                     scans of LM-O (ids 1,5,6,8-12), read from ../shared/data/lmo or $DLPPF_LMO_DIR\n"
