@@ -305,3 +305,17 @@ def test_gt_info_equals_bop_toolkits_calc_gt_info(dlppf, quirky_split, tmp_path)
                 assert (m ^ visib).sum() <= 2 + 0.002 * visib.sum(), (scene.name, im_id, gt_id)
                 compared += 1
     assert compared >= 9
+
+
+def test_every_split_dlppf_writes_survives_bop_toolkits_result_names(dlppf, quirky_split, tmp_path):
+    """eval_bop19_pose.py takes the split from the results file's name: for every split of a dlppf dataset,
+    the name METHOD_DATASET-SPLIT-TYPE.csv parses back to that split's folder (dataset_params joins split
+    and type with '_')."""
+    ds = quirky_split[0]
+    splits = sorted(p.name for p in ds.iterdir() if p.is_dir() and any(q.name.isdigit() for q in p.iterdir()))
+    assert "test_top" in splits and SPLIT in splits
+    for split in splits:
+        name = "ppf_tt-" + split.replace("_", "-", 1) + ".csv"
+        _, method, dataset, bop_split, split_type, ext = inout.parse_result_filename(name)
+        assert (method, dataset, ext) == ("ppf", "tt", "csv")
+        assert bop_split + ("_" + split_type if split_type else "") == split, (name, bop_split, split_type)
