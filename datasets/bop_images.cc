@@ -30,9 +30,15 @@ cv::Mat Decode(const std::string& path, int flags) {
   return m;
 }
 
-void Encode(const std::string& path, const cv::Mat& m, const std::vector<int>& params = {}) {
+// The file's extension in lower case, with its dot ("" without one).
+std::string LowerExtension(const std::string& path) {
   std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
   for (char& c : ext) c = static_cast<char>(std::tolower(c));
+  return ext;
+}
+
+void Encode(const std::string& path, const cv::Mat& m, const std::vector<int>& params = {}) {
+  const std::string ext = LowerExtension(path);
   if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".tif" && ext != ".tiff") {
     ThrowError(path, "", "unsupported image extension '" + ext + "', expected .png or .jpg");
   }
@@ -137,8 +143,7 @@ void WriteDepthExr(const std::string& path, const DepthImage& depth) {
 
 DepthImage ReadDepth(const std::string& path, double depth_scale) {
   Require(depth_scale > 0 && std::isfinite(depth_scale), path, "depth_scale", "expected a positive number");
-  std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
-  for (char& c : ext) c = static_cast<char>(std::tolower(c));
+  const std::string ext = LowerExtension(path);
   if (ext == ".png") return ReadDepthPng(path, depth_scale);
   DepthImage d;
   if (ext == ".exr") {
