@@ -68,11 +68,11 @@ std::vector<SweepBox> BoxesFromJ(const Json& a) {
   return out;
 }
 
+// The config's hand mode; SweepConfig's parser admits only the four names.
 D435Mode HandMode(const std::string& m) {
-  if (m == "640x480") return D435Mode::k640x480;
-  if (m == "424x240") return D435Mode::k424x240;
-  if (m == "848x480") return D435Mode::k848x480;
-  return D435Mode::k320x240;
+  D435Mode mode;
+  Require(D435ModeFromName(m, &mode), "", "sensors.hand_mode", "expected 320x240, 424x240, 640x480 or 848x480, got '" + m + "'");
+  return mode;
 }
 
 double MsSince(std::chrono::steady_clock::time_point t0) {

@@ -18,6 +18,7 @@
 #include "src/core/mesh.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
+#include "src/rig/collect.h"
 
 namespace dlppf {
 namespace fs = std::filesystem;
@@ -291,16 +292,9 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
           if (si > 0) {
             // The eye-in-hand camera at the working distance, measured to the target's highest point.
             const double d = opt.distances_mm[si - 1];
-            Pose T_base_cam_desired;
-            if (d > opt.close_distance_mm) {
-              const double t = opt.far_view_tilt_deg * M_PI / 180.0;
-              const Eigen::Vector3d c = opt.layout.T_base_table.translation();
-              const Eigen::Vector3d view(-std::sin(t), 0.0, std::cos(t));  // from the target towards the robot, up
-              T_base_cam_desired = LookAt(Eigen::Vector3d(c.x(), c.y(), z_top) + d * view,
-                                          Eigen::Vector3d(c.x(), c.y(), z_top), {1, 0, 0});
-            } else {
-              T_base_cam_desired = LookAt(top_point + Eigen::Vector3d(0, 0, d), top_point, {1, 0, 0});
-            }
+            const Eigen::Vector3d c = opt.layout.T_base_table.translation();
+            const Pose T_base_cam_desired = ProtocolHandView(Eigen::Vector3d(c.x(), c.y(), z_top), top_point, d,
+                                                             opt.far_view_tilt_deg, opt.close_distance_mm);
             robot.Reseed(SampleSeed(opt.seed, 5, obj, step, rep, static_cast<int>(si)));
             robot.MoveTo(T_base_cam_desired * T_flange_cam.inverse());
             record["T_base_flange_commanded"] = PoseJson(robot.CurrentPose());

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <utility>
 
 #include "datasets/bop_dataset.h"
 #include "datasets/bop_images.h"
@@ -72,9 +74,51 @@ std::shared_ptr<RecordedSession> RecordedSession::Open(const std::string& dir) {
       info.turntable_angle_rad = ju::Number(e["turntable_angle_deg"], path, f + ".turntable_angle_deg") * M_PI / 180.0;
     }
     if (e.contains("timestamp_s")) info.timestamp_s = ju::Number(e["timestamp_s"], path, f + ".timestamp_s");
+    for (const auto& [key, field] : {std::pair<const char*, std::optional<int>*>{"obj_id", &info.obj_id},
+                                     {"step", &info.step}, {"repeat", &info.repeat}}) {
+      if (!e.contains(key)) continue;
+      const int v = ju::Int(e[key], path, f + "." + key);
+      Require(v >= 0, path, f + "." + key, "expected a non-negative integer");
+      *field = v;
+    }
+    if (e.contains("distance_mm")) {
+      info.distance_mm = ju::Number(e["distance_mm"], path, f + ".distance_mm");
+      Require(*info.distance_mm > 0, path, f + ".distance_mm", "expected a positive number");
+    }
     session->frames_.push_back(info);
   }
+  if (j.contains("protocol")) {
+    const Json& p = j["protocol"];
+    const std::string w = "protocol";
+    if (!p.is_object()) ThrowError(path, w, "expected an object");
+    RecordingProtocol rp;
+    const Json& objs = ju::Member(p, "objects", path, w);
+    if (!objs.is_array() || objs.empty()) ThrowError(path, w + ".objects", "expected a non-empty list of ids");
+    for (size_t i = 0; i < objs.size(); ++i) rp.objects.push_back(ju::Int(objs[i], path, w + ".objects"));
+    rp.steps = ju::Int(ju::Member(p, "steps", path, w), path, w + ".steps");
+    rp.step_deg = ju::Number(ju::Member(p, "step_deg", path, w), path, w + ".step_deg");
+    rp.repeats = ju::Int(ju::Member(p, "repeats", path, w), path, w + ".repeats");
+    Require(rp.steps >= 1 && rp.repeats >= 1, path, w, "steps and repeats must be >= 1");
+    const Json& ds = ju::Member(p, "distances_mm", path, w);
+    if (!ds.is_array()) ThrowError(path, w + ".distances_mm", "expected a list of mm");
+    for (size_t i = 0; i < ds.size(); ++i) rp.distances_mm.push_back(ju::Number(ds[i], path, w + ".distances_mm"));
+    const Json& tv = ju::Member(p, "top_view", path, w);
+    const Json& done = ju::Member(p, "complete", path, w);
+    if (!tv.is_boolean() || !done.is_boolean()) ThrowError(path, w, "top_view and complete must be true or false");
+    rp.top_view = tv.get<bool>();
+    rp.complete = done.get<bool>();
+    rp.far_view_tilt_deg = ju::Number(ju::Member(p, "far_view_tilt_deg", path, w), path, w + ".far_view_tilt_deg");
+    rp.close_distance_mm = ju::Number(ju::Member(p, "close_distance_mm", path, w), path, w + ".close_distance_mm");
+    if (p.contains("rig") && p["rig"].is_string()) rp.rig = p["rig"].get<std::string>();
+    session->protocol_ = rp;
+  }
   return session;
+}
+
+bool RecordingProtocol::operator==(const RecordingProtocol& o) const {
+  return objects == o.objects && steps == o.steps && step_deg == o.step_deg && repeats == o.repeats &&
+         distances_mm == o.distances_mm && top_view == o.top_view && far_view_tilt_deg == o.far_view_tilt_deg &&
+         close_distance_mm == o.close_distance_mm;
 }
 
 RgbdFrame RecordedSession::LoadFrame(size_t index) const {
@@ -96,40 +140,60 @@ RgbdFrame RecordedSession::LoadFrame(size_t index) const {
   return f;
 }
 
-void WriteRecording(const std::string& dir, std::vector<RecordedFrameInfo> infos, const std::vector<RgbdFrame>& frames) {
-  if (infos.size() != frames.size()) ThrowError(dir, "", "one RecordedFrameInfo per frame is needed");
+void WriteRecordedFrameImages(const std::string& dir, int index, const RgbdFrame& frame, RecordedFrameInfo* info) {
+  info->rgb = info->camera + "/rgb/" + Id6(index) + ".png";
+  info->depth = info->camera + "/depth/" + Id6(index) + ".png";
+  info->K = frame.K;
+  const PinholeIntrinsics& K_depth = DepthIntrinsics(frame);
+  info->K_depth.reset();
+  if (K_depth.width != frame.K.width || K_depth.height != frame.K.height || K_depth.K() != frame.K.K())
+    info->K_depth = K_depth;
+  info->timestamp_s = frame.timestamp_s;
+  WriteRgb((fs::path(dir) / info->rgb).string(), frame.rgb);
+  WriteDepthPng((fs::path(dir) / info->depth).string(), frame.depth, info->depth_scale);
+}
+
+void WriteCapturesJson(const std::string& dir, const std::vector<RecordedFrameInfo>& infos,
+                       const std::optional<RecordingProtocol>& protocol) {
   Json list = Json::array();
-  std::map<std::string, int> counters;
-  for (size_t i = 0; i < infos.size(); ++i) {
-    RecordedFrameInfo& info = infos[i];
-    const int n = counters[info.camera]++;
-    info.rgb = info.camera + "/rgb/" + Id6(n) + ".png";
-    info.depth = info.camera + "/depth/" + Id6(n) + ".png";
-    info.K = frames[i].K;
-    const PinholeIntrinsics& K_depth = DepthIntrinsics(frames[i]);
-    WriteRgb((fs::path(dir) / info.rgb).string(), frames[i].rgb);
-    WriteDepthPng((fs::path(dir) / info.depth).string(), frames[i].depth, info.depth_scale);
+  for (const RecordedFrameInfo& info : infos) {
     Json e = {{"camera", info.camera}, {"rgb", info.rgb}, {"depth", info.depth}, {"depth_scale", info.depth_scale},
-              {"width", info.K.width}, {"height", info.K.height}, {"timestamp_s", frames[i].timestamp_s}};
+              {"width", info.K.width}, {"height", info.K.height}, {"timestamp_s", info.timestamp_s}};
     e["cam_K"] = ju::ToJson(info.K.K(), dir, "cam_K");
-    if (K_depth.width != info.K.width || K_depth.height != info.K.height || K_depth.K() != info.K.K()) {
-      info.K_depth = K_depth;
-      e["depth_cam_K"] = ju::ToJson(K_depth.K(), dir, "depth_cam_K");
-      e["depth_width"] = K_depth.width;
-      e["depth_height"] = K_depth.height;
+    if (info.K_depth) {
+      e["depth_cam_K"] = ju::ToJson(info.K_depth->K(), dir, "depth_cam_K");
+      e["depth_width"] = info.K_depth->width;
+      e["depth_height"] = info.K_depth->height;
     }
-    if (info.T_base_flange) {
-      Json m = Json::array();
-      const Eigen::Matrix4d M = info.T_base_flange->matrix();
-      for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) m.push_back(M(r, c));
-      e["T_base_flange"] = m;
-    }
+    if (info.T_base_flange) e["T_base_flange"] = PoseToRowMajor(*info.T_base_flange);
     if (info.turntable_angle_rad) e["turntable_angle_deg"] = *info.turntable_angle_rad * 180.0 / M_PI;
+    if (info.obj_id) e["obj_id"] = *info.obj_id;
+    if (info.step) e["step"] = *info.step;
+    if (info.repeat) e["repeat"] = *info.repeat;
+    if (info.distance_mm) e["distance_mm"] = *info.distance_mm;
     list.push_back(e);
   }
-  const Json j = {{"format", "dlppf-recording-1"}, {"frames", list}};
+  Json j = {{"format", "dlppf-recording-1"}, {"frames", list}};
+  if (protocol) {
+    j["protocol"] = {{"objects", protocol->objects},
+                     {"steps", protocol->steps},
+                     {"step_deg", protocol->step_deg},
+                     {"repeats", protocol->repeats},
+                     {"distances_mm", protocol->distances_mm},
+                     {"top_view", protocol->top_view},
+                     {"far_view_tilt_deg", protocol->far_view_tilt_deg},
+                     {"close_distance_mm", protocol->close_distance_mm},
+                     {"rig", protocol->rig},
+                     {"complete", protocol->complete}};
+  }
   WriteFileAtomic((fs::path(dir) / "captures.json").string(), j.dump(1) + "\n");
+}
+
+void WriteRecording(const std::string& dir, std::vector<RecordedFrameInfo> infos, const std::vector<RgbdFrame>& frames) {
+  if (infos.size() != frames.size()) ThrowError(dir, "", "one RecordedFrameInfo per frame is needed");
+  std::map<std::string, int> counters;
+  for (size_t i = 0; i < infos.size(); ++i) WriteRecordedFrameImages(dir, counters[infos[i].camera]++, frames[i], &infos[i]);
+  WriteCapturesJson(dir, infos);
 }
 
 RecordedCamera::RecordedCamera(std::shared_ptr<const RecordedSession> session, std::string name)

@@ -6,7 +6,9 @@
 //    "frames": [{"camera": "hand", "rgb": "hand/rgb/000000.png", "depth": "hand/depth/000000.png",
 //                "depth_scale": 0.1, "width": 640, "height": 480, "cam_K": [9 numbers, row-major],
 //                "T_base_flange": [16 numbers, row-major, mm] (optional),
-//                "turntable_angle_deg": 30.0 (optional), "timestamp_s": 12.5}, ...]}
+//                "turntable_angle_deg": 30.0 (optional), "timestamp_s": 12.5,
+//                "obj_id": 3, "step": 0, "repeat": 0, "distance_mm": 200 (optional: the protocol's)}, ...],
+//    "protocol": {...} (optional: what `dlppf collect` ran, RecordingProtocol)}
 // RGB and depth share an optical centre; depth is on the colour grid (same K) unless the frame gives
 // "depth_cam_K", "depth_width" and "depth_height" (a decimated depth stream); depth is a 16-bit PNG (value * depth_scale = mm). Frames of
 // each camera are played in file order.
@@ -35,6 +37,26 @@ struct RecordedFrameInfo {
   std::optional<Pose> T_base_flange;
   std::optional<double> turntable_angle_rad;
   double timestamp_s = 0.0;
+  // Where the frame sits in the turntable protocol (`dlppf collect` writes them): the object on the
+  // disc, the turntable step, the repeat and, for an eye-in-hand frame, the working distance.
+  std::optional<int> obj_id, step, repeat;
+  std::optional<double> distance_mm;
+};
+
+// The turntable protocol a recording was collected with (Le et al., Section 4.2: objects x steps x
+// repeats, a top view and eye-in-hand views at the working distances), as `dlppf collect` ran it.
+struct RecordingProtocol {
+  std::vector<int> objects;
+  int steps = 0;
+  double step_deg = 0.0;
+  int repeats = 0;
+  std::vector<double> distances_mm;
+  bool top_view = true;
+  double far_view_tilt_deg = 35.0;
+  double close_distance_mm = 400.0;
+  std::string rig;             // the backend's name
+  bool complete = false;       // false while the collection runs (or after it was interrupted)
+  bool operator==(const RecordingProtocol& o) const;  // the same protocol (rig and complete aside)
 };
 
 class RecordedSession {
@@ -43,16 +65,24 @@ class RecordedSession {
   static std::shared_ptr<RecordedSession> Open(const std::string& dir);
   const std::string& dir() const { return dir_; }
   const std::vector<RecordedFrameInfo>& frames() const { return frames_; }
+  const std::optional<RecordingProtocol>& protocol() const { return protocol_; }
   RgbdFrame LoadFrame(size_t index) const;
 
  private:
   std::string dir_;
   std::vector<RecordedFrameInfo> frames_;
+  std::optional<RecordingProtocol> protocol_;
 };
 
 // Writes frames as a recording (images + captures.json), e.g. to hand a simulated session to the same
 // tools, or as a template of the format. `infos[i]` describes `frames[i]`; its rgb/depth paths are set.
 void WriteRecording(const std::string& dir, std::vector<RecordedFrameInfo> infos, const std::vector<RgbdFrame>& frames);
+// The two halves of WriteRecording, for a recording written as it is collected: one frame's images
+// (`<camera>/rgb/<index>.png`, `<camera>/depth/<index>.png`), which set info's paths and intrinsics;
+// and captures.json (atomically) from the frames written so far.
+void WriteRecordedFrameImages(const std::string& dir, int index, const RgbdFrame& frame, RecordedFrameInfo* info);
+void WriteCapturesJson(const std::string& dir, const std::vector<RecordedFrameInfo>& infos,
+                       const std::optional<RecordingProtocol>& protocol = std::nullopt);
 
 // Plays back one camera's frames in order; Capture() throws dlppf::Error when they run out.
 class RecordedCamera : public Camera {

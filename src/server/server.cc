@@ -154,12 +154,12 @@ thread_local Conn* current_conn = nullptr;  // the connection this Abyss thread 
 
 class Transport {
  public:
-  Transport(PipelineService* service, const ServerOptions& options, ServerCounters* counters)
+  Transport(XmlRpcService* service, const ServerOptions& options, ServerCounters* counters)
       : service_(service), options_(options), counters_(counters) {}
 
   void Log(const std::string& line) {
     std::lock_guard<std::mutex> l(log_mutex_);
-    std::fprintf(stderr, "dlppf serve: %s\n", line.c_str());
+    std::fprintf(stderr, "%s: %s\n", options_.log_name.c_str(), line.c_str());
     std::fflush(stderr);
   }
 
@@ -693,7 +693,7 @@ class Transport {
     }
   }
 
-  PipelineService* service_;
+  XmlRpcService* service_;
   ServerOptions options_;
   ServerCounters* counters_;
   TServer* abyss_ = nullptr;
@@ -718,7 +718,7 @@ class Transport {
 
 }  // namespace
 
-void ServeXmlRpc(PipelineService* service, const ServerOptions& options,
+void ServeXmlRpc(XmlRpcService* service, const ServerOptions& options,
                  const std::function<void(int port)>& on_listening, ServerCounters* counters) {
   if (const std::string e = options.Check(); !e.empty()) ThrowError("", "server options", e);
   // A client that hangs up before its answer makes send() fail with EPIPE instead of killing the

@@ -50,6 +50,19 @@ class ServerRig {
   virtual std::vector<CaptureTruth> Truth() const = 0;
 };
 
+// What the HTTP transport (ServeXmlRpc) serves: one XML-RPC call's XML in, the response's XML out.
+// The vision server (PipelineService) and the rig protocol (rig_service.h) are two.
+class XmlRpcService {
+ public:
+  virtual ~XmlRpcService() = default;
+  // A result or a fault, never an exception; thread-safe.
+  virtual std::string HandleXml(const std::string& request_xml) = 0;
+  // Ends whatever the service's calls wait for (SIGTERM: the transport is stopping).
+  virtual void Stop() = 0;
+  // What the service's `shutdown` method calls to stop the transport (empty: nothing).
+  virtual void set_shutdown_callback(std::function<void()> callback) = 0;
+};
+
 struct ServiceOptions {
   std::string out_dir;          // top-view images (top/NNNNNN.png) and ground_truth.jsonl are written here
   size_t max_sessions = 64;     // the oldest idle session is dropped beyond this
@@ -66,7 +79,7 @@ struct ServiceOptions {
   std::string Check() const;
 };
 
-class PipelineService {
+class PipelineService : public XmlRpcService {
  public:
   // Nothing owned; pipeline and rig must outlive the service.
   PipelineService(HybridPipeline* pipeline, ServerRig* rig, ServiceOptions options);
@@ -76,16 +89,16 @@ class PipelineService {
 
   // One XML-RPC call (the request's XML) -> the response's XML: a result or a fault, never an exception.
   // Thread-safe: the rig is used by one call at a time, sessions are independent.
-  std::string HandleXml(const std::string& request_xml);
+  std::string HandleXml(const std::string& request_xml) override;
   // The method registry for the HTTP transport (an xmlrpc_c::registry; opaque here).
   const void* registry() const;
   // Set by the `shutdown` method; the transport polls it.
   bool shutdown_requested() const;
   // Ends waits for the rig lease with a fault (SIGTERM: the transport is stopping).
-  void Stop();
+  void Stop() override;
   // What the `shutdown` method does, for the process that owns the service: stops the transport.
   void RequestShutdown();
-  void set_shutdown_callback(std::function<void()> callback);
+  void set_shutdown_callback(std::function<void()> callback) override;
 
  private:
   struct Impl;
@@ -111,6 +124,7 @@ struct ServerOptions {
   // Required (HTTP Basic password, any user name, or "Authorization: Bearer TOKEN") when not empty;
   // must be set for a non-loopback bind. Wrong or missing: 401, logged with the peer address.
   std::string token;
+  std::string log_name = "dlppf serve";  // the prefix of the transport's lines on stderr
   std::string Check() const;
 };
 
@@ -128,7 +142,7 @@ struct ServerCounters {
 // Serves `service` over HTTP until a `shutdown` call, SIGTERM or SIGINT. `on_listening` gets the bound
 // port (useful with port 0) once the socket accepts connections; `counters`, if given, is kept up to
 // date while it serves.
-void ServeXmlRpc(PipelineService* service, const ServerOptions& options,
+void ServeXmlRpc(XmlRpcService* service, const ServerOptions& options,
                  const std::function<void(int port)>& on_listening = {}, ServerCounters* counters = nullptr);
 
 }  // namespace dlppf

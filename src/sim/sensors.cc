@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "src/core/depth_filter.h"
@@ -55,6 +56,20 @@ StereoDepthModel D435Depth(D435Mode mode) {
   m.max_disparity_px = 126.0;
   m.max_z_mm = 10000.0;
   return m;
+}
+
+bool D435ModeFromName(const std::string& name, D435Mode* mode) {
+  static const std::pair<const char*, D435Mode> kNames[] = {{"848x480", D435Mode::k848x480},
+                                                            {"640x480", D435Mode::k640x480},
+                                                            {"424x240", D435Mode::k424x240},
+                                                            {"320x240", D435Mode::k320x240}};
+  for (const auto& [n, m] : kNames) {
+    if (name == n) {
+      *mode = m;
+      return true;
+    }
+  }
+  return false;
 }
 
 PinholeIntrinsics RcVisardColor() {

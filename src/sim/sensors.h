@@ -63,6 +63,8 @@ struct StereoDepthModel {
 // paper's 320x240 (k320x240) is 640x480 measured (its noise) and decimated by 2 in librealsense.
 enum class D435Mode { k848x480, k640x480, k424x240, k320x240 };
 StereoDepthModel D435Depth(D435Mode mode = D435Mode::k320x240);
+// "848x480", "640x480", "424x240", "320x240" (the paper's); false for any other name.
+bool D435ModeFromName(const std::string& name, D435Mode* mode);
 
 // Roboception rc_visard 65: 1280x960 colour (4 mm lens, H 61 deg: f = 1087 px), baseline 65 mm, disparity
 // at 640x480 ("High") or 320x240 ("Medium") with d_eps = 0.25 px; range 0.2 m to infinity.

@@ -32,6 +32,16 @@ def exported_objects(dlppf, tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def calibrated(dlppf, tmp_path_factory):
+    """The simulated rig's calibration measurements (root/meas) and `dlppf calibrate all`'s results
+    (root/res); returns (root, calibrate's stdout)."""
+    root = tmp_path_factory.mktemp("calib")
+    dlppf("simulate", "calibration", "--out", root / "meas")
+    proc = dlppf("calibrate", "all", "--input", root / "meas", "--out", root / "res")
+    return root, proc.stdout
+
+
+@pytest.fixture(scope="session")
 def detector_model():
     """The default compact detector (trained by tools/detector.sh when missing, then cached)."""
     p = subprocess.run(["bash", str(ROOT / "tools" / "detector.sh")], capture_output=True, text=True, timeout=3600)

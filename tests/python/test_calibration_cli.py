@@ -4,14 +4,6 @@ import json
 import pytest
 
 
-@pytest.fixture(scope="module")
-def calibrated(dlppf, tmp_path_factory):
-    root = tmp_path_factory.mktemp("calib")
-    dlppf("simulate", "calibration", "--out", root / "meas")
-    proc = dlppf("calibrate", "all", "--input", root / "meas", "--out", root / "res")
-    return root, proc.stdout
-
-
 def test_calibrate_all_meets_the_targets(calibrated):
     root, stdout = calibrated
     for kind, name in [("pivot", "pivot"), ("turntable", "turntable"), ("turntable", "turntable_board"), ("hand-eye", "hand_eye"),

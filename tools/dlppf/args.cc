@@ -110,6 +110,22 @@ std::vector<int> Args::IntList(const std::string& name) const {
   return out;
 }
 
+std::vector<double> Args::DoubleList(const std::string& name) const {
+  std::vector<double> out;
+  auto it = values_.find(name);
+  if (it == values_.end()) return out;
+  std::stringstream ss(it->second);
+  for (std::string tok; std::getline(ss, tok, ',');) {
+    char* end = nullptr;
+    const double v = std::strtod(tok.c_str(), &end);
+    if (tok.empty() || *end != '\0' || !std::isfinite(v))
+      ThrowError("", "--" + name, "expected comma-separated numbers, got '" + it->second + "'");
+    out.push_back(v);
+  }
+  if (out.empty()) ThrowError("", "--" + name, "expected comma-separated numbers, got nothing");
+  return out;
+}
+
 void CheckMethod(const std::string& method) {
   const std::vector<std::string> known = PoseEstimatorMethods();
   if (std::find(known.begin(), known.end(), method) != known.end()) return;

@@ -2,6 +2,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
+#include <utility>
+
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -9,6 +12,7 @@
 #include "datasets/bop_dataset.h"
 #include "datasets/preview.h"
 #include "eval/gt_info.h"
+#include "src/rig/recording_dataset.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
@@ -21,7 +25,9 @@ namespace {
 constexpr const char* kHelp =
     "usage: dlppf dataset check --dataset DIR [--split test] [--models-type TYPE]\n"
     "       dlppf dataset preview DIR --out PNG [--splits a,b] [--thumb-width PX] [--im-id N]\n"
-    "       dlppf dataset gt-info --dataset DIR --split S [--delta MM] [--no-masks] [--overwrite]\n\n"
+    "       dlppf dataset gt-info --dataset DIR --split S [--delta MM] [--no-masks] [--overwrite]\n"
+    "       dlppf dataset from-recording --recording DIR --calibration DIR --models DIR --out DATASET\n"
+    "                                    [--depth-scale MM] [--disc-radius MM] [--delta MM] [--no-masks]\n\n"
     "Reads and validates a BOP dataset: camera.json (if present), models[_TYPE]/models_info.json and every\n"
     "model PLY it lists, and scene_camera/scene_gt/scene_gt_info of every scene of the split. Prints a\n"
     "summary; the first problem found is reported as an error (exit code 2).\n"
@@ -30,7 +36,80 @@ constexpr const char* kHelp =
     "gt-info writes what a split with scene_gt but without masks lacks, as bop_toolkit's calc_gt_info.py and\n"
     "calc_gt_masks.py make it: scene_gt_info.json, mask/ and mask_visib/ (each GT instance's full model\n"
     "rendered alone at bop_toolkit's pixel centres against the image's depth; --delta: the visibility\n"
-    "tolerance, 15 mm as BOP's, 5 for ITODD and PBR splits).\n";
+    "tolerance, 15 mm as BOP's, 5 for ITODD and PBR splits).\n"
+    "from-recording makes a recording of `dlppf collect` a BOP dataset with calibrated ground truth: one\n"
+    "split per camera and distance (test_top, test_hand200, ...), scene = object, image = step x repeats +\n"
+    "repeat; scene_camera from the recorded flange pose x the calibrated hand-eye (or the top camera's\n"
+    "calibration); scene_gt from the turntable's calibrated axis and encoder reading x the object's\n"
+    "placement, calibrated from the recording's own eye-in-hand views (recording_gt.json: each placement,\n"
+    "its 1-sigma and residual); masks and scene_gt_info as gt-info makes them; the targets files\n"
+    "test_targets_bop19_<split>.json and test_targets_turntable_<split>.json. --calibration: the folder of\n"
+    "`dlppf calibrate all`; --models: a BOP models folder of the recorded objects. Written whole or not at\n"
+    "all (DATASET.partial until the end); DATASET must not exist.\n";
+
+int FromRecording(const std::vector<std::string>& argv) {
+  namespace fs = std::filesystem;
+  const Args a(argv, {"recording", "calibration", "models", "out", "depth-scale", "disc-radius", "delta"}, {"no-masks"});
+  RecordingDatasetOptions o;
+  o.recording_dir = a.RequiredString("recording");
+  o.calibration_dir = a.RequiredString("calibration");
+  o.models_dir = a.RequiredString("models");
+  const std::string out = a.RequiredString("out");
+  for (const auto& [dir, option] : {std::pair<std::string, const char*>{o.recording_dir, "--recording"},
+                                    {o.calibration_dir, "--calibration"}, {o.models_dir, "--models"}})
+    if (!DirectoryExists(dir)) ThrowError(dir, option, "not a directory");
+  o.depth_scale = a.Double("depth-scale", o.depth_scale);
+  o.disc_radius_mm = a.Double("disc-radius", o.disc_radius_mm);
+  if (const std::string e = o.Check(); !e.empty()) ThrowError("", "--depth-scale/--disc-radius", e);
+  GtInfoOptions g;
+  g.delta_mm = a.Double("delta", g.delta_mm);
+  g.write_masks = !a.Flag("no-masks");
+  if (const std::string e = g.Check(); !e.empty()) ThrowError("", "--delta", e);
+  if (fs::exists(out)) ThrowError(out, "--out", "exists already: choose a new folder");
+  const std::string work = fs::path(out).lexically_normal().string() + ".partial";
+  std::error_code ec;
+  fs::remove_all(work, ec);
+  try {
+    const RecordingDatasetSummary s = WriteDatasetFromRecording(work, o);
+    const BopPaths paths(work);
+    for (const std::string& split : s.splits) {
+      const GtInfoReport r = WriteSplitGtInfo(work, split, g);
+      std::vector<TestTarget> targets;
+      for (int scene : paths.ListScenes(split)) {
+        const SceneAnnotations ann = ReadScene(paths, split, scene);
+        const std::vector<TestTarget> t = EnumerateTestTargets(scene, ann.gt, ann.gt_info);
+        targets.insert(targets.end(), t.begin(), t.end());
+      }
+      // One annotated instance per image (the turntable's target): both files hold the same targets,
+      // the names dlppf estimate / eval and the sweep look for.
+      WriteTestTargets((fs::path(work) / ("test_targets_bop19_" + split + ".json")).string(), targets);
+      WriteTestTargets((fs::path(work) / ("test_targets_turntable_" + split + ".json")).string(), targets);
+      std::printf("%s: %zu images of %zu scenes, %zu targets, mean visib_fract %.3f\n", split.c_str(), r.images, r.scenes,
+                  targets.size(), r.mean_visib_fract);
+    }
+    nlohmann::json gt = {{"format", "dlppf-recording-gt-1"},
+                         {"recording", o.recording_dir},
+                         {"calibration", o.calibration_dir},
+                         {"frames", "T_table_obj: the object in the disc's frame (calibration's turntable_result); mm"}};
+    for (const auto& [obj, pl] : s.placements) {
+      gt["placements"][std::to_string(obj)] = {
+          {"T_table_obj", PoseToRowMajor(pl.T_table_obj)},
+          {"sigma_translation_mm", {pl.sigma_translation_mm.x(), pl.sigma_translation_mm.y(), pl.sigma_translation_mm.z()}},
+          {"sigma_rotation_deg", {pl.sigma_rotation_deg.x(), pl.sigma_rotation_deg.y(), pl.sigma_rotation_deg.z()}},
+          {"rms_mm", pl.stats.rms}};
+      std::printf("object %d: placement t = (%.2f, %.2f, %.2f) mm, residual %.3f mm RMS\n", obj,
+                  pl.T_table_obj.translation().x(), pl.T_table_obj.translation().y(), pl.T_table_obj.translation().z(),
+                  pl.stats.rms);
+    }
+    WriteFileAtomic((fs::path(work) / "recording_gt.json").string(), gt.dump(1) + "\n");
+    fs::rename(work, out);
+  } catch (...) {
+    fs::remove_all(work, ec);
+    throw;
+  }
+  std::printf("wrote the BOP dataset %s\n", out.c_str());
+  return 0;
+}
 
 }  // namespace
 
@@ -73,7 +152,9 @@ int RunDataset(const std::vector<std::string>& argv) {
                 r.mean_visib_fract);
     return 0;
   }
-  if (argv[0] != "check") ThrowError("", argv[0], "unknown dataset action, expected check, preview or gt-info");
+  if (argv[0] == "from-recording") return FromRecording(rest);
+  if (argv[0] != "check")
+    ThrowError("", argv[0], "unknown dataset action, expected check, preview, gt-info or from-recording");
   const Args a(rest, {"dataset", "split", "models-type"}, {});
   const BopPaths paths(a.RequiredString("dataset"));
   if (!DirectoryExists(paths.root())) ThrowError(paths.root(), "--dataset", "not a directory");

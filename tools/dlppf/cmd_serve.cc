@@ -7,6 +7,7 @@
 #include <malloc.h>
 #endif
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@
 #include "src/server/service.h"
 #include "tools/dlppf/args.h"
 #include "tools/dlppf/commands.h"
+#include "tools/dlppf/server_args.h"
 
 namespace dlppf {
 namespace {
@@ -61,64 +63,21 @@ constexpr const char* kHelp =
     "--keep-images: top-view images kept (default 1000; 0: all); capture k's goes when k + N is written.\n"
     "  DIR/ground_truth.jsonl gets one line per capture (appended: linear disk over the server's life).\n";
 
-// The token of --token-file: its first line without surrounding white space. The token is never
-// printed, not even in an error.
-std::string ReadToken(const std::string& path) {
-  if (!FileExists(path)) ThrowError(path, "--token-file", "no such file");
-  std::string text = ReadFileToString(path);
-  const size_t nl = text.find('\n');
-  if (nl != std::string::npos && text.find_first_not_of(" \t\r\n", nl) != std::string::npos)
-    ThrowError(path, "--token-file", "expected one line (the token)");
-  text = text.substr(0, nl);
-  const size_t b = text.find_first_not_of(" \t\r"), e = text.find_last_not_of(" \t\r");
-  text = b == std::string::npos ? "" : text.substr(b, e - b + 1);
-  if (text.empty()) ThrowError(path, "--token-file", "the file holds no token");
-  return text;
-}
-
 }  // namespace
 
 int RunServe(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
-  const Args a(argv,
-               {"out", "port", "bind", "rig", "calibration", "models", "method", "distance", "objects", "occluders",
-                "step-deg", "seed", "recording", "port-file", "max-request-bytes", "threads", "max-conn-per-address",
-                "header-timeout", "token-file", "lease-timeout", "lease-wait", "keep-images"},
-               {"no-remote-shutdown"});
+  std::set<std::string> names = {"out", "rig", "calibration", "models", "method", "distance", "objects", "occluders",
+                                 "step-deg", "seed", "recording", "port-file", "lease-timeout", "lease-wait", "keep-images"};
+  names.insert(ServerArgNames().begin(), ServerArgNames().end());
+  const Args a(argv, names, {"no-remote-shutdown"});
   const std::string out = a.RequiredString("out");
   const std::string rig_kind = a.String("rig", "sim");
   if (rig_kind != "sim" && rig_kind != "recorded") ThrowError("", "--rig", "expected sim or recorded, got '" + rig_kind + "'");
   const std::string method = a.String("method", "ppf");
   CheckMethod(method);
-  ServerOptions so;
-  so.bind = a.String("bind", "127.0.0.1");
-  const double port = a.Double("port", 8765);
-  if (port < 0 || port > 65535 || port != std::floor(port)) ThrowError("", "--port", "expected an integer in [0, 65535]");
-  so.port = static_cast<int>(port);
-  const double max_bytes = a.Double("max-request-bytes", 1 << 20);
-  if (max_bytes < 1024 || max_bytes > (1 << 30)) ThrowError("", "--max-request-bytes", "expected 1024 .. 2^30");
-  so.max_request_bytes = static_cast<size_t>(max_bytes);
-  const double threads = a.Double("threads", 32);
-  if (threads < 1 || threads > 256 || threads != std::floor(threads)) ThrowError("", "--threads", "expected an integer in [1, 256]");
-  so.threads = static_cast<int>(threads);
-  const double per_address = a.Double("max-conn-per-address", std::min(16, so.threads));
-  if (per_address < 1 || per_address > so.threads || per_address != std::floor(per_address))
-    ThrowError("", "--max-conn-per-address", "expected an integer in [1, --threads]");
-  so.max_conn_per_address = static_cast<int>(per_address);
-  so.header_timeout_s = a.Double("header-timeout", 5.0);
-  if (!(so.header_timeout_s >= 0.1 && so.header_timeout_s <= 600)) ThrowError("", "--header-timeout", "expected seconds in [0.1, 600]");
-  if (a.Has("token-file")) so.token = ReadToken(a.String("token-file", ""));
-  if (const std::string e = so.Check(); !e.empty()) {
-    if (a.Has("token-file") && e.find("token") != std::string::npos) ThrowError(a.String("token-file", ""), "--token-file", e);
-    ThrowError("", "--bind", e);
-  }
-  if (a.Has("token-file")) {
-    std::error_code ec;
-    const fs::perms perms = fs::status(a.String("token-file", ""), ec).permissions();
-    if (!ec && (perms & (fs::perms::group_read | fs::perms::others_read)) != fs::perms::none)
-      std::fprintf(stderr, "dlppf serve: warning: %s is readable by other users (chmod 600 it)\n", a.String("token-file", "").c_str());
-  }
+  const ServerOptions so = ServerOptionsFromArgs(a, "dlppf serve", 8765);
   ServiceOptions svc;
   svc.out_dir = out;
   svc.lease_timeout_s = a.Double("lease-timeout", 20.0);

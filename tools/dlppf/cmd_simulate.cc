@@ -61,18 +61,6 @@ constexpr const char* kHelp =
     "at the disc's centre with 0-3 occluders, seeds of their own); and heldout/, the turntable protocol's\n"
     "top view (1280x960) with occluders.\n";
 
-std::vector<double> ParseNumbers(const std::string& s) {
-  std::vector<double> out;
-  std::stringstream ss(s);
-  for (std::string tok; std::getline(ss, tok, ',');) {
-    char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
-    if (tok.empty() || *end != '\0' || !std::isfinite(v)) ThrowError("", "list", "not a number: '" + tok + "'");
-    out.push_back(v);
-  }
-  return out;
-}
-
 std::vector<int> ParseObjects(const std::string& s) {
   std::vector<int> out;
   std::stringstream ss(s);
@@ -91,18 +79,6 @@ std::vector<int> ParseObjects(const std::string& s) {
       if (b.empty() || *end || hi < lo || hi - lo > 100) ThrowError("", "--objects", "bad range '" + tok + "'");
       for (long v = lo; v <= hi; ++v) out.push_back(static_cast<int>(v));
     }
-  }
-  return out;
-}
-
-std::vector<double> ParseDistances(const std::string& s) {
-  std::vector<double> out;
-  std::stringstream ss(s);
-  for (std::string tok; std::getline(ss, tok, ',');) {
-    char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
-    if (tok.empty() || *end || !std::isfinite(v)) ThrowError("", "--distances", "expected metres like 1.0,0.85,0.2, got '" + s + "'");
-    out.push_back(v * 1000.0);
   }
   return out;
 }
@@ -186,7 +162,10 @@ int RunSimulate(const std::vector<std::string>& argv) {
   o.steps = IntOption(a, "steps", o.steps);
   o.step_deg = a.Double("step-deg", o.step_deg);
   o.repeats = IntOption(a, "repeats", o.repeats);
-  if (a.Has("distances")) o.distances_mm = ParseDistances(a.String("distances", ""));
+  if (a.Has("distances")) {
+    o.distances_mm.clear();
+    for (double d : a.DoubleList("distances")) o.distances_mm.push_back(d * 1000.0);  // metres on the command line
+  }
   o.occluders = IntOption(a, "occluders", o.occluders);
   const double seed = a.Double("seed", 1);
   if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
@@ -198,7 +177,7 @@ int RunSimulate(const std::vector<std::string>& argv) {
   o.calibration_dir = a.String("calibration", "");
   if (!o.calibration_dir.empty() && !DirectoryExists(o.calibration_dir)) ThrowError(o.calibration_dir, "--calibration", "not a directory");
   if (a.Has("placement-noise")) {
-    const std::vector<double> v = ParseNumbers(a.String("placement-noise", ""));
+    const std::vector<double> v = a.DoubleList("placement-noise");
     if (v.size() != 2 || !(v[0] >= 0) || !(v[1] >= 0)) ThrowError("", "--placement-noise", "expected MM,DEG (two numbers >= 0)");
     o.placement_sigma_mm = v[0];
     o.placement_sigma_deg = v[1];

@@ -26,6 +26,8 @@ int RunBench(const std::vector<std::string>& args);
 int RunCalibrate(const std::vector<std::string>& args);
 int RunDetect(const std::vector<std::string>& args);
 int RunServe(const std::vector<std::string>& args);
+int RunRig(const std::vector<std::string>& args);
+int RunCollect(const std::vector<std::string>& args);
 int RunSweep(const std::vector<std::string>& args);
 int RunGrasp(const std::vector<std::string>& args);
 

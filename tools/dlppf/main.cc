@@ -21,6 +21,8 @@ const dlppf::Command kCommands[] = {
      dlppf::RunCalibrate},
     {"detect", "run the 2D detector on a BOP split, write BOP detections (and OoIDH query lists)", dlppf::RunDetect},
     {"serve", "the XML-RPC vision server of the paper's client-server interface (Steps 1-7)", dlppf::RunServe},
+    {"collect", "run the turntable protocol on a rig (simulated or remote) and write a recording", dlppf::RunCollect},
+    {"rig", "the rig protocol: serve the simulated rig over XML-RPC, probe a lab's rig adapter", dlppf::RunRig},
     {"sweep", "the distance sweep: the paper's Tables 3-5 and Fig. 20 with ablations, on the simulated rig",
      dlppf::RunSweep},
     {"grasp", "pick-and-place trials on simulated piles with a 2F-85 gripper: the paper's Table 6", dlppf::RunGrasp},

@@ -1,0 +1,48 @@
+// A recording of the turntable protocol (collect.h: a lab's rig or a served simulator) made into a BOP
+// dataset with calibrated ground truth, as `dlppf dataset from-recording` writes it:
+//   - scene_camera: K, depth_scale and the camera's pose from the recorded flange pose x the calibrated
+//     hand-eye (T_base_cam = T_base_flange T_flange_cam) or the calibrated top camera;
+//   - scene_gt from the GT chain of the paper (Fig. 14): the turntable's calibrated axis and the
+//     encoder reading x the object's placement on the disc, calibrated from the recording's own
+//     eye-in-hand views (the first repeat of every step at every distance, jointly; no hand-made
+//     reference cloud), CalibratePlacement in calibration/calibration.h;
+//   - rgb and depth on the colour grid (as librealsense's align gives it), camera_<split>.json.
+// Masks, scene_gt_info and the targets files come after, from the written GT (WriteSplitGtInfo in
+// eval/gt_info.h, EnumerateTestTargets), as bop_toolkit's scripts make them.
+#ifndef DLPPF_SRC_RIG_RECORDING_DATASET_H_
+#define DLPPF_SRC_RIG_RECORDING_DATASET_H_
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "calibration/calibration.h"
+
+namespace dlppf {
+
+struct RecordingDatasetOptions {
+  std::string recording_dir;    // captures.json of `dlppf collect` (with its protocol and per-frame fields)
+  std::string calibration_dir;  // hand_eye_result.json, turntable_result.json (+ top_camera_result.json for top views)
+  std::string models_dir;       // a BOP models folder: models_info.json and obj_NNNNNN.ply of every object
+  double depth_scale = 0.1;     // of the written depth PNGs (mm per unit)
+  // The placement calibration: measured points within this radius of the disc's axis and above it
+  // (1 mm) are the object's; the solve's first inlier distance.
+  double disc_radius_mm = 200.0;
+  double placement_max_distance_mm = 20.0;
+  uint64_t seed = 1;            // of the model's surface sample
+  std::string Check() const;
+};
+
+struct RecordingDatasetSummary {
+  std::vector<std::string> splits;  // test_top, test_hand200, ...
+  size_t images = 0;
+  std::map<int, PlacementResult> placements;  // per object: T_table_obj, its 1-sigma, the residual
+};
+
+// The BOP half of the dataset (see above) under `out_dir` (a folder that must not hold a dataset
+// already); the recording is checked whole before anything is written.
+RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, const RecordingDatasetOptions& options);
+
+}  // namespace dlppf
+
+#endif  // DLPPF_SRC_RIG_RECORDING_DATASET_H_
