@@ -725,7 +725,7 @@ void ServeXmlRpc(XmlRpcService* service, const ServerOptions& options,
   // process.
   signal(SIGPIPE, SIG_IGN);
   // The parser's own cap, behind the transport's Content-Length check (HandleXml callers too).
-  xmlrpc_limit_set(XMLRPC_XML_SIZE_LIMIT_ID, options.max_request_bytes);
+  xmlrpc_limit_set(XMLRPC_XML_SIZE_LIMIT_ID, std::max(options.max_request_bytes, options.parser_limit_bytes));
   const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   Require(fd >= 0, "", "server", std::string("cannot create a socket: ") + std::strerror(errno));
   const int one = 1;

@@ -125,6 +125,10 @@ struct ServerOptions {
   // must be set for a non-loopback bind. Wrong or missing: 401, logged with the peer address.
   std::string token;
   std::string log_name = "dlppf serve";  // the prefix of the transport's lines on stderr
+  // xmlrpc-c's parser cap (process-wide) when above max_request_bytes: a server that is also a client of
+  // another XML-RPC server (`dlppf serve --rig remote`) parses its large answers with the same parser.
+  // Requests stay capped by max_request_bytes at the transport.
+  size_t parser_limit_bytes = 0;
   std::string Check() const;
 };
 

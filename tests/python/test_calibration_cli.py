@@ -1,5 +1,6 @@
 """dlppf simulate calibration, dlppf calibrate and the calibrated GT of a turntable dataset; dlppf bench ppf."""
 import json
+import shutil
 
 import pytest
 
@@ -23,6 +24,35 @@ def test_calibrate_all_meets_the_targets(calibrated):
     t_true = [truth["T_flange_cam"][i] for i in (3, 7, 11)]
     assert sum((a - b) ** 2 for a, b in zip(t_est, t_true)) ** 0.5 < 0.5
     assert len(he["opencv"]) == 5
+
+
+def test_calibrate_all_runs_the_subset_it_finds(dlppf, calibrated, tmp_path):
+    """Board on the disc without pivot and touches: the board's result is the turntable calibration, and the
+    placement on it agrees with the full calibration's."""
+    root, _ = calibrated
+    meas = tmp_path / "meas"
+    shutil.copytree(root / "meas", meas)
+    (meas / "pivot.json").unlink()
+    (meas / "turntable.json").unlink()
+    proc = dlppf("calibrate", "all", "--input", meas, "--out", tmp_path / "res")
+    assert "hand-eye, top camera, turntable (board on the disc), placement" in proc.stdout
+    assert "turntable_result.json from the board on the disc" in proc.stdout
+    assert "no report.md" in proc.stdout and not (tmp_path / "res" / "report.md").exists()
+    assert not (tmp_path / "res" / "pivot_result.json").exists()
+    res = tmp_path / "res"
+    assert json.loads((res / "turntable_result.json").read_text()) == json.loads(
+        (res / "turntable_board_result.json").read_text())
+    full = json.loads((root / "res" / "placement_result.json").read_text())["T_table_obj"]
+    sub = json.loads((res / "placement_result.json").read_text())["T_table_obj"]
+    assert sum((full[i] - sub[i]) ** 2 for i in (3, 7, 11)) ** 0.5 < 1.0
+    # What a measurement needs and the folder lacks: one error, nothing written.
+    (meas / "top_camera.json").unlink()
+    p = dlppf("calibrate", "all", "--input", meas, "--out", tmp_path / "r2", check=False)
+    assert p.returncode == 2 and "needs top_camera.json" in p.stderr and not (tmp_path / "r2").exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    p = dlppf("calibrate", "all", "--input", empty, "--out", tmp_path / "r3", check=False)
+    assert p.returncode == 2 and "no measurements" in p.stderr
 
 
 def test_calibrate_bad_input_names_the_field(dlppf, calibrated, tmp_path):

@@ -178,3 +178,39 @@ def test_template_pose_conversions_round_trip():
         T2 = _matrix_from_tcp(back)
         assert max(abs(a - b) for a, b in zip(T, T2)) < 1e-9, (tcp, back)
         assert abs(T[3] - tcp[0] * 1000) < 1e-9 and T[15] == 1.0
+
+
+def test_vision_server_drives_a_remote_rig(dlppf, calibrated, detector_model, tmp_path):
+    """`dlppf serve --rig remote`: the paper's Steps 1-7 on a rig reached over the rig protocol (here the
+    served simulator, the duck placed upright at the disc's centre), with the rig's calibration."""
+    root, _ = calibrated
+    rig_dir = tmp_path / "rig"
+    rig_dir.mkdir()
+    rig = subprocess.Popen([str(DLPPF), "rig", "serve", "--sim", "--seed", "4", "--port", "0",
+                            "--port-file", str(rig_dir / "port")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        rig_url = _wait_for(rig_dir / "port", rig)
+        assert xmlrpc.client.ServerProxy(rig_url).scene.place({"obj_id": 3}) == {"placed": True}
+        from conftest import start_server
+        url, server = start_server(tmp_path / "serve", tmp_path / "serve_port", "--rig", "remote", "--rig-url", rig_url,
+                                   "--calibration", root / "res")
+        try:
+            out = tmp_path / "client"
+            p = subprocess.run(["/usr/bin/python3", "-m", "dlppf.client", "run", "--server", url, "--detector", "compact",
+                                "--model", str(detector_model), "--cycles", "1", "--out", str(out), "--quiet"],
+                               capture_output=True, text=True, env=ENV, timeout=600)
+            assert p.returncode == 0, p.stderr
+            import csv
+            rows = [r for r in csv.DictReader(open(out / "results.csv")) if int(r["obj_id"]) == 3]
+            assert rows, (out / "results.csv").read_text()
+            t = [float(x) for x in rows[0]["t"].split()]
+            R = [float(x) for x in rows[0]["R"].split()]
+            # Upright at the disc's centre (600, 0, 20) mm, the box's middle 45 mm above it.
+            assert math.dist(t, [600.0, 0.0, 20.0 + 45.0]) < 50, t
+            assert math.degrees(math.acos(max(-1.0, min(1.0, (R[0] + R[4] + R[8] - 1) / 2)))) < 5, R
+        finally:
+            _stop(server)
+    finally:
+        _stop(rig)
+    p = dlppf("serve", "--out", tmp_path / "s2", "--rig", "remote", "--calibration", root / "res", check=False)
+    assert p.returncode == 2 and "--rig-url" in p.stderr

@@ -39,8 +39,11 @@ constexpr const char* kHelp =
     "object's placement on the disc (point-to-plane over every view). Measurement formats: calibration/io.h;\n"
     "`dlppf simulate calibration` writes them from the simulated rig. Results are JSON: transforms T_a_b\n"
     "(16 numbers, mm), 1-sigma from the covariance, residual RMS, condition number, solver summary.\n"
-    "`all` runs the five on DIR's default file names and, with DIR/truth.json (simulated rig), writes\n"
-    "report.md: every quantity's true value, estimate, error, 1-sigma and OpenCV's estimate.\n";
+    "`all` runs whatever DIR holds of pivot.json, turntable.json, turntable_board.json, hand_eye.json,\n"
+    "top_camera.json and placement.json (each with what it needs: the touches the pivot, the board the top\n"
+    "camera, the placement the hand-eye and a turntable measurement; without touches the board's result is\n"
+    "turntable_result.json) and, with all five and DIR/truth.json (simulated rig), writes report.md: every\n"
+    "quantity's true value, estimate, error, 1-sigma and OpenCV's estimate.\n";
 
 std::string Dir(const std::string& file) { return fs::path(file).parent_path().string(); }
 std::string Resolve(const std::string& file, const std::string& rel) {
@@ -231,23 +234,73 @@ int RunCalibrate(const std::vector<std::string>& argv) {
     DoPlacement(in, a.RequiredString("hand-eye"), a.RequiredString("turntable"), out);
   } else if (action == "all") {
     if (!DirectoryExists(in)) ThrowError(in, "--input", "not a directory");
-    MakeDirectories(out);
     auto f = [](const std::string& d, const std::string& n) { return (fs::path(d) / n).string(); };
-    const PivotResult pv = DoPivot(f(in, "pivot.json"), f(out, "pivot_result.json"));
-    const TurntableResult tt = DoTurntable(f(in, "turntable.json"), f(out, "pivot_result.json"), f(out, "turntable_result.json"));
-    const HandEyeResult he = DoHandEye(f(in, "hand_eye.json"), f(out, "hand_eye_result.json"));
-    const TopCameraResult tc = DoTopCamera(f(in, "top_camera.json"), f(out, "top_camera_result.json"));
-    std::optional<TurntableResult> tb;
-    if (fs::exists(f(in, "turntable_board.json")))
-      tb = DoTurntableBoard(f(in, "turntable_board.json"), f(out, "top_camera_result.json"), f(out, "turntable_board_result.json"));
-    const PlacementResult pl = DoPlacement(f(in, "placement.json"), f(out, "hand_eye_result.json"),
-                                           f(out, "turntable_result.json"), f(out, "placement_result.json"));
-    if (fs::exists(f(in, "truth.json"))) {
-      const std::string md = "Calibration of the simulated rig (`dlppf calibrate all --input " + in + " --out " + out +
-                             "`), against the simulator's truth.\n\n" +
-                             Report(ReadCalibrationTruth(f(in, "truth.json")), pv, tt, he, tc, pl, tb);
-      WriteFileAtomic(f(out, "report.md"), md);
-      std::printf("%s", md.c_str());
+    auto has = [&](const char* n) { return fs::exists(f(in, n)); };
+    // Whatever subset of the measurements DIR holds, each with what it needs: the touches need the
+    // pivot (they are tool tips), the board on the disc the top camera, the placement the hand-eye and
+    // a turntable result. Checked before anything runs.
+    if (!has("pivot.json") && !has("turntable.json") && !has("turntable_board.json") && !has("hand_eye.json") &&
+        !has("top_camera.json") && !has("placement.json"))
+      ThrowError(in, "--input",
+                 "no measurements: expected any of pivot.json, turntable.json, turntable_board.json, hand_eye.json, "
+                 "top_camera.json, placement.json");
+    if (has("turntable.json") && !has("pivot.json"))
+      ThrowError(f(in, "turntable.json"), "", "the turntable touches need pivot.json (they are tool-tip positions)");
+    if (has("turntable_board.json") && !has("top_camera.json"))
+      ThrowError(f(in, "turntable_board.json"), "", "the board on the disc needs top_camera.json (its camera's pose)");
+    if (has("placement.json") && (!has("hand_eye.json") || (!has("turntable.json") && !has("turntable_board.json"))))
+      ThrowError(f(in, "placement.json"), "",
+                 "the placement needs hand_eye.json and a turntable measurement (turntable.json or turntable_board.json)");
+    MakeDirectories(out);
+    std::optional<PivotResult> pv;
+    std::optional<TurntableResult> tt, tb;
+    std::optional<HandEyeResult> he;
+    std::optional<TopCameraResult> tc;
+    std::optional<PlacementResult> pl;
+    std::vector<std::string> ran;
+    if (has("pivot.json")) {
+      pv = DoPivot(f(in, "pivot.json"), f(out, "pivot_result.json"));
+      ran.push_back("pivot");
+    }
+    if (has("turntable.json")) {
+      tt = DoTurntable(f(in, "turntable.json"), f(out, "pivot_result.json"), f(out, "turntable_result.json"));
+      ran.push_back("turntable (touches)");
+    }
+    if (has("hand_eye.json")) {
+      he = DoHandEye(f(in, "hand_eye.json"), f(out, "hand_eye_result.json"));
+      ran.push_back("hand-eye");
+    }
+    if (has("top_camera.json")) {
+      tc = DoTopCamera(f(in, "top_camera.json"), f(out, "top_camera_result.json"));
+      ran.push_back("top camera");
+    }
+    if (has("turntable_board.json")) {
+      tb = DoTurntableBoard(f(in, "turntable_board.json"), f(out, "top_camera_result.json"),
+                            f(out, "turntable_board_result.json"));
+      ran.push_back("turntable (board on the disc)");
+      // Without touches the board's result is the rig's turntable calibration (what the GT chain reads).
+      if (!tt) fs::copy_file(f(out, "turntable_board_result.json"), f(out, "turntable_result.json"),
+                             fs::copy_options::overwrite_existing);
+    }
+    if (has("placement.json")) {
+      pl = DoPlacement(f(in, "placement.json"), f(out, "hand_eye_result.json"), f(out, "turntable_result.json"),
+                       f(out, "placement_result.json"));
+      ran.push_back("placement");
+    }
+    std::string list;
+    for (const std::string& r : ran) list += (list.empty() ? "" : ", ") + r;
+    std::printf("dlppf calibrate all: %s -> %s%s\n", list.c_str(), out.c_str(),
+                !tt && tb ? " (turntable_result.json from the board on the disc)" : "");
+    if (has("truth.json")) {
+      if (pv && tt && he && tc && pl) {
+        const std::string md = "Calibration of the simulated rig (`dlppf calibrate all --input " + in + " --out " + out +
+                               "`), against the simulator's truth.\n\n" +
+                               Report(ReadCalibrationTruth(f(in, "truth.json")), *pv, *tt, *he, *tc, *pl, tb);
+        WriteFileAtomic(f(out, "report.md"), md);
+        std::printf("%s", md.c_str());
+      } else {
+        std::printf("dlppf calibrate all: no report.md (it compares all five calibrations with truth.json)\n");
+      }
     }
   } else {
     ThrowError("", action, "unknown calibrate action, expected pivot, turntable, hand-eye, top-camera, placement or all");

@@ -18,6 +18,7 @@
 #include "src/pipeline/pipeline.h"
 #include "src/rig/recorded.h"
 #include "src/rig/sim_session.h"
+#include "src/server/remote_rig.h"
 #include "src/server/rigs.h"
 #include "src/server/service.h"
 #include "tools/dlppf/args.h"
@@ -30,10 +31,11 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kHelp =
-    "usage: dlppf serve --out DIR [--port 8765] [--bind 127.0.0.1] [--rig sim|recorded]\n"
+    "usage: dlppf serve --out DIR [--port 8765] [--bind 127.0.0.1] [--rig sim|recorded|remote]\n"
     "                   [--calibration DIR] [--models DIR] [--method ppf|ppf-scene|opencv-ppf|pcl-ppf]\n"
     "                   [--distance MM] [--objects 1,2,...] [--occluders N] [--step-deg D] [--seed S]\n"
-    "                   [--recording DIR] [--port-file FILE] [--max-request-bytes N] [--threads N]\n"
+    "                   [--recording DIR] [--rig-url URL] [--rig-token-file FILE] [--port-file FILE]\n"
+    "                   [--max-request-bytes N] [--threads N]\n"
     "                   [--max-conn-per-address N] [--header-timeout S] [--token-file FILE]\n"
     "                   [--lease-timeout S] [--lease-wait S] [--keep-images N] [--no-remote-shutdown]\n\n"
     "The vision server of the paper's client-server interface (Section 3.3, Steps 1-7) over XML-RPC:\n"
@@ -44,6 +46,9 @@ constexpr const char* kHelp =
     "  objects[k mod n] with the turntable at (k div n) x step-deg; DIR/ground_truth.jsonl gets the true\n"
     "  object poses of every capture. --rig recorded --recording DIR plays a lab's recording back\n"
     "  (captures.json with camera \"top\" frames that carry disparity-derived depth, and \"hand\" frames).\n"
+    "  --rig remote --rig-url http://host:port/RPC2 drives a rig served over the rig protocol (`dlppf rig\n"
+    "  serve --sim`, or a lab's adapter: python3 -m dlppf.rig serve; --rig-token-file if it wants one);\n"
+    "  its cameras \"top\" and \"hand\"; it needs --calibration.\n"
     "--calibration: the output of `dlppf calibrate all` (top camera, hand-eye, turntable); without it the\n"
     "  simulated rig's nominal geometry. --models: a BOP models folder (default: the catalogue exported to\n"
     "  DIR/models). --distance: the working distance of the one-stage move (default 200 mm).\n"
@@ -69,15 +74,17 @@ int RunServe(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
   std::set<std::string> names = {"out", "rig", "calibration", "models", "method", "distance", "objects", "occluders",
-                                 "step-deg", "seed", "recording", "port-file", "lease-timeout", "lease-wait", "keep-images"};
+                                 "step-deg", "seed", "recording", "rig-url", "rig-token-file", "port-file", "lease-timeout",
+                                 "lease-wait", "keep-images"};
   names.insert(ServerArgNames().begin(), ServerArgNames().end());
   const Args a(argv, names, {"no-remote-shutdown"});
   const std::string out = a.RequiredString("out");
   const std::string rig_kind = a.String("rig", "sim");
-  if (rig_kind != "sim" && rig_kind != "recorded") ThrowError("", "--rig", "expected sim or recorded, got '" + rig_kind + "'");
+  if (rig_kind != "sim" && rig_kind != "recorded" && rig_kind != "remote")
+    ThrowError("", "--rig", "expected sim, recorded or remote, got '" + rig_kind + "'");
   const std::string method = a.String("method", "ppf");
   CheckMethod(method);
-  const ServerOptions so = ServerOptionsFromArgs(a, "dlppf serve", 8765);
+  ServerOptions so = ServerOptionsFromArgs(a, "dlppf serve", 8765);
   ServiceOptions svc;
   svc.out_dir = out;
   svc.lease_timeout_s = a.Double("lease-timeout", 20.0);
@@ -104,6 +111,15 @@ int RunServe(const std::vector<std::string>& argv) {
   if (const std::string e = sc.Check(); !e.empty()) ThrowError("", "--objects/--occluders/--step-deg", e);
   if (rig_kind == "recorded" && !a.Has("recording")) ThrowError("", "--recording", "--rig recorded needs the recording folder");
   if (rig_kind == "recorded" && !a.Has("calibration")) ThrowError("", "--calibration", "a recorded rig needs its calibration folder");
+  if (rig_kind == "remote" && !a.Has("rig-url")) ThrowError("", "--rig-url", "--rig remote needs the rig's URL (http://host:port/RPC2)");
+  if (rig_kind == "remote" && !a.Has("calibration")) ThrowError("", "--calibration", "a remote rig needs its calibration folder");
+  RemoteRigOptions remote_options;
+  if (rig_kind == "remote") {
+    remote_options.url = a.String("rig-url", "");
+    if (a.Has("rig-token-file")) remote_options.token = ReadTokenFile(a.String("rig-token-file", ""), "--rig-token-file");
+    if (const std::string e = remote_options.Check(); !e.empty()) ThrowError("", "--rig-url", e);
+    so.parser_limit_bytes = remote_options.max_response_bytes;  // the rig's frames are parsed here too
+  }
   if (a.Has("models") && !DirectoryExists(a.String("models", ""))) ThrowError(a.String("models", ""), "--models", "not a directory");
 
   MakeDirectories(out);
@@ -119,6 +135,7 @@ int RunServe(const std::vector<std::string>& argv) {
   std::shared_ptr<RecordedSession> recording;
   std::unique_ptr<RecordedRobot> rec_robot;
   std::unique_ptr<RecordedCamera> rec_top, rec_hand;
+  std::unique_ptr<RemoteRig> remote;
   Robot* robot;
   Camera *top, *hand;
   std::unique_ptr<ServerRig> server_rig;
@@ -134,6 +151,12 @@ int RunServe(const std::vector<std::string>& argv) {
     cal.T_base_cam_top = ro.layout.T_base_cam_top;
     cal.T_flange_cam_hand = ro.layout.T_flange_cam_hand;
     cal.support_z_mm = ro.layout.T_base_table.translation().z();
+  } else if (rig_kind == "remote") {
+    remote = std::make_unique<RemoteRig>(remote_options);
+    robot = &remote->robot();
+    top = &remote->camera("top");
+    hand = &remote->camera("hand");
+    server_rig = MakePassiveServerRig("remote: " + remote->info().name);
   } else {
     const std::string rec = a.RequiredString("recording");
     recording = RecordedSession::Open(rec);
