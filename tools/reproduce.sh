@@ -5,12 +5,12 @@
 #   bash tools/reproduce.sh            quick mode -> reports/paper_quick/ (the sweeps ~8 min on 2 cores; from
 #                                      a fresh clone ~55 min with the build and the two detectors' training)
 #   bash tools/reproduce.sh --full     the full protocol of eval/configs/paper.json -> reports/paper/
-#                                      (70 min on 2 cores)
+#                                      (~90 min on 2 cores; its main sweep 39 min)
 #   --resume                           continue an interrupted sweep (its journal under OUT_DIR)
 #   --maskrcnn                         also the paper's Mask R-CNN (a model cached in out/detector/maskrcnn,
 #                                      ~1.4 s per top view on 2 cores) as proposed_200_maskrcnn
 #   --tables                           the sweeps of Tables 3-5 only (the paper set and the lmo block):
-#                                      no sensor ablation and no Table 6 trials (full: ~35 min, not 70)
+#                                      no sensor ablation and no Table 6 trials (full: ~53 min, not 90)
 #   --extras                           also the earlier reports: the turntable dataset, the PPF benchmark,
 #                                      the detector's held-out scores and the client-server pipeline
 # Also always: the nine objects (reports/objects.md) and the rig's calibration (reports/calibration.md),
