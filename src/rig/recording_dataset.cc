@@ -118,13 +118,20 @@ RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, co
   ModelsInfo used;
   for (int obj : p.objects) used[obj] = infos.at(obj);
   WriteModelsInfo(paths.ModelsInfo(), used);
+  // BOP's eval models (models_eval/ beside models/), where the objects' folder has them: each
+  // recorded object's PLY and its own models_info entry.
   const fs::path eval_dir = fs::path(o.models_dir).parent_path() / "models_eval";
   if (fs::exists(eval_dir / "models_info.json")) {
-    MakeDirectories(paths.ModelsDir("eval"));
-    for (int obj : p.objects)
-      if (fs::exists(eval_dir / ("obj_" + Id6(obj) + ".ply")))
-        fs::copy_file(eval_dir / ("obj_" + Id6(obj) + ".ply"), paths.ModelPly(obj, "eval"));
-    WriteModelsInfo(paths.ModelsInfo("eval"), used);
+    const ModelsInfo eval_infos = ReadModelsInfo((eval_dir / "models_info.json").string());
+    ModelsInfo eval_used;
+    for (int obj : p.objects) {
+      const fs::path ply = eval_dir / ("obj_" + Id6(obj) + ".ply");
+      if (!eval_infos.count(obj) || !fs::exists(ply)) continue;
+      MakeDirectories(paths.ModelsDir("eval"));
+      fs::copy_file(ply, paths.ModelPly(obj, "eval"));
+      eval_used[obj] = eval_infos.at(obj);
+    }
+    if (!eval_used.empty()) WriteModelsInfo(paths.ModelsInfo("eval"), eval_used);
   }
 
   std::map<std::string, std::map<int, SceneAnnotations>> scenes;  // split -> scene (object) -> annotations

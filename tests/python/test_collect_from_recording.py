@@ -87,6 +87,8 @@ def test_dataset_is_bop_and_carries_the_calibrated_gt(dlppf, lab_dataset):
     for obj in ("3", "5"):
         p = gt["placements"][obj]
         assert p["rms_mm"] < 1.5 and max(p["sigma_translation_mm"]) < 1.0
+    evals = json.loads((ds / "models_eval" / "models_info.json").read_text())
+    assert sorted(evals) == ["3", "5"] and (ds / "models_eval" / "obj_000005.ply").exists()
     assert not (d / "ds.partial").exists()
 
 
