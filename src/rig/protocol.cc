@@ -19,6 +19,7 @@
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/rig/collect.h"
+#include "src/rig/recording_dataset.h"
 
 namespace dlppf {
 namespace fs = std::filesystem;
@@ -349,17 +350,8 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
             image_records.push_back({si, im_id, si > 0 ? robot.CurrentPose() : Pose::Identity(), turntable.Angle()});
             if (si > 0 && rep == 0) {
               // The measured points near the turntable, for the placement calibration.
-              PlacementView pv;
-              pv.T_base_flange = robot.CurrentPose();
-              pv.reading_rad = turntable.Angle();
-              const PointCloud cloud = DepthToPointCloud(frame.depth, DepthIntrinsics(frame), /*organized=*/false);
-              const Pose T_table_cam = TableToBase(cal_T_base_table, pv.reading_rad, cal_offset).inverse() *
-                                       pv.T_base_flange * cal_T_flange_cam;
-              for (const Eigen::Vector3f& p : cloud.points) {
-                const Eigen::Vector3d q = T_table_cam * p.cast<double>();
-                if (q.head<2>().norm() < opt.layout.turntable_radius_mm && q.z() > 1.0) pv.cloud_cam.points.push_back(p);
-              }
-              placement_views.push_back(std::move(pv));
+              placement_views.push_back(PlacementViewOnDisc(frame, robot.CurrentPose(), turntable.Angle(), cal_T_flange_cam,
+                                                            cal_T_base_table, cal_offset, opt.layout.turntable_radius_mm));
             }
           }
           record["T_base_cam_true"] = PoseJson(T_base_cam);

@@ -39,6 +39,21 @@ std::string SplitOf(const RecordedFrameInfo& f) {
 
 }  // namespace
 
+PlacementView PlacementViewOnDisc(const RgbdFrame& frame, const Pose& T_base_flange, double reading_rad,
+                                  const Pose& T_flange_cam, const Pose& T_base_table, double encoder_offset_rad,
+                                  double disc_radius_mm) {
+  PlacementView v;
+  v.T_base_flange = T_base_flange;
+  v.reading_rad = reading_rad;
+  const PointCloud cloud = DepthToPointCloud(frame.depth, DepthIntrinsics(frame), /*organized=*/false);
+  const Pose T_table_cam = TableToBase(T_base_table, reading_rad, encoder_offset_rad).inverse() * T_base_flange * T_flange_cam;
+  for (const Eigen::Vector3f& p : cloud.points) {
+    const Eigen::Vector3d q = T_table_cam * p.cast<double>();
+    if (q.head<2>().norm() < disc_radius_mm && q.z() > 1.0) v.cloud_cam.points.push_back(p);
+  }
+  return v;
+}
+
 RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, const RecordingDatasetOptions& o) {
   if (const std::string e = o.Check(); !e.empty()) ThrowError("", "from-recording options", e);
   const std::shared_ptr<RecordedSession> rec = RecordedSession::Open(o.recording_dir);
@@ -86,16 +101,8 @@ RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, co
     for (size_t i = 0; i < rec->frames().size(); ++i) {
       const RecordedFrameInfo& f = rec->frames()[i];
       if (f.camera != "hand" || *f.obj_id != obj || *f.repeat != 0) continue;
-      const RgbdFrame frame = rec->LoadFrame(i);
-      PlacementView v;
-      v.T_base_flange = *f.T_base_flange;
-      v.reading_rad = *f.turntable_angle_rad;
-      const PointCloud cloud = DepthToPointCloud(frame.depth, DepthIntrinsics(frame), /*organized=*/false);
-      const Pose T_table_cam = TableToBase(T_base_table, v.reading_rad, offset).inverse() * v.T_base_flange * T_flange_cam;
-      for (const Eigen::Vector3f& q : cloud.points) {
-        const Eigen::Vector3d t = T_table_cam * q.cast<double>();
-        if (t.head<2>().norm() < o.disc_radius_mm && t.z() > 1.0) v.cloud_cam.points.push_back(q);
-      }
+      PlacementView v = PlacementViewOnDisc(rec->LoadFrame(i), *f.T_base_flange, *f.turntable_angle_rad, T_flange_cam,
+                                            T_base_table, offset, o.disc_radius_mm);
       if (!v.cloud_cam.points.empty()) views.push_back(std::move(v));
     }
     if (views.empty())

@@ -17,8 +17,17 @@
 #include <vector>
 
 #include "calibration/calibration.h"
+#include "src/rig/interfaces.h"
 
 namespace dlppf {
+
+// One view of the placement calibration: the frame's measured points (on the depth's own grid) that
+// stand on the disc, i.e. within `disc_radius_mm` of its calibrated axis and more than 1 mm above it,
+// with the flange pose and encoder reading they were taken at. Used by the simulated protocol and by
+// from-recording alike.
+PlacementView PlacementViewOnDisc(const RgbdFrame& frame, const Pose& T_base_flange, double reading_rad,
+                                  const Pose& T_flange_cam, const Pose& T_base_table, double encoder_offset_rad,
+                                  double disc_radius_mm);
 
 struct RecordingDatasetOptions {
   std::string recording_dir;    // captures.json of `dlppf collect` (with its protocol and per-frame fields)
