@@ -9,6 +9,7 @@
 #define DLPPF_CALIBRATION_CALIBRATION_H_
 
 #include <Eigen/Core>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -18,6 +19,34 @@
 #include "src/core/pose.h"
 
 namespace dlppf {
+
+// ---- Uncertainty. Every covariance below is of an error vector d (truth = estimate + d, to first order):
+//   a pose T (hand-eye, top camera, placement, a GT pose): d = (omega, dt), R_true = Exp(omega) R and
+//     t_true = t + dt (omega in rad about the axes of T's outer frame, dt in mm): PerturbPose;
+//   the turntable: d = (dc, alpha, beta, doffset): centre_true = c + dc (mm), axis_true = the axis
+//     turned by alpha about the table frame's x axis and beta about its y axis (rad), offset_true =
+//     offset + doffset (rad): PerturbTurntable.
+// Each solver's covariance comes from its own residuals, cluster-robust by view where a view's
+// measurements share an error (ceres_util.h), plus what it inherits from the calibrations it builds on
+// (the tool tip for the touches, the top camera for the board on the disc, the hand-eye and the turntable
+// for the placement), propagated through the solver by PropagateCovariance or, for the placement, by
+// implicit differentiation of its normal equations.
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+Pose PerturbPose(const Pose& T, const Vector6d& d);
+Vector6d PoseDifference(const Pose& T_true, const Pose& T_est);  // the d with PerturbPose(T_est, d) = T_true
+void PerturbTurntable(const Pose& T_base_table, double offset_rad, const Vector6d& d, Pose* T_base_table_out,
+                      double* offset_out);
+Vector6d TurntableDifference(const Pose& T_base_table_true, double offset_true, const Pose& T_base_table_est,
+                             double offset_est);
+// J C J^T for y = f(x0 + dx) - f(x0) around dx = 0 with covariance C, J by central differences of one
+// standard deviation per input (a secant, so a solver's convergence tolerance does not pollute it);
+// inputs with zero variance are skipped. `jacobian`, when given, receives J.
+Eigen::MatrixXd PropagateCovariance(const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& f,
+                                    const Eigen::MatrixXd& covariance, Eigen::MatrixXd* jacobian = nullptr);
+// 1-sigma of a pose covariance: rotation (deg) and translation (mm) per axis.
+Eigen::Vector3d SigmaRotationDeg(const Matrix6d& covariance);
+Eigen::Vector3d SigmaTranslationMm(const Matrix6d& covariance);
 
 // What every solver reports.
 struct CalibrationStats {
@@ -35,6 +64,7 @@ struct PivotResult {
   Eigen::Vector3d linear_t_flange_tip = Eigen::Vector3d::Zero();  // closed-form (linear LS) solution
   Eigen::Vector3d sigma_tip_mm = Eigen::Vector3d::Zero();   // 1-sigma per axis
   Eigen::Vector3d sigma_pivot_mm = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance_tip = Eigen::Matrix3d::Zero();  // of t_flange_tip, mm^2
   CalibrationStats stats;
 };
 // R_i t + p_i = c for every flange pose T_base_flange_i = (R_i, p_i) (IGSIO pivot calibration):
@@ -80,6 +110,7 @@ struct TurntableResult {
   Eigen::Vector3d sigma_centre_mm = Eigen::Vector3d::Zero();
   double sigma_axis_rad = 0.0;      // of the axis direction (largest of its two tangent directions)
   double sigma_offset_rad = 0.0;
+  Matrix6d covariance = Matrix6d::Zero();  // (dc, alpha, beta, doffset), see PerturbTurntable
   CalibrationStats stats;
 };
 // p = c + B(a) Rz(reading + offset) m_j for mark j at its known position m_j on the disc (table frame):
@@ -88,6 +119,17 @@ struct TurntableResult {
 // spanning less than 30 degrees, or marks on the axis.
 TurntableResult CalibrateTurntable(const std::vector<TurntableTouch>& touches,
                                    const std::vector<Eigen::Vector3d>& marks_table);
+// The touches as the flange poses that made them, with the calibrated tool tip and its covariance: the
+// tip is common to every touch, so its error does not average out, and it is propagated into the
+// result's covariance (re-solving at +-1 sigma of the tip).
+struct TurntableFlangeTouch {
+  int mark = 0;
+  double reading_rad = 0.0;
+  Pose T_base_flange = Pose::Identity();
+};
+TurntableResult CalibrateTurntableWithTip(const std::vector<TurntableFlangeTouch>& touches,
+                                          const std::vector<Eigen::Vector3d>& marks_table,
+                                          const Eigen::Vector3d& t_flange_tip, const Eigen::Matrix3d& tip_covariance);
 
 // The alternative without touches: a ChArUco board lying flat on the disc (printed side up), seen by a
 // calibrated camera (T_base_cam) at several table readings. PnP per view, the axis from the relative
@@ -100,8 +142,10 @@ struct TurntableBoardView {
   double reading_rad = 0.0;
   ChessboardCorners corners;
 };
+// With `T_base_cam_covariance`, the top camera's uncertainty is propagated into the result's.
 TurntableResult CalibrateTurntableFromBoard(const std::vector<TurntableBoardView>& views, const CharucoBoardSpec& board,
-                                            const PinholeIntrinsics& K, const Pose& T_base_cam);
+                                            const PinholeIntrinsics& K, const Pose& T_base_cam,
+                                            const Matrix6d& T_base_cam_covariance = Matrix6d::Zero());
 
 // The axis frame convention of TurntableResult: z = a, x = base x projected onto the plane ⟂ a.
 Eigen::Matrix3d TableAxisFrame(const Eigen::Vector3d& axis);
@@ -122,6 +166,7 @@ struct HandEyeResult {
   std::vector<OpencvHandEye> opencv;     // each OpenCV closed-form method on the same views
   Eigen::Vector3d sigma_rotation_deg = Eigen::Vector3d::Zero();  // 1-sigma, per tangent axis
   Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();
+  Matrix6d covariance = Matrix6d::Zero();  // of T_flange_cam, (omega, dt)
   CalibrationStats stats;                // reprojection, px
 };
 // PnP per view, cv::calibrateHandEye (every method; the best by reprojection initialises), then Ceres
@@ -137,6 +182,7 @@ struct TopCameraResult {
   std::vector<OpencvHandEye> opencv;     // cv::calibrateRobotWorldHandEye (Shah, Li): T_base_cam
   Eigen::Vector3d sigma_rotation_deg = Eigen::Vector3d::Zero();
   Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();
+  Matrix6d covariance = Matrix6d::Zero();  // of T_base_cam, (omega, dt)
   CalibrationStats stats;
 };
 TopCameraResult CalibrateTopCamera(const std::vector<BoardView>& views, const CharucoBoardSpec& board,
@@ -152,14 +198,22 @@ struct PlacementResult {
   Pose T_table_obj = Pose::Identity();
   Eigen::Vector3d sigma_rotation_deg = Eigen::Vector3d::Zero();
   Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();
+  Matrix6d covariance = Matrix6d::Zero();              // of T_table_obj, (omega, dt): all of it
+  Matrix6d covariance_measurement = Matrix6d::Zero();  // the part from the clouds alone
+  // d(placement)/d(upstream), upstream = (hand-eye d, turntable d) as PerturbPose / PerturbTurntable:
+  // the placement absorbs part of an upstream error, so a GT pose's covariance needs this correlation.
+  Eigen::Matrix<double, 6, 12> d_upstream = Eigen::Matrix<double, 6, 12>::Zero();
   CalibrationStats stats;                // point-to-plane, mm
 };
 // Point-to-plane alignment of the model's surface to all views jointly (one pose, every view), from the
 // nominal placement: alternating nearest-neighbour correspondences (model points facing each camera)
-// and a Ceres solve, the inlier distance shrinking from `max_distance_mm`.
+// and a Ceres solve, the inlier distance shrinking from `max_distance_mm`. `upstream_covariance` (12 x 12,
+// hand-eye then turntable, as d_upstream) is propagated into `covariance`; zero leaves the clouds' part.
 PlacementResult CalibratePlacement(const std::vector<PlacementView>& views, const PointCloud& model_points_normals,
                                    const Pose& T_table_obj_nominal, const Pose& T_flange_cam,
-                                   const Pose& T_base_table, double encoder_offset_rad, double max_distance_mm = 20.0);
+                                   const Pose& T_base_table, double encoder_offset_rad, double max_distance_mm = 20.0,
+                                   const Eigen::Matrix<double, 12, 12>& upstream_covariance =
+                                       Eigen::Matrix<double, 12, 12>::Zero());
 
 // ---- The GT chain (Fig. 14): the object in a camera, from the calibrated transforms.
 Pose TableToBase(const Pose& T_base_table, double reading_rad, double encoder_offset_rad);  // T_base_table Rz(reading + offset)
@@ -167,6 +221,30 @@ Pose ChainHandCamObj(const Pose& T_base_flange, const Pose& T_flange_cam, const 
                      double encoder_offset_rad, const Pose& T_table_obj);
 Pose ChainTopCamObj(const Pose& T_base_cam, const Pose& T_base_table, double reading_rad, double encoder_offset_rad,
                     const Pose& T_table_obj);
+
+// The GT pose's covariance (T_cam_obj, (omega, dt) in the camera frame) from the calibrations it is
+// chained from: the hand-eye (eye-in-hand views) or the top camera, the turntable, the placement with
+// its correlation to the hand-eye and turntable, and the frame's own flange pose (the robot's
+// repeatability, zero if unknown). The calibrations are taken as independent of each other apart from
+// the placement's d_upstream (the top camera and a board-on-disc turntable are not: that correlation
+// is left out).
+struct GtChainUncertainty {
+  Pose T_flange_cam = Pose::Identity();
+  Matrix6d hand_eye_covariance = Matrix6d::Zero();
+  Pose T_base_cam_top = Pose::Identity();
+  Matrix6d top_camera_covariance = Matrix6d::Zero();
+  Pose T_base_table = Pose::Identity();
+  double encoder_offset_rad = 0.0;
+  Matrix6d turntable_covariance = Matrix6d::Zero();
+  Pose T_table_obj = Pose::Identity();
+  Matrix6d placement_covariance_measurement = Matrix6d::Zero();
+  Eigen::Matrix<double, 6, 12> placement_d_upstream = Eigen::Matrix<double, 6, 12>::Zero();
+  Matrix6d flange_covariance = Matrix6d::Zero();  // per frame: the robot's repeatability
+};
+// A robot's repeatability as a flange pose covariance (isotropic, per axis 1-sigma).
+Matrix6d RobotRepeatabilityCovariance(double rotation_sigma_deg, double translation_sigma_mm);
+Matrix6d HandGtCovariance(const GtChainUncertainty& u, const Pose& T_base_flange, double reading_rad);
+Matrix6d TopGtCovariance(const GtChainUncertainty& u, double reading_rad);
 
 // The rotation (deg) and translation (mm) between two poses.
 struct PoseError {

@@ -13,6 +13,7 @@
 #include "src/core/pose.h"
 
 namespace dlppf {
+struct TurntableResult;
 namespace calib_internal {
 
 struct PoseBlock {
@@ -43,20 +44,38 @@ void InverseTransform(const T* q, const T* t, const T* x, T* y) {
 // Solves with dense QR / Levenberg-Marquardt; returns the brief report.
 std::string Solve(ceres::Problem* problem, int max_iterations = 200);
 
-// Covariance of `blocks` in their tangent spaces, scaled by the residual variance
-// sigma^2 = 2 cost / (residuals - tangent dof). Returns false if Ceres finds it rank deficient.
-bool TangentCovariance(ceres::Problem* problem, const std::vector<const double*>& blocks,
-                       std::vector<Eigen::MatrixXd>* covariances);
+// Residual blocks grouped by what their errors share: every corner (or point) of one view carries that
+// view's robot pose error and the camera's error for that frame, so they are correlated within a
+// view and independent across views.
+using ResidualClusters = std::vector<std::vector<ceres::ResidualBlockId>>;
+
+// Joint covariance of `blocks` (their tangent spaces, in the order given; every other free block is
+// marginalised) from the Jacobian J and the residuals r at the solution, as the solver sees them (loss
+// applied). With no clusters: the classical (J^T J)^-1 s^2, s^2 = 2 cost / (m - dof), right when
+// every residual's error is independent. With clusters: the cluster jackknife (CR3: leave each cluster
+// out, linearised; Cameron & Miller, "A Practitioner's Guide to Cluster-Robust Inference", 2015), right
+// when errors are correlated within a cluster: the classical one then counts each view's shared error
+// once per corner and is too small by about the square root of the corners per view. Returns false
+// when J^T J (or J^T J without one cluster) is rank deficient.
+bool JointCovariance(ceres::Problem* problem, const std::vector<const double*>& blocks,
+                     const ResidualClusters& clusters, Eigen::MatrixXd* covariance);
+
+// The 6 x 6 covariance of a pose in (omega, dt) (calibration.h's convention) from the joint tangent
+// covariance of its (q, t) blocks: ceres::QuaternionManifold's tangent is half the rotation vector,
+// applied on the left (q' = Exp(delta) q), so omega = 2 delta.
+Eigen::Matrix<double, 6, 6> PoseCovarianceFromTangent(const Eigen::MatrixXd& qt);
 
 // Condition number of the Jacobian at the current parameters (tangent space, columns scaled to unit
 // norm so that mm and rad mix), and the residual RMS per residual component.
 double JacobianCondition(ceres::Problem* problem);
 double ResidualRms(ceres::Problem* problem);
 
-// 1-sigma rotation (deg) per tangent axis of a QuaternionManifold block (its tangent is half the
-// rotation vector) and 1-sigma translation (mm) from 3x3 covariances.
-Eigen::Vector3d RotationSigmaDeg(const Eigen::MatrixXd& quaternion_tangent_cov);
-Eigen::Vector3d TranslationSigma(const Eigen::MatrixXd& cov);
+// The map from a SphereManifold<3> axis block's tangent at `axis` to the turntable's (alpha, beta): the
+// axis's turn about the table frame's x and y axes (calibration.h's convention).
+Eigen::Matrix2d AxisTangentToTableAngles(const double* axis, const Pose& T_base_table);
+
+// sigma_centre_mm, sigma_axis_rad and sigma_offset_rad from r->covariance.
+void SetTurntableSigmas(TurntableResult* r);
 
 // Throws a dlppf::Error naming `what` when the condition number shows a degenerate configuration.
 void CheckConditioning(double condition, double limit, const std::string& what, const std::string& degeneracy);

@@ -149,11 +149,12 @@ HandEyeResult CalibrateHandEye(const std::vector<BoardView>& views, const Charuc
   fc.AddTo(&problem);
   bb.AddTo(&problem);
   int n = 0;
+  ResidualClusters clusters(u.T_base_flange.size());
   for (size_t i = 0; i < u.T_base_flange.size(); ++i)
     for (size_t k = 0; k < u.corners[i]->ids.size(); ++k, ++n)
-      problem.AddResidualBlock(HandEyeReprojectionCost::Create(K, board.Corner(u.corners[i]->ids[k]), u.corners[i]->pixels[k],
-                                                               u.T_base_flange[i]),
-                               new ceres::HuberLoss(1.0), fc.q, fc.t, bb.q, bb.t);
+      clusters[i].push_back(problem.AddResidualBlock(
+          HandEyeReprojectionCost::Create(K, board.Corner(u.corners[i]->ids[k]), u.corners[i]->pixels[k], u.T_base_flange[i]),
+          new ceres::HuberLoss(1.0), fc.q, fc.t, bb.q, bb.t));
   r.stats.solver_summary = Solve(&problem);
   r.stats.condition_number = JacobianCondition(&problem);
   CheckConditioning(r.stats.condition_number, 1e7, "hand-eye", "the views do not constrain the hand-eye transform");
@@ -162,10 +163,12 @@ HandEyeResult CalibrateHandEye(const std::vector<BoardView>& views, const Charuc
   r.stats.observations = n;
   r.T_flange_cam = fc.ToPose();
   r.T_base_board = bb.ToPose();
-  std::vector<Eigen::MatrixXd> cov;
-  if (TangentCovariance(&problem, {fc.q, fc.t}, &cov)) {
-    r.sigma_rotation_deg = RotationSigmaDeg(cov[0]);
-    r.sigma_translation_mm = TranslationSigma(cov[1]);
+  // Cluster-robust by view: a view's corners share its flange pose error.
+  Eigen::MatrixXd cov;
+  if (JointCovariance(&problem, {fc.q, fc.t}, clusters, &cov)) {
+    r.covariance = PoseCovarianceFromTangent(cov);
+    r.sigma_rotation_deg = SigmaRotationDeg(r.covariance);
+    r.sigma_translation_mm = SigmaTranslationMm(r.covariance);
   }
   return r;
 }
@@ -235,11 +238,12 @@ TopCameraResult CalibrateTopCamera(const std::vector<BoardView>& views, const Ch
   bc.AddTo(&problem);
   fb.AddTo(&problem);
   int n = 0;
+  ResidualClusters clusters(u.T_base_flange.size());
   for (size_t i = 0; i < u.T_base_flange.size(); ++i)
     for (size_t k = 0; k < u.corners[i]->ids.size(); ++k, ++n)
-      problem.AddResidualBlock(TopCameraReprojectionCost::Create(K, board.Corner(u.corners[i]->ids[k]), u.corners[i]->pixels[k],
-                                                                 u.T_base_flange[i]),
-                               new ceres::HuberLoss(1.0), bc.q, bc.t, fb.q, fb.t);
+      clusters[i].push_back(problem.AddResidualBlock(
+          TopCameraReprojectionCost::Create(K, board.Corner(u.corners[i]->ids[k]), u.corners[i]->pixels[k], u.T_base_flange[i]),
+          new ceres::HuberLoss(1.0), bc.q, bc.t, fb.q, fb.t));
   r.stats.solver_summary = Solve(&problem);
   r.stats.condition_number = JacobianCondition(&problem);
   CheckConditioning(r.stats.condition_number, 1e7, "top-camera", "the views do not constrain the camera-to-robot transform");
@@ -248,16 +252,18 @@ TopCameraResult CalibrateTopCamera(const std::vector<BoardView>& views, const Ch
   r.stats.observations = n;
   r.T_base_cam = bc.ToPose();
   r.T_flange_board = fb.ToPose();
-  std::vector<Eigen::MatrixXd> cov;
-  if (TangentCovariance(&problem, {bc.q, bc.t}, &cov)) {
-    r.sigma_rotation_deg = RotationSigmaDeg(cov[0]);
-    r.sigma_translation_mm = TranslationSigma(cov[1]);
+  Eigen::MatrixXd cov;
+  if (JointCovariance(&problem, {bc.q, bc.t}, clusters, &cov)) {
+    r.covariance = PoseCovarianceFromTangent(cov);
+    r.sigma_rotation_deg = SigmaRotationDeg(r.covariance);
+    r.sigma_translation_mm = SigmaTranslationMm(r.covariance);
   }
   return r;
 }
 
 TurntableResult CalibrateTurntableFromBoard(const std::vector<TurntableBoardView>& views, const CharucoBoardSpec& board,
-                                            const PinholeIntrinsics& K, const Pose& T_base_cam) {
+                                            const PinholeIntrinsics& K, const Pose& T_base_cam,
+                                            const Matrix6d& T_base_cam_covariance) {
   std::vector<Pose> T_base_board;
   std::vector<const TurntableBoardView*> used;
   for (const TurntableBoardView& v : views) {
@@ -301,10 +307,14 @@ TurntableResult CalibrateTurntableFromBoard(const std::vector<TurntableBoardView
   double b_p[3] = {T_table_board.translation().x(), T_table_board.translation().y(), std::atan2(Rb(1, 0), Rb(0, 0))};
   ceres::Problem problem;
   int n = 0;
-  for (const TurntableBoardView* v : used)
+  ResidualClusters clusters;
+  for (const TurntableBoardView* v : used) {
+    clusters.emplace_back();
     for (size_t k = 0; k < v->corners.ids.size(); ++k, ++n)
-      problem.AddResidualBlock(TurntableBoardCost::Create(K, board.Corner(v->corners.ids[k]), v->corners.pixels[k], T_base_cam, v->reading_rad),
-                               new ceres::HuberLoss(1.0), a_p, c_p, b_p);
+      clusters.back().push_back(problem.AddResidualBlock(
+          TurntableBoardCost::Create(K, board.Corner(v->corners.ids[k]), v->corners.pixels[k], T_base_cam, v->reading_rad),
+          new ceres::HuberLoss(1.0), a_p, c_p, b_p));
+  }
   problem.SetManifold(a_p, new ceres::SphereManifold<3>);
   r.stats.solver_summary = Solve(&problem);
   r.stats.condition_number = JacobianCondition(&problem);
@@ -314,11 +324,25 @@ TurntableResult CalibrateTurntableFromBoard(const std::vector<TurntableBoardView
   r.stats.observations = n;
   r.T_base_table = MakePose(TableAxisFrame(Eigen::Vector3d(a_p[0], a_p[1], a_p[2]).normalized()), Eigen::Vector3d(c_p[0], c_p[1], c_p[2]));
   r.encoder_offset_rad = 0.0;
-  std::vector<Eigen::MatrixXd> cov;
-  if (TangentCovariance(&problem, {a_p, c_p}, &cov)) {
-    r.sigma_axis_rad = std::sqrt(std::max(0.0, cov[0].diagonal().maxCoeff()));
-    r.sigma_centre_mm = TranslationSigma(cov[1]);
+  // Cluster-robust by view (a view's corners share the disc's angle error and the image's), of the
+  // tangent (axis 2, centre 3), mapped to (dc, alpha, beta, doffset = 0: the offset is not estimated).
+  Eigen::MatrixXd cov;
+  if (JointCovariance(&problem, {a_p, c_p}, clusters, &cov)) {
+    Eigen::Matrix<double, 6, 5> M = Eigen::Matrix<double, 6, 5>::Zero();
+    M.block<3, 3>(0, 2).setIdentity();
+    M.block<2, 2>(3, 0) = AxisTangentToTableAngles(a_p, r.T_base_table);
+    r.covariance = M * cov * M.transpose();
   }
+  // The top camera's error moves every board pose alike: propagated by re-solving at +-1 sigma.
+  if (!T_base_cam_covariance.isZero()) {
+    r.covariance += PropagateCovariance(
+        [&](const Eigen::VectorXd& d) -> Eigen::VectorXd {
+          const TurntableResult p = CalibrateTurntableFromBoard(views, board, K, PerturbPose(T_base_cam, d));
+          return TurntableDifference(p.T_base_table, 0.0, r.T_base_table, 0.0);
+        },
+        T_base_cam_covariance);
+  }
+  SetTurntableSigmas(&r);
   return r;
 }
 

@@ -58,6 +58,24 @@ Pose PoseFrom(const std::string& path, const Json& v, const std::string& field) 
 
 Json PoseJson(const Pose& T) { return Json(PoseToRowMajor(T)); }
 Json VecJson(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+Json MatrixJson(const Eigen::MatrixXd& M) {
+  Json a = Json::array();
+  for (int r = 0; r < M.rows(); ++r)
+    for (int c = 0; c < M.cols(); ++c) a.push_back(M(r, c));
+  return a;
+}
+// A row-major matrix field; absent -> zero (results written before covariances were recorded).
+Eigen::MatrixXd MatrixFrom(const std::string& path, const Json& j, const std::string& key, int rows, int cols) {
+  if (!j.contains(key)) return Eigen::MatrixXd::Zero(rows, cols);
+  const std::vector<double> a = Numbers(path, j[key], static_cast<size_t>(rows) * cols, key);
+  Eigen::MatrixXd M(rows, cols);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) M(r, c) = a[static_cast<size_t>(r) * cols + c];
+  return M;
+}
+constexpr const char* kPoseCovarianceOrder = "omega_x omega_y omega_z (rad, about the outer frame's axes), dt_x dt_y dt_z (mm)";
+constexpr const char* kTurntableCovarianceOrder =
+    "dc_x dc_y dc_z (mm), alpha beta (rad: the axis turned about the table frame's x and y), d_offset (rad)";
 
 Eigen::Vector3d Vec3(const std::string& path, const Json& v, const std::string& field) {
   const std::vector<double> a = Numbers(path, v, 3, field);
@@ -261,6 +279,7 @@ void WritePivotResult(const std::string& path, const PivotResult& r) {
   j["sigma_t_flange_tip_mm"] = VecJson(r.sigma_tip_mm);
   j["sigma_p_base_pivot_mm"] = VecJson(r.sigma_pivot_mm);
   j["linear_t_flange_tip_mm"] = VecJson(r.linear_t_flange_tip);
+  j["covariance_t_flange_tip_mm2"] = MatrixJson(r.covariance_tip);
   Write(path, j);
 }
 
@@ -273,6 +292,8 @@ void WriteTurntableResult(const std::string& path, const TurntableResult& r) {
   j["sigma_encoder_offset_deg"] = r.sigma_offset_rad * 180.0 / M_PI;
   j["linear_T_base_table"] = PoseJson(r.linear_T_base_table);
   j["linear_encoder_offset_deg"] = r.linear_encoder_offset_rad * 180.0 / M_PI;
+  j["covariance"] = MatrixJson(r.covariance);
+  j["covariance_order"] = kTurntableCovarianceOrder;
   Write(path, j);
 }
 
@@ -290,6 +311,8 @@ void WriteHandEyeResult(const std::string& path, const HandEyeResult& r) {
   j["T_base_board"] = PoseJson(r.T_base_board);
   j["sigma_rotation_deg"] = VecJson(r.sigma_rotation_deg);
   j["sigma_translation_mm"] = VecJson(r.sigma_translation_mm);
+  j["covariance"] = MatrixJson(r.covariance);
+  j["covariance_order"] = kPoseCovarianceOrder;
   j["opencv"] = OpencvJson(r.opencv, "T_flange_cam");
   Write(path, j);
 }
@@ -300,6 +323,8 @@ void WriteTopCameraResult(const std::string& path, const TopCameraResult& r) {
   j["T_flange_board"] = PoseJson(r.T_flange_board);
   j["sigma_rotation_deg"] = VecJson(r.sigma_rotation_deg);
   j["sigma_translation_mm"] = VecJson(r.sigma_translation_mm);
+  j["covariance"] = MatrixJson(r.covariance);
+  j["covariance_order"] = kPoseCovarianceOrder;
   j["opencv"] = OpencvJson(r.opencv, "T_base_cam");
   Write(path, j);
 }
@@ -309,6 +334,11 @@ void WritePlacementResult(const std::string& path, const PlacementResult& r) {
   j["T_table_obj"] = PoseJson(r.T_table_obj);
   j["sigma_rotation_deg"] = VecJson(r.sigma_rotation_deg);
   j["sigma_translation_mm"] = VecJson(r.sigma_translation_mm);
+  j["covariance"] = MatrixJson(r.covariance);
+  j["covariance_measurement"] = MatrixJson(r.covariance_measurement);
+  j["covariance_order"] = kPoseCovarianceOrder;
+  j["d_upstream"] = MatrixJson(r.d_upstream);
+  j["d_upstream_columns"] = "hand-eye (omega, dt), then turntable (dc, alpha, beta, d_offset)";
   Write(path, j);
 }
 
@@ -336,6 +366,26 @@ Pose ReadTopCameraCalibration(const std::string& path) {
 Pose ReadPlacementCalibration(const std::string& path) {
   const Json j = ResultOf(path, "placement");
   return PoseFrom(path, Field(path, j, "T_table_obj", ""), "T_table_obj");
+}
+
+Eigen::Matrix3d ReadPivotTipCovariance(const std::string& path) {
+  return MatrixFrom(path, ResultOf(path, "pivot"), "covariance_t_flange_tip_mm2", 3, 3);
+}
+
+Matrix6d ReadCalibrationCovariance(const std::string& path, const std::string& kind) {
+  return MatrixFrom(path, ResultOf(path, kind), "covariance", 6, 6);
+}
+
+PlacementResult ReadPlacementResult(const std::string& path) {
+  const Json j = ResultOf(path, "placement");
+  PlacementResult r;
+  r.T_table_obj = PoseFrom(path, Field(path, j, "T_table_obj", ""), "T_table_obj");
+  r.covariance = MatrixFrom(path, j, "covariance", 6, 6);
+  r.covariance_measurement = MatrixFrom(path, j, "covariance_measurement", 6, 6);
+  r.d_upstream = MatrixFrom(path, j, "d_upstream", 6, 12);
+  r.sigma_rotation_deg = SigmaRotationDeg(r.covariance);
+  r.sigma_translation_mm = SigmaTranslationMm(r.covariance);
+  return r;
 }
 
 }  // namespace dlppf

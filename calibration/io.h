@@ -14,6 +14,8 @@
 //               (a board lying on the turntable, seen by the top camera: each view has "reading_deg" too)
 //   placement:  {"format": "dlppf-placement-1", "model": "models/obj_000001.ply", "T_table_obj_nominal": [16],
 //                "views": [{"T_base_flange": [16], "reading_deg": 0.0, "cloud": "placement/000000.ply"}, ...]}
+//               (clouds from a decimated D435 stream: unprojected with the exact rescaled intrinsics, not the
+//               SDK's reported ppx / f, whose quarter pixel biases the placement; see UndoDecimationShift)
 // Paths are relative to the measurement file's folder. Every reader validates every field and names
 // the file and field in its error.
 #ifndef DLPPF_CALIBRATION_IO_H_
@@ -85,6 +87,10 @@ void ReadTurntableCalibration(const std::string& path, Pose* T_base_table, doubl
 Pose ReadHandEyeCalibration(const std::string& path);                        // T_flange_cam
 Pose ReadTopCameraCalibration(const std::string& path);                      // T_base_cam
 Pose ReadPlacementCalibration(const std::string& path);                      // T_table_obj
+// The covariances (calibration.h's conventions); a result written without them reads as zero.
+Eigen::Matrix3d ReadPivotTipCovariance(const std::string& path);
+Matrix6d ReadCalibrationCovariance(const std::string& path, const std::string& kind);  // turntable, hand-eye, top-camera
+PlacementResult ReadPlacementResult(const std::string& path);  // T_table_obj, covariances, d_upstream
 
 }  // namespace dlppf
 

@@ -40,10 +40,13 @@ PivotResult CalibratePivot(const std::vector<Pose>& poses) {
   r.stats.observations = n;
   r.t_flange_tip = Eigen::Vector3d(t[0], t[1], t[2]);
   r.p_base_pivot = Eigen::Vector3d(c[0], c[1], c[2]);
-  std::vector<Eigen::MatrixXd> cov;
-  if (TangentCovariance(&problem, {t, c}, &cov)) {
-    r.sigma_tip_mm = TranslationSigma(cov[0]);
-    r.sigma_pivot_mm = TranslationSigma(cov[1]);
+  // Every pose is its own measurement (the robot's repeatability and the tip's seat are drawn anew per
+  // pose): the classical covariance.
+  Eigen::MatrixXd cov;
+  if (JointCovariance(&problem, {t, c}, {}, &cov)) {
+    r.covariance_tip = cov.topLeftCorner<3, 3>();
+    r.sigma_tip_mm = cov.diagonal().head<3>().cwiseMax(0.0).cwiseSqrt();
+    r.sigma_pivot_mm = cov.diagonal().tail<3>().cwiseMax(0.0).cwiseSqrt();
   }
   return r;
 }

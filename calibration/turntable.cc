@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "calibration/calibration.h"
@@ -89,9 +90,16 @@ TurntableResult CalibrateTurntable(const std::vector<TurntableTouch>& touches, c
 
   double a_p[3] = {a.x(), a.y(), a.z()}, c_p[3] = {centre.x(), centre.y(), centre.z()}, o_p[1] = {offset};
   ceres::Problem problem;
-  for (const TurntableTouch& t : touches)
-    problem.AddResidualBlock(TurntableTouchCost::Create(marks[t.mark], t.reading_rad, t.p_base_tip),
-                             new ceres::HuberLoss(1.0), a_p, c_p, o_p);
+  // The touches at one reading share the disc's angle error there (the encoder's, and the turn's
+  // backlash): a cluster each.
+  std::map<long, size_t> cluster_of_reading;
+  ResidualClusters clusters;
+  for (const TurntableTouch& t : touches) {
+    const auto [it, added] = cluster_of_reading.emplace(std::lround(t.reading_rad * 1e6), clusters.size());
+    if (added) clusters.emplace_back();
+    clusters[it->second].push_back(problem.AddResidualBlock(
+        TurntableTouchCost::Create(marks[t.mark], t.reading_rad, t.p_base_tip), new ceres::HuberLoss(1.0), a_p, c_p, o_p));
+  }
   problem.SetManifold(a_p, new ceres::SphereManifold<3>);
   r.stats.solver_summary = Solve(&problem);
   r.stats.condition_number = JacobianCondition(&problem);
@@ -102,11 +110,16 @@ TurntableResult CalibrateTurntable(const std::vector<TurntableTouch>& touches, c
   const Eigen::Vector3d a_fit = Eigen::Vector3d(a_p[0], a_p[1], a_p[2]).normalized();
   r.T_base_table = MakePose(TableAxisFrame(a_fit), Eigen::Vector3d(c_p[0], c_p[1], c_p[2]));
   r.encoder_offset_rad = WrapAngle(o_p[0]);
-  std::vector<Eigen::MatrixXd> cov;
-  if (TangentCovariance(&problem, {a_p, c_p, o_p}, &cov)) {
-    r.sigma_axis_rad = std::sqrt(std::max(0.0, cov[0].diagonal().maxCoeff()));
-    r.sigma_centre_mm = TranslationSigma(cov[1]);
-    r.sigma_offset_rad = std::sqrt(std::max(0.0, cov[2](0, 0)));
+  // Cluster-robust by reading, of the tangent (axis 2, centre 3, offset 1), mapped to (dc, alpha,
+  // beta, doffset).
+  Eigen::MatrixXd cov;
+  if (JointCovariance(&problem, {a_p, c_p, o_p}, clusters, &cov)) {
+    Eigen::Matrix<double, 6, 6> M = Eigen::Matrix<double, 6, 6>::Zero();
+    M.block<3, 3>(0, 2).setIdentity();
+    M.block<2, 2>(3, 0) = AxisTangentToTableAngles(a_p, r.T_base_table);
+    M(5, 5) = 1.0;
+    r.covariance = M * cov * M.transpose();
+    SetTurntableSigmas(&r);
   }
   return r;
 }

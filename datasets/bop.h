@@ -111,6 +111,12 @@ void WriteModelsInfo(const std::string& path, const ModelsInfo& info);
 
 std::vector<TestTarget> ReadTestTargets(const std::string& path);
 void WriteTestTargets(const std::string& path, const std::vector<TestTarget>& targets);
+// BOP's default targets file, DATASET/test_targets_bop19.json, which bop_toolkit's scripts read unless
+// given --targets_filename. A target is keyed by (scene_id, im_id, obj_id) alone, so one file serves
+// every test split only when all of them have the same targets (sorted lists, inst_count included):
+// then it is written and true returned; otherwise nothing is written (each split's own
+// test_targets_bop19_<split>.json remains) and false returned.
+bool WriteDefaultTestTargets(const std::string& dataset_dir, const std::vector<std::vector<TestTarget>>& per_split);
 std::vector<ImageTarget> ReadImageTargets(const std::string& path);
 void WriteImageTargets(const std::string& path, const std::vector<ImageTarget>& targets);
 

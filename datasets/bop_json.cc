@@ -1,5 +1,7 @@
 // Readers and writers of the BOP JSON files (bop.h).
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "datasets/bop.h"
 #include "datasets/json_util.h"
@@ -353,6 +355,23 @@ void WriteTestTargets(const std::string& path, const std::vector<TestTarget>& ta
     j.push_back({{"im_id", t.im_id}, {"inst_count", t.inst_count}, {"obj_id", t.obj_id}, {"scene_id", t.scene_id}});
   }
   WriteFileAtomic(path, ju::DumpBop(j));
+}
+
+bool WriteDefaultTestTargets(const std::string& dataset_dir, const std::vector<std::vector<TestTarget>>& per_split) {
+  if (per_split.empty()) return false;
+  auto key = [](const TestTarget& t) { return std::make_tuple(t.scene_id, t.im_id, t.obj_id, t.inst_count); };
+  std::vector<std::vector<std::tuple<int, int, int, int>>> keys;
+  for (const std::vector<TestTarget>& split : per_split) {
+    keys.emplace_back();
+    for (const TestTarget& t : split) keys.back().push_back(key(t));
+    std::sort(keys.back().begin(), keys.back().end());
+  }
+  for (const auto& k : keys)
+    if (k != keys.front()) return false;
+  std::vector<TestTarget> sorted = per_split.front();
+  std::sort(sorted.begin(), sorted.end(), [&](const TestTarget& a, const TestTarget& b) { return key(a) < key(b); });
+  WriteTestTargets(dataset_dir + "/test_targets_bop19.json", sorted);
+  return true;
 }
 
 std::vector<ImageTarget> ReadImageTargets(const std::string& path) {

@@ -11,8 +11,9 @@
 #                                      ~1.4 s per top view on 2 cores) as proposed_200_maskrcnn
 #   --tables                           the sweeps of Tables 3-5 only (the paper set and the lmo block):
 #                                      no sensor ablation and no Table 6 trials (full: ~53 min, not 90)
-#   --extras                           also the earlier reports: the turntable dataset, the PPF benchmark,
-#                                      the detector's held-out scores and the client-server pipeline
+#   --extras                           also the earlier reports: the calibration's 1-sigmas over 30 seeds,
+#                                      the turntable dataset, the PPF benchmark, the detector's held-out
+#                                      scores and the client-server pipeline
 # Also always: the nine objects (reports/objects.md) and the rig's calibration (reports/calibration.md),
 # which the sweep's calibrated GT uses. Usage: bash tools/reproduce.sh [--full] [--resume] [--maskrcnn] [--tables] [--extras] [OUT_DIR]
 set -euo pipefail
@@ -55,7 +56,9 @@ $CAL >"$OUT/calib_summary.txt"
   echo "Commands: \`build/bin/dlppf simulate calibration --out $OUT/calib\`, \`$CAL\`"
   echo
   echo "Measurements with the simulator's noise (robot repeatability 0.02 mm / 0.01 deg, tip touches 0.1 mm,"
-  echo "rendered ChArUco images with grey-level noise 2, D435 clouds); 1-sigma from Ceres' covariance."
+  echo "rendered ChArUco images with grey-level noise 2, D435 clouds). 1-sigma: each solver's covariance,"
+  echo "cluster-robust by view, with what it inherits from the calibrations it builds on (calibration.h);"
+  echo "checked against the true error over 30 seeds in reports/calibration_study.md (--extras)."
   echo
   sed -n '3,$p' "$OUT/calib_res/report.md"
 } >reports/calibration.md.tmp
@@ -131,6 +134,9 @@ else
   ./build/bin/dlppf grasp --objects duck,banana --trials 30 --out reports/grasp --seed 1 --quiet
 fi
 [[ $EXTRAS == 1 ]] || exit 0
+
+# Are the calibration's 1-sigmas honest? 30 seeds of the simulated rig (~8 min).
+/usr/bin/python3 tools/calibration_study.py --seeds 30 --gt --work "$OUT/calibration_study" --out reports/calibration_study.md >/dev/null
 
 SIM="./build/bin/dlppf simulate turntable --out $OUT/tt --repeats 1 --calibration $OUT/calib_res --placement-noise 2,2 --quiet"
 $SIM >"$OUT/tt_summary.txt"

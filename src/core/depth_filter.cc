@@ -66,6 +66,14 @@ PinholeIntrinsics DecimatedIntrinsics(const PinholeIntrinsics& K, int factor) {
   return d;
 }
 
+PinholeIntrinsics UndoDecimationShift(const PinholeIntrinsics& reported, int factor) {
+  CheckFactor(factor);
+  PinholeIntrinsics K = reported;
+  K.cx -= (factor - 1) / (2.0 * factor);
+  K.cy -= (factor - 1) / (2.0 * factor);
+  return K;
+}
+
 DepthImage AlignDepthToColor(const DepthImage& depth, const PinholeIntrinsics& K_depth,
                              const PinholeIntrinsics& K_color) {
   if (depth.width != K_depth.width || depth.height != K_depth.height) {

@@ -22,6 +22,11 @@ DepthImage DecimateDepth(const DepthImage& depth, int factor);
 // has ((ppx + 0.5) / f - 0.5, PinholeIntrinsics::Scaled): a quarter pixel at factor 2, which real decimated
 // frames carry and so do ours.
 PinholeIntrinsics DecimatedIntrinsics(const PinholeIntrinsics& K, int factor);
+// The exact intrinsics of a decimated frame from what librealsense reports for it: ppx and ppy moved
+// by -(factor - 1) / (2 factor) px (a quarter pixel at factor 2), as PinholeIntrinsics::Scaled has them.
+// For measurements that must not carry the SDK's shift: the GT calibration's clouds (placement), where
+// the quarter pixel at 0.38 m moved the calibrated placement by 0.14 mm in height over 8 seeds.
+PinholeIntrinsics UndoDecimationShift(const PinholeIntrinsics& reported, int factor);
 
 // Depth registered to a colour camera at the same optical centre and orientation, as librealsense's
 // rs2::align to colour makes it (src/proc/align.cpp, align_images with align_z_to_other): each valid depth

@@ -11,6 +11,7 @@
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
+#include "src/rig/recording_dataset.h"
 
 namespace dlppf {
 namespace fs = std::filesystem;
@@ -280,7 +281,8 @@ CalibrationTruth SimulateInto(const std::string& dir, const CalibrationSimOption
     robot.MoveTo(T_base_cam * truth.T_flange_cam.inverse());
     hand.SetSeed(o.seed * 4000 + k);
     const RgbdFrame f = hand.Capture();
-    const PointCloud cloud = DepthToPointCloud(f.depth, DepthIntrinsics(f), /*organized=*/false);
+    // The clouds as a lab should make them: without librealsense's quarter-pixel decimation shift.
+    const PointCloud cloud = DepthToPointCloud(f.depth, UnshiftedDepthIntrinsics(f), /*organized=*/false);
     // Only what is near the turntable (a lab crops its clouds the same way, with its nominal poses).
     const Pose T_base_cam_cmd = robot.CurrentPose() * truth.T_flange_cam;
     TriangleMesh points;

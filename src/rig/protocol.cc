@@ -238,11 +238,22 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
   const bool calibrated = !opt.calibration_dir.empty();
   Pose cal_T_flange_cam, cal_T_base_table, cal_T_base_cam_top;
   double cal_offset = 0.0;
+  // The calibrations' covariances, for each GT pose's (scene_gt_cov.json); the robot's repeatability is
+  // the simulator's own (its reported flange pose is what the chain uses).
+  GtChainUncertainty chain;
   if (calibrated) {
     const fs::path d(opt.calibration_dir);
     cal_T_flange_cam = ReadHandEyeCalibration((d / "hand_eye_result.json").string());
     ReadTurntableCalibration((d / "turntable_result.json").string(), &cal_T_base_table, &cal_offset);
     cal_T_base_cam_top = ReadTopCameraCalibration((d / "top_camera_result.json").string());
+    chain.T_flange_cam = cal_T_flange_cam;
+    chain.hand_eye_covariance = ReadCalibrationCovariance((d / "hand_eye_result.json").string(), "hand-eye");
+    chain.T_base_table = cal_T_base_table;
+    chain.encoder_offset_rad = cal_offset;
+    chain.turntable_covariance = ReadCalibrationCovariance((d / "turntable_result.json").string(), "turntable");
+    chain.T_base_cam_top = cal_T_base_cam_top;
+    chain.top_camera_covariance = ReadCalibrationCovariance((d / "top_camera_result.json").string(), "top-camera");
+    chain.flange_covariance = RobotRepeatabilityCovariance(opt.noise.robot_rotation_sigma_deg, opt.noise.robot_translation_sigma_mm);
     if (splits.size() < 2) ThrowError("", "calibration_dir", "the calibrated GT needs an eye-in-hand split (a distance)");
   }
   Json calibration_json = Json::object();
@@ -373,12 +384,20 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
     // target is calibrated), the true GT and the error kept beside it.
     std::map<size_t, SceneGt> true_gt;
     std::map<size_t, Json> gt_errors;
+    std::map<size_t, SceneGtCovariance> gt_covs;
     if (calibrated) {
       const PointCloud model = SampleSurfaceUniform(world.Model(obj).mesh, 20000, SampleSeed(opt.seed, 8, obj, 0, 0, 0));
       // The placement's prior: upright at the disc's centre (where the person meant to put it).
       const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
-      const PlacementResult pl =
-          CalibratePlacement(placement_views, model, T_table_target_nominal, cal_T_flange_cam, cal_T_base_table, cal_offset);
+      Eigen::Matrix<double, 12, 12> upstream = Eigen::Matrix<double, 12, 12>::Zero();
+      upstream.topLeftCorner<6, 6>() = chain.hand_eye_covariance;
+      upstream.bottomRightCorner<6, 6>() = chain.turntable_covariance;
+      const PlacementResult pl = CalibratePlacement(placement_views, model, T_table_target_nominal, cal_T_flange_cam,
+                                                    cal_T_base_table, cal_offset, 20.0, upstream);
+      GtChainUncertainty target_chain = chain;
+      target_chain.T_table_obj = pl.T_table_obj;
+      target_chain.placement_covariance_measurement = pl.covariance_measurement;
+      target_chain.placement_d_upstream = pl.d_upstream;
       const PoseError pe = ComparePoses(pl.T_table_obj, placed[0].T_placement);
       calibration_json[std::to_string(obj)] = {{"T_table_obj_calibrated", PoseJson(pl.T_table_obj)},
                                                {"T_table_obj_true", PoseJson(placed[0].T_placement)},
@@ -390,6 +409,7 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
         std::vector<GtInstance>& gts = split.scenes[obj].gt[r.im_id];
         true_gt[r.split][r.im_id] = gts;
         Json errs = Json::array();
+        std::vector<GtCovariance> covs;
         for (size_t k = 0; k < placed.size(); ++k) {
           const SimWorld::PlacedObject& o = placed[k];
           const Pose T_base_cam = r.split == 0 ? cal_T_base_cam_top : r.T_base_flange_commanded * cal_T_flange_cam;
@@ -402,6 +422,14 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
           const Pose T_cam_obj = T_base_cam.inverse() * T_base_obj;
           const PoseError e = ComparePoses(T_cam_obj, gts[k].T_cam_obj());
           errs.push_back({{"te_mm", e.translation_mm}, {"re_deg", e.rotation_deg}});
+          // Only the target's GT is calibrated: the others keep their true placement (no covariance).
+          GtCovariance gc;
+          gc.obj_id = o.obj_id;
+          gc.known = o.gt_index == 0;
+          if (gc.known)
+            gc.cov = r.split == 0 ? TopGtCovariance(target_chain, r.reading)
+                                  : HandGtCovariance(target_chain, r.T_base_flange_commanded, r.reading);
+          covs.push_back(gc);
           if (o.gt_index == 0) {
             auto& ge = summary_gt_error[split.name];
             ge.first.mean_te_mm += e.translation_mm;
@@ -413,6 +441,7 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
           gts[k] = GtInstance::FromPose(o.obj_id, T_cam_obj);
         }
         gt_errors[r.split][std::to_string(r.im_id)] = errs;
+        gt_covs[r.split][r.im_id] = covs;
       }
     }
     // The object's scene is complete in every split: write its annotations.
@@ -423,6 +452,7 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
         const fs::path scene_dir = fs::path(paths.SceneGtJson(split.name, obj)).parent_path();
         WriteSceneGt((scene_dir / "scene_gt_true.json").string(), true_gt[si]);
         WriteFileAtomic((scene_dir / "scene_gt_error.json").string(), gt_errors[si].dump(1) + "\n");
+        WriteSceneGtCovariance((scene_dir / "scene_gt_cov.json").string(), gt_covs[si]);
       }
       const std::vector<TestTarget> t = EnumerateTestTargets(obj, split.scenes[obj].gt, split.scenes[obj].gt_info);
       split.targets.insert(split.targets.end(), t.begin(), t.end());
@@ -449,12 +479,14 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
   rig["sensors"] = {{"top", RcVisardDepth(opt.top_mode).name}, {"hand", D435Depth(opt.hand_mode).name},
                     {"depth_model", opt.sgbm_stereo ? "ir-pair+sgbm" : "analytic"}};
   Json split_json = Json::object();
+  std::vector<std::vector<TestTarget>> all_targets;
   for (SplitState& split : splits) {
     std::sort(split.targets.begin(), split.targets.end(), [](const TestTarget& a, const TestTarget& b) {
       return std::tie(a.scene_id, a.im_id, a.obj_id) < std::tie(b.scene_id, b.im_id, b.obj_id);
     });
     WriteTestTargets((fs::path(out_dir) / ("test_targets_bop19_" + split.name + ".json")).string(),
                      split.targets);
+    all_targets.push_back(split.targets);
     // The paper's protocol scores the turntable's target only (one instance per image): a second
     // targets file without the occluders, for `dlppf eval --targets`.
     std::vector<TestTarget> turntable;
@@ -471,6 +503,7 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
     for (const auto& [obj, tp] : split.target_points) summary.target_points[split.name][obj] = tp.first / tp.second;
   }
   rig["splits"] = split_json;
+  WriteDefaultTestTargets(out_dir, all_targets);
   if (calibrated) {
     rig["calibration"] = {{"dir", opt.calibration_dir},
                           {"T_flange_cam_hand", PoseJson(cal_T_flange_cam)},

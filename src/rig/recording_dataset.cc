@@ -8,6 +8,7 @@
 #include "datasets/bop.h"
 #include "datasets/bop_dataset.h"
 #include "datasets/bop_images.h"
+#include "src/core/depth_filter.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/core/mesh.h"
@@ -15,6 +16,8 @@
 #include "src/core/point_cloud.h"
 #include "src/rig/protocol.h"
 #include "src/rig/recorded.h"
+
+#include <nlohmann/json.hpp>
 
 namespace dlppf {
 
@@ -27,6 +30,8 @@ std::string RecordingDatasetOptions::Check() const {
   if (!(disc_radius_mm > 10 && disc_radius_mm < 2000)) return "disc_radius_mm must be in (10, 2000)";
   if (!(placement_max_distance_mm > 0 && placement_max_distance_mm <= 100))
     return "placement_max_distance_mm must be in (0, 100]";
+  if (!(robot_sigma_mm >= 0 && robot_sigma_mm < 10) || !(robot_sigma_deg >= 0 && robot_sigma_deg < 5))
+    return "the robot's repeatability must be in [0, 10) mm and [0, 5) deg";
   return "";
 }
 
@@ -39,13 +44,47 @@ std::string SplitOf(const RecordedFrameInfo& f) {
 
 }  // namespace
 
+void WriteSceneGtCovariance(const std::string& path, const SceneGtCovariance& covariances) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [im_id, instances] : covariances) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const GtCovariance& g : instances) {
+      if (!g.known) {
+        a.push_back(nullptr);
+        continue;
+      }
+      std::vector<double> c;
+      for (int r = 0; r < 6; ++r)
+        for (int k = 0; k < 6; ++k) c.push_back(g.cov(r, k));
+      const Eigen::Vector3d sr = SigmaRotationDeg(g.cov), st = SigmaTranslationMm(g.cov);
+      a.push_back({{"obj_id", g.obj_id},
+                   {"cov", c},
+                   {"sigma_R_deg", {sr.x(), sr.y(), sr.z()}},
+                   {"sigma_t_mm", {st.x(), st.y(), st.z()}}});
+    }
+    j[std::to_string(im_id)] = a;
+  }
+  WriteFileAtomic(path, j.dump(1) + "\n");
+}
+
+PinholeIntrinsics UnshiftedDepthIntrinsics(const RgbdFrame& frame) {
+  const PinholeIntrinsics& Kd = DepthIntrinsics(frame);
+  if (frame.K_depth.width == 0 || frame.K.width <= Kd.width || frame.K.width % Kd.width != 0) return Kd;
+  const int f = frame.K.width / Kd.width;
+  if (f > 8) return Kd;
+  const PinholeIntrinsics sdk = DecimatedIntrinsics(frame.K, f);
+  const bool reported_by_sdk =
+      std::abs(sdk.fx - Kd.fx) < 1e-6 * Kd.fx && std::abs(sdk.cx - Kd.cx) < 1e-3 && std::abs(sdk.cy - Kd.cy) < 1e-3;
+  return reported_by_sdk ? UndoDecimationShift(Kd, f) : Kd;
+}
+
 PlacementView PlacementViewOnDisc(const RgbdFrame& frame, const Pose& T_base_flange, double reading_rad,
                                   const Pose& T_flange_cam, const Pose& T_base_table, double encoder_offset_rad,
                                   double disc_radius_mm) {
   PlacementView v;
   v.T_base_flange = T_base_flange;
   v.reading_rad = reading_rad;
-  const PointCloud cloud = DepthToPointCloud(frame.depth, DepthIntrinsics(frame), /*organized=*/false);
+  const PointCloud cloud = DepthToPointCloud(frame.depth, UnshiftedDepthIntrinsics(frame), /*organized=*/false);
   const Pose T_table_cam = TableToBase(T_base_table, reading_rad, encoder_offset_rad).inverse() * T_base_flange * T_flange_cam;
   for (const Eigen::Vector3f& p : cloud.points) {
     const Eigen::Vector3d q = T_table_cam * p.cast<double>();
@@ -54,69 +93,113 @@ PlacementView PlacementViewOnDisc(const RgbdFrame& frame, const Pose& T_base_fla
   return v;
 }
 
-RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, const RecordingDatasetOptions& o) {
-  if (const std::string e = o.Check(); !e.empty()) ThrowError("", "from-recording options", e);
-  const std::shared_ptr<RecordedSession> rec = RecordedSession::Open(o.recording_dir);
-  const std::string captures = (fs::path(o.recording_dir) / "captures.json").string();
-  if (!rec->protocol())
-    ThrowError(captures, "protocol", "not a recording of dlppf collect (no protocol): the frames' objects and steps are unknown");
-  const RecordingProtocol& p = *rec->protocol();
-  if (!p.complete) ThrowError(captures, "protocol.complete", "the collection was interrupted: finish it with dlppf collect --resume");
+namespace {
 
-  // Every frame is checked before anything is written.
+// A recording checked whole, with the calibrations and models it needs.
+struct LoadedRecording {
+  std::shared_ptr<RecordedSession> rec;
+  std::string captures;
+  RecordingProtocol p;
   bool has_top = false;
-  for (size_t i = 0; i < rec->frames().size(); ++i) {
-    const RecordedFrameInfo& f = rec->frames()[i];
+  GtChainUncertainty chain;  // the calibrations and their covariances (zero where a result predates them)
+  Eigen::Matrix<double, 12, 12> upstream = Eigen::Matrix<double, 12, 12>::Zero();  // hand-eye, turntable
+  ModelsInfo infos;
+  std::map<int, TriangleMesh> meshes;
+};
+
+LoadedRecording Load(const RecordingDatasetOptions& o, bool read_top_camera) {
+  if (const std::string e = o.Check(); !e.empty()) ThrowError("", "from-recording options", e);
+  LoadedRecording L;
+  L.rec = RecordedSession::Open(o.recording_dir);
+  L.captures = (fs::path(o.recording_dir) / "captures.json").string();
+  if (!L.rec->protocol())
+    ThrowError(L.captures, "protocol", "not a recording of dlppf collect (no protocol): the frames' objects and steps are unknown");
+  L.p = *L.rec->protocol();
+  if (!L.p.complete) ThrowError(L.captures, "protocol.complete", "the collection was interrupted: finish it with dlppf collect --resume");
+  // Every frame is checked before anything is written.
+  for (size_t i = 0; i < L.rec->frames().size(); ++i) {
+    const RecordedFrameInfo& f = L.rec->frames()[i];
     const std::string w = "frames[" + std::to_string(i) + "]";
-    if (f.camera != "top" && f.camera != "hand") ThrowError(captures, w + ".camera", "expected top or hand, got '" + f.camera + "'");
-    if (!f.obj_id || !f.step || !f.repeat) ThrowError(captures, w, "obj_id, step and repeat are required");
-    if (!f.turntable_angle_rad) ThrowError(captures, w + ".turntable_angle_deg", "the encoder reading is required");
-    if (*f.step >= p.steps || *f.repeat >= p.repeats) ThrowError(captures, w, "step or repeat outside the protocol's");
+    if (f.camera != "top" && f.camera != "hand") ThrowError(L.captures, w + ".camera", "expected top or hand, got '" + f.camera + "'");
+    if (!f.obj_id || !f.step || !f.repeat) ThrowError(L.captures, w, "obj_id, step and repeat are required");
+    if (!f.turntable_angle_rad) ThrowError(L.captures, w + ".turntable_angle_deg", "the encoder reading is required");
+    if (*f.step >= L.p.steps || *f.repeat >= L.p.repeats) ThrowError(L.captures, w, "step or repeat outside the protocol's");
     if (f.camera == "hand" && (!f.T_base_flange || !f.distance_mm))
-      ThrowError(captures, w, "an eye-in-hand frame needs T_base_flange and distance_mm");
-    has_top = has_top || f.camera == "top";
+      ThrowError(L.captures, w, "an eye-in-hand frame needs T_base_flange and distance_mm");
+    L.has_top = L.has_top || f.camera == "top";
   }
   const fs::path cal(o.calibration_dir);
-  const Pose T_flange_cam = ReadHandEyeCalibration((cal / "hand_eye_result.json").string());
-  Pose T_base_table;
-  double offset = 0.0;
-  ReadTurntableCalibration((cal / "turntable_result.json").string(), &T_base_table, &offset);
-  const Pose T_base_cam_top = has_top ? ReadTopCameraCalibration((cal / "top_camera_result.json").string()) : Pose::Identity();
+  GtChainUncertainty& c = L.chain;
+  c.T_flange_cam = ReadHandEyeCalibration((cal / "hand_eye_result.json").string());
+  c.hand_eye_covariance = ReadCalibrationCovariance((cal / "hand_eye_result.json").string(), "hand-eye");
+  ReadTurntableCalibration((cal / "turntable_result.json").string(), &c.T_base_table, &c.encoder_offset_rad);
+  c.turntable_covariance = ReadCalibrationCovariance((cal / "turntable_result.json").string(), "turntable");
+  if (L.has_top && read_top_camera) {
+    c.T_base_cam_top = ReadTopCameraCalibration((cal / "top_camera_result.json").string());
+    c.top_camera_covariance = ReadCalibrationCovariance((cal / "top_camera_result.json").string(), "top-camera");
+  }
+  c.flange_covariance = RobotRepeatabilityCovariance(o.robot_sigma_deg, o.robot_sigma_mm);
+  L.upstream.topLeftCorner<6, 6>() = c.hand_eye_covariance;
+  L.upstream.bottomRightCorner<6, 6>() = c.turntable_covariance;
   // models_dir is the folder of models_info.json and the PLYs, as --models is everywhere.
   const std::string info_path = (fs::path(o.models_dir) / "models_info.json").string();
-  const ModelsInfo infos = ReadModelsInfo(info_path);
-  std::map<int, TriangleMesh> meshes;
-  for (int obj : p.objects) {
-    if (!infos.count(obj)) ThrowError(info_path, "", "object " + std::to_string(obj) + " of the recording is not in models_info.json");
+  L.infos = ReadModelsInfo(info_path);
+  for (int obj : L.p.objects) {
+    if (!L.infos.count(obj)) ThrowError(info_path, "", "object " + std::to_string(obj) + " of the recording is not in models_info.json");
     const std::string ply = (fs::path(o.models_dir) / ("obj_" + Id6(obj) + ".ply")).string();
     if (!FileExists(ply)) ThrowError(ply, "", "the model of object " + std::to_string(obj) + " is missing");
-    meshes[obj] = ReadPly(ply);
+    L.meshes[obj] = ReadPly(ply);
   }
+  return L;
+}
 
-  RecordingDatasetSummary summary;
-  // The placement of each object on the disc, from its eye-in-hand views (the first repeat of every
-  // step, at every distance).
-  for (int obj : p.objects) {
+// The placement of each object on the disc, from its eye-in-hand views (the first repeat of every
+// step, at every distance), with the hand-eye's and turntable's covariances propagated.
+std::map<int, PlacementResult> Placements(const LoadedRecording& L, const RecordingDatasetOptions& o) {
+  const GtChainUncertainty& c = L.chain;
+  std::map<int, PlacementResult> out;
+  for (int obj : L.p.objects) {
     std::vector<PlacementView> views;
-    for (size_t i = 0; i < rec->frames().size(); ++i) {
-      const RecordedFrameInfo& f = rec->frames()[i];
+    for (size_t i = 0; i < L.rec->frames().size(); ++i) {
+      const RecordedFrameInfo& f = L.rec->frames()[i];
       if (f.camera != "hand" || *f.obj_id != obj || *f.repeat != 0) continue;
-      PlacementView v = PlacementViewOnDisc(rec->LoadFrame(i), *f.T_base_flange, *f.turntable_angle_rad, T_flange_cam,
-                                            T_base_table, offset, o.disc_radius_mm);
+      PlacementView v = PlacementViewOnDisc(L.rec->LoadFrame(i), *f.T_base_flange, *f.turntable_angle_rad, c.T_flange_cam,
+                                            c.T_base_table, c.encoder_offset_rad, o.disc_radius_mm);
       if (!v.cloud_cam.points.empty()) views.push_back(std::move(v));
     }
     if (views.empty())
-      ThrowError(captures, "object " + std::to_string(obj),
+      ThrowError(L.captures, "object " + std::to_string(obj),
                  "no eye-in-hand view sees anything above the disc: the placement cannot be calibrated");
-    const ModelInfo& mi = infos.at(obj);
+    const ModelInfo& mi = L.infos.at(obj);
     // The prior: upright at the disc's centre (where the person meant to put it), the box's bottom on
     // the disc.
     const Eigen::Vector3d centre = mi.min + 0.5 * mi.size;
     const Pose nominal = MakePose(Eigen::Matrix3d::Identity(), {-centre.x(), -centre.y(), -mi.min.z()});
-    const PointCloud model = SampleSurfaceUniform(meshes.at(obj), 20000, o.seed + static_cast<uint64_t>(obj));
-    summary.placements[obj] =
-        CalibratePlacement(views, model, nominal, T_flange_cam, T_base_table, offset, o.placement_max_distance_mm);
+    const PointCloud model = SampleSurfaceUniform(L.meshes.at(obj), 20000, o.seed + static_cast<uint64_t>(obj));
+    out[obj] = CalibratePlacement(views, model, nominal, c.T_flange_cam, c.T_base_table, c.encoder_offset_rad,
+                                  o.placement_max_distance_mm, L.upstream);
   }
+  return out;
+}
+
+}  // namespace
+
+std::map<int, PlacementResult> CalibratePlacementsFromRecording(const RecordingDatasetOptions& o) {
+  return Placements(Load(o, /*read_top_camera=*/false), o);
+}
+
+RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, const RecordingDatasetOptions& o) {
+  const LoadedRecording L = Load(o, /*read_top_camera=*/true);
+  const RecordingProtocol& p = L.p;
+  const std::shared_ptr<RecordedSession>& rec = L.rec;
+  const ModelsInfo& infos = L.infos;
+  const GtChainUncertainty& chain = L.chain;
+  const Pose& T_flange_cam = chain.T_flange_cam;
+  const Pose& T_base_table = chain.T_base_table;
+  const double offset = chain.encoder_offset_rad;
+  const Pose& T_base_cam_top = chain.T_base_cam_top;
+  RecordingDatasetSummary summary;
+  summary.placements = Placements(L, o);
 
   // The dataset: models, then every frame into its split, with the calibrated GT.
   const BopPaths paths(out_dir);
@@ -142,6 +225,7 @@ RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, co
   }
 
   std::map<std::string, std::map<int, SceneAnnotations>> scenes;  // split -> scene (object) -> annotations
+  std::map<std::string, std::map<int, SceneGtCovariance>> covariances;
   std::map<std::string, CameraInfo> cameras;
   for (size_t i = 0; i < rec->frames().size(); ++i) {
     const RecordedFrameInfo& f = rec->frames()[i];
@@ -161,6 +245,17 @@ RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, co
     sc.cam_t_w2c = T_cam_base.translation();
     scene.cameras[im_id] = sc;
     scene.gt[im_id] = {GtInstance::FromPose(obj, T_cam_base * T_base_obj)};
+    GtChainUncertainty u = chain;
+    const PlacementResult& pl = summary.placements.at(obj);
+    u.T_table_obj = pl.T_table_obj;
+    u.placement_covariance_measurement = pl.covariance_measurement;
+    u.placement_d_upstream = pl.d_upstream;
+    GtCovariance gc;
+    gc.obj_id = obj;
+    gc.known = true;
+    gc.cov = f.camera == "top" ? TopGtCovariance(u, *f.turntable_angle_rad)
+                               : HandGtCovariance(u, *f.T_base_flange, *f.turntable_angle_rad);
+    covariances[split][obj][im_id] = {gc};
     CameraInfo ci;
     ci.intrinsics = frame.K;
     ci.depth_scale = o.depth_scale;
@@ -171,7 +266,11 @@ RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, co
     ++summary.images;
   }
   for (const auto& [split, by_scene] : scenes) {
-    for (const auto& [obj, scene] : by_scene) WriteScene(paths, split, obj, scene);
+    for (const auto& [obj, scene] : by_scene) {
+      WriteScene(paths, split, obj, scene);
+      WriteSceneGtCovariance((fs::path(paths.SceneGtJson(split, obj)).parent_path() / "scene_gt_cov.json").string(),
+                             covariances[split][obj]);
+    }
     WriteCameraInfo(paths.SplitCameraJson(split), cameras.at(split));
     summary.splits.push_back(split);
   }

@@ -301,6 +301,45 @@ TEST_F(SimulatedRigCalibrationTest, PlacementFromTheCalibratedChain) {
   EXPECT_LT(ComparePoses(est, expected).translation_mm, 1e-9);
 }
 
+// The placement's derivative with respect to the hand-eye and the turntable (implicit differentiation
+// at fixed correspondences) against re-solving with them perturbed: what carries their covariance
+// into the placement's and a GT pose's.
+TEST_F(SimulatedRigCalibrationTest, PlacementUpstreamDerivativeMatchesAResolve) {
+  const PlacementMeasurements pm = ReadPlacementMeasurements(*dir_ + "/placement.json");
+  const PointCloud model = SampleSurfaceUniform(ReadPly(*dir_ + "/" + pm.model), 20000, 1);
+  std::vector<PlacementView> views;
+  for (const auto& v : pm.views) views.push_back({v.T_base_flange, v.reading_rad, PointCloud()});
+  for (size_t k = 0; k < views.size(); ++k) views[k].cloud_cam.points = ReadPly(*dir_ + "/" + pm.views[k].cloud).vertices;
+  Eigen::Matrix<double, 12, 12> upstream = Eigen::Matrix<double, 12, 12>::Zero();
+  upstream.diagonal() << 1e-6, 1e-6, 1e-6, 0.04, 0.04, 0.04, 0.01, 0.01, 0.01, 1e-8, 1e-8, 1e-8;
+  const PlacementResult r0 = CalibratePlacement(views, model, pm.T_table_obj_nominal, truth_->T_flange_cam,
+                                                truth_->T_base_table, truth_->encoder_offset_rad, 20.0, upstream);
+  // The covariance is the clouds' part plus the propagated one, and positive.
+  EXPECT_LT((r0.covariance - r0.covariance_measurement - r0.d_upstream * upstream * r0.d_upstream.transpose()).norm(),
+            1e-12);
+  EXPECT_GT(r0.covariance_measurement.diagonal().minCoeff(), 0.0);
+  Vector6d d_he, d_table;
+  d_he << 0.0004, -0.0003, 0.0005, 0.3, -0.2, 0.25;
+  d_table << 0.2, -0.15, 0.3, 0.0002, -0.0003, 0.0004;
+  for (int which = 0; which < 2; ++which) {
+    Pose T_flange_cam = truth_->T_flange_cam, T_base_table = truth_->T_base_table;
+    double offset = truth_->encoder_offset_rad;
+    Eigen::Matrix<double, 12, 1> d = Eigen::Matrix<double, 12, 1>::Zero();
+    if (which == 0) {
+      T_flange_cam = PerturbPose(T_flange_cam, d_he);
+      d.head<6>() = d_he;
+    } else {
+      PerturbTurntable(truth_->T_base_table, offset, d_table, &T_base_table, &offset);
+      d.tail<6>() = d_table;
+    }
+    const PlacementResult r1 =
+        CalibratePlacement(views, model, pm.T_table_obj_nominal, T_flange_cam, T_base_table, offset, 20.0);
+    const Vector6d moved = PoseDifference(r1.T_table_obj, r0.T_table_obj), predicted = r0.d_upstream * d;
+    EXPECT_LT((moved - predicted).tail<3>().norm(), 0.15 * predicted.tail<3>().norm() + 0.01) << "upstream block " << which;
+    EXPECT_LT((moved - predicted).head<3>().norm(), 0.15 * predicted.head<3>().norm() + 2e-5) << "upstream block " << which;
+  }
+}
+
 // Flange rotations about a single axis leave the hand-eye translation along it unobservable.
 TEST(HandEyeTest, RejectsRotationsAboutOneAxis) {
   CharucoBoardSpec board;

@@ -52,7 +52,7 @@ def lab_dataset(dlppf, calibrated, exported_objects, tmp_path_factory):
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=30)
     dlppf("dataset", "from-recording", "--recording", d / "rec", "--calibration", root / "res",
-          "--models", exported_objects / "models", "--out", d / "ds")
+          "--models", exported_objects / "models", "--out", d / "ds", "--robot-repeatability", "0.02,0.01")
     dlppf("estimate", "--dataset", d / "ds", "--split", "test_hand200", "--method", "ppf", "--out", d / "est.csv",
           "--quiet")
     dlppf("eval", "--dataset", d / "ds", "--split", "test_hand200", "--results", d / "est.csv",
@@ -81,6 +81,9 @@ def test_dataset_is_bop_and_carries_the_calibrated_gt(dlppf, lab_dataset):
             info = json.loads((ds / split / scene / "scene_gt_info.json").read_text())
             assert len(info) == 12 and all(v[0]["visib_fract"] > 0.5 for v in info.values())
             assert (ds / split / scene / "mask_visib" / "000000_000000.png").exists()
+    # One object per scene, always visible: both splits have the same targets, so BOP's default file is written.
+    default = json.loads((ds / "test_targets_bop19.json").read_text())
+    assert default == json.loads((ds / "test_targets_bop19_test_top.json").read_text())
     cam = json.loads((ds / "camera_hand200.json").read_text())
     assert cam["width"] == 640 and cam["depth_decimation"] == 2
     gt = json.loads((ds / "recording_gt.json").read_text())
@@ -111,6 +114,69 @@ def test_gt_agrees_with_simulate_turntable_calibration(dlppf, lab_dataset, tmp_p
                 worst_r = max(worst_r, _angle_deg(A[:3, :3].T @ B[:3, :3]))
     print(f"GT against simulate turntable --calibration: worst {worst_t:.3f} mm, {worst_r:.4f} deg")
     assert worst_t < 0.5 and worst_r < 0.1
+
+
+def _rotvec(R):
+    angle = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1) / 2)))
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return w / 2 if angle < 1e-12 else w * angle / (2 * math.sin(angle))
+
+
+def test_gt_covariance_covers_the_true_error(dlppf, lab_dataset, tmp_path):
+    """scene_gt_cov.json: one covariance per GT pose, positive definite, and the true GT within it.
+
+    The truth is the simulated rig's: simulate turntable on the same seed and placement noise places the
+    objects where the served simulator did and writes the true GT (scene_gt_true.json). Only the top view's
+    camera is the same in both rigs (the eye-in-hand camera stands where each rig's robot put it), so the top
+    view's GT error (omega, dt) is normalised by the stated 1-sigma; tools/calibration_study.py checks the
+    eye-in-hand GT's over 30 seeds."""
+    d, root, _ = lab_dataset
+    tt = tmp_path / "tt"
+    dlppf("simulate", "turntable", "--out", tt, "--objects", "3,5", "--steps", "12", "--repeats", "1",
+          "--distances", "0.2", "--calibration", root / "res", "--placement-noise", "2,2", "--seed", "3", "--quiet")
+    z = []
+    for split in ("test_hand200", "test_top"):
+        for scene in ("000003", "000005"):
+            gt = json.loads((d / "ds" / split / scene / "scene_gt.json").read_text())
+            cov = json.loads((d / "ds" / split / scene / "scene_gt_cov.json").read_text())
+            true = json.loads((tt / split / scene / "scene_gt_true.json").read_text())
+            assert cov.keys() == gt.keys()
+            for im in gt:
+                assert len(cov[im]) == len(gt[im]) == 1 and cov[im][0]["obj_id"] == gt[im][0]["obj_id"]
+                C = np.array(cov[im][0]["cov"]).reshape(6, 6)
+                assert np.allclose(C, C.T) and np.linalg.eigvalsh(C).min() > 0
+                assert np.allclose(np.sqrt(np.diag(C)[3:]), cov[im][0]["sigma_t_mm"])
+                if split != "test_top":
+                    continue
+                R_e, t_e = np.array(gt[im][0]["cam_R_m2c"]).reshape(3, 3), np.array(gt[im][0]["cam_t_m2c"])
+                R_t, t_t = np.array(true[im][0]["cam_R_m2c"]).reshape(3, 3), np.array(true[im][0]["cam_t_m2c"])
+                e = np.concatenate([_rotvec(R_t @ R_e.T), t_t - t_e])
+                z.extend(e / np.sqrt(np.diag(C)))
+    z = np.abs(np.array(z))
+    print(f"top-view GT error / stated sigma over {len(z) // 6} poses: RMS {math.sqrt(np.mean(z ** 2)):.2f}, "
+          f"max {z.max():.2f}")
+    # One calibration: the poses share its error, so this is one draw, not a distribution.
+    assert z.max() < 4.5
+
+
+def test_calibrate_placement_from_the_recording(dlppf, lab_dataset, exported_objects, tmp_path):
+    """`calibrate placement --recording`: each object's placement from the recording's own views, as
+    from-recording calibrates it (recording_gt.json), with its covariance."""
+    d, root, _ = lab_dataset
+    out = dlppf("calibrate", "placement", "--recording", d / "rec", "--calibration", root / "res",
+                "--models", exported_objects / "models", "--out", tmp_path / "pl").stdout
+    assert "placement of object 3" in out and "placement of object 5" in out, out
+    gt = json.loads((d / "ds" / "recording_gt.json").read_text())
+    for obj in (3, 5):
+        r = json.loads((tmp_path / "pl" / f"placement_result_obj_{obj:06d}.json").read_text())
+        assert r["kind"] == "placement"
+        assert np.allclose(r["T_table_obj"], gt["placements"][str(obj)]["T_table_obj"], atol=1e-9)
+        C = np.array(r["covariance"]).reshape(6, 6)
+        assert np.linalg.eigvalsh(C).min() > 0
+        assert np.all(np.diag(C) >= np.diag(np.array(r["covariance_measurement"]).reshape(6, 6)))
+    p = dlppf("calibrate", "placement", "--recording", d / "rec", "--calibration", tmp_path / "nothing",
+              "--models", exported_objects / "models", "--out", tmp_path / "pl2", check=False)
+    assert p.returncode != 0 and "--calibration" in p.stderr and not (tmp_path / "pl2").exists()
 
 
 def test_from_recording_refuses_bad_input(dlppf, lab_dataset, exported_objects, tmp_path):

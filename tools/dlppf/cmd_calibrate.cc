@@ -15,6 +15,7 @@
 #include "src/core/mesh.h"
 #include "src/core/ply.h"
 #include "src/rig/calibration_sim.h"
+#include "src/rig/recording_dataset.h"
 #include "tools/dlppf/args.h"
 #include "tools/dlppf/commands.h"
 
@@ -30,6 +31,7 @@ constexpr const char* kHelp =
     "       dlppf calibrate top-camera --input top_camera.json --out RESULT.json\n"
     "       dlppf calibrate placement  --input placement.json --hand-eye RESULT.json --turntable RESULT.json\n"
     "                                  --out RESULT.json\n"
+    "       dlppf calibrate placement  --recording DIR --calibration DIR --models DIR --out DIR\n"
     "       dlppf calibrate all        --input DIR --out DIR\n\n"
     "Ground-truth calibration of the turntable rig with Ceres (closed-form initialisation, robust\n"
     "refinement, covariance): the tool-tip pivot, the turntable axis, centre and encoder offset (tip\n"
@@ -43,7 +45,15 @@ constexpr const char* kHelp =
     "top_camera.json and placement.json (each with what it needs: the touches the pivot, the board the top\n"
     "camera, the placement the hand-eye and a turntable measurement; without touches the board's result is\n"
     "turntable_result.json) and, with all five and DIR/truth.json (simulated rig), writes report.md: every\n"
-    "quantity's true value, estimate, error, 1-sigma and OpenCV's estimate.\n";
+    "quantity's true value, estimate, error, 1-sigma and OpenCV's estimate.\n"
+    "The 1-sigmas are honest (tools/calibration_study.py checks them over seeds against the simulator's\n"
+    "truth): views are independent measurements, not their corners or points (a cluster jackknife by view),\n"
+    "and each calibration carries what it inherits: the tip's error into the touches' turntable, the top\n"
+    "camera's into the board's, the hand-eye's and turntable's into the placement. Result files hold the\n"
+    "full covariances (\"covariance\", with \"covariance_order\").\n"
+    "placement --recording: every object of a `dlppf collect` recording, from its own eye-in-hand views\n"
+    "(--calibration: the folder of `calibrate all`, --models: the objects' BOP models folder); writes\n"
+    "DIR/placement_result_obj_NNNNNN.json per object, as from-recording calibrates them.\n";
 
 std::string Dir(const std::string& file) { return fs::path(file).parent_path().string(); }
 std::string Resolve(const std::string& file, const std::string& rel) {
@@ -88,7 +98,8 @@ TurntableResult DoTurntableBoard(const std::string& in, const std::string& top_c
     if (!m.views[i].reading_rad) ThrowError(in, "views[" + std::to_string(i) + "].reading_deg", "missing (the turntable's reading)");
     views.push_back({*m.views[i].reading_rad, bv[i].corners});
   }
-  const TurntableResult r = CalibrateTurntableFromBoard(views, m.board, m.K, ReadTopCameraCalibration(top_camera));
+  const TurntableResult r = CalibrateTurntableFromBoard(views, m.board, m.K, ReadTopCameraCalibration(top_camera),
+                                                        ReadCalibrationCovariance(top_camera, "top-camera"));
   WriteTurntableResult(out, r);
   const Eigen::Vector3d c = r.T_base_table.translation();
   std::printf("turntable (board): centre (%.3f, %.3f, %.3f) mm, rms %.3f px over %d corners -> %s\n", c.x(), c.y(), c.z(),
@@ -98,10 +109,10 @@ TurntableResult DoTurntableBoard(const std::string& in, const std::string& top_c
 
 TurntableResult DoTurntable(const std::string& in, const std::string& pivot, const std::string& out) {
   const TurntableMeasurements m = ReadTurntableMeasurements(in);
-  const Eigen::Vector3d tip = ReadPivotTip(pivot);
-  std::vector<TurntableTouch> touches;
-  for (const auto& t : m.touches) touches.push_back({t.mark, t.reading_rad, t.T_base_flange * tip});
-  const TurntableResult r = CalibrateTurntable(touches, m.marks_table);
+  std::vector<TurntableFlangeTouch> touches;
+  for (const auto& t : m.touches) touches.push_back({t.mark, t.reading_rad, t.T_base_flange});
+  const TurntableResult r =
+      CalibrateTurntableWithTip(touches, m.marks_table, ReadPivotTip(pivot), ReadPivotTipCovariance(pivot));
   WriteTurntableResult(out, r);
   const Eigen::Vector3d c = r.T_base_table.translation();
   std::printf("turntable: centre (%.3f, %.3f, %.3f) mm, offset %.4f deg, rms %.3f mm over %d touches -> %s\n", c.x(), c.y(),
@@ -142,7 +153,11 @@ PlacementResult DoPlacement(const std::string& in, const std::string& hand_eye, 
     pv.cloud_cam.points = ReadPly(Resolve(in, v.cloud)).vertices;
     views.push_back(pv);
   }
-  const PlacementResult r = CalibratePlacement(views, model, m.T_table_obj_nominal, T_flange_cam, T_base_table, offset);
+  Eigen::Matrix<double, 12, 12> upstream = Eigen::Matrix<double, 12, 12>::Zero();
+  upstream.topLeftCorner<6, 6>() = ReadCalibrationCovariance(hand_eye, "hand-eye");
+  upstream.bottomRightCorner<6, 6>() = ReadCalibrationCovariance(turntable, "turntable");
+  const PlacementResult r =
+      CalibratePlacement(views, model, m.T_table_obj_nominal, T_flange_cam, T_base_table, offset, 20.0, upstream);
   WritePlacementResult(out, r);
   std::printf("placement: rms %.3f mm over %d points -> %s\n", r.stats.rms, r.stats.observations, out.c_str());
   return r;
@@ -212,6 +227,31 @@ std::string Report(const CalibrationTruth& t, const PivotResult& pv, const Turnt
   return md.str();
 }
 
+// placement --recording: each object's placement from the recording's own views.
+int PlacementFromRecording(const Args& a) {
+  RecordingDatasetOptions o;
+  o.recording_dir = a.RequiredString("recording");
+  o.calibration_dir = a.RequiredString("calibration");
+  o.models_dir = a.RequiredString("models");
+  const std::string out = a.RequiredString("out");
+  for (const auto& [dir, option] : {std::pair<std::string, const char*>{o.recording_dir, "--recording"},
+                                    {o.calibration_dir, "--calibration"}, {o.models_dir, "--models"}})
+    if (!DirectoryExists(dir)) ThrowError(dir, option, "not a directory");
+  const std::map<int, PlacementResult> placements = CalibratePlacementsFromRecording(o);
+  MakeDirectories(out);
+  for (const auto& [obj, r] : placements) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "placement_result_obj_%06d.json", obj);
+    const std::string path = (fs::path(out) / name).string();
+    WritePlacementResult(path, r);
+    const Eigen::Vector3d t = r.T_table_obj.translation();
+    std::printf("placement of object %d: t (%.2f, %.2f, %.2f) mm, 1-sigma %.3f mm / %.4f deg, rms %.3f mm over %d points -> %s\n",
+                obj, t.x(), t.y(), t.z(), r.sigma_translation_mm.norm(), r.sigma_rotation_deg.maxCoeff(), r.stats.rms,
+                r.stats.observations, path.c_str());
+  }
+  return 0;
+}
+
 }  // namespace
 
 int RunCalibrate(const std::vector<std::string>& argv) {
@@ -219,7 +259,8 @@ int RunCalibrate(const std::vector<std::string>& argv) {
   if (HelpRequested(argv, kHelp, &code)) return code;
   const std::string action = argv[0];
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
-  const Args a(rest, {"input", "out", "pivot", "hand-eye", "turntable", "top-camera"}, {});
+  const Args a(rest, {"input", "out", "pivot", "hand-eye", "turntable", "top-camera", "recording", "calibration", "models"}, {});
+  if (action == "placement" && a.Has("recording")) return PlacementFromRecording(a);
   const std::string in = a.RequiredString("input"), out = a.RequiredString("out");
   if (action == "pivot") {
     DoPivot(in, out);

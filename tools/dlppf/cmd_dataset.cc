@@ -27,7 +27,8 @@ constexpr const char* kHelp =
     "       dlppf dataset preview DIR --out PNG [--splits a,b] [--thumb-width PX] [--im-id N]\n"
     "       dlppf dataset gt-info --dataset DIR --split S [--delta MM] [--no-masks] [--overwrite]\n"
     "       dlppf dataset from-recording --recording DIR --calibration DIR --models DIR --out DATASET\n"
-    "                                    [--depth-scale MM] [--disc-radius MM] [--delta MM] [--no-masks]\n\n"
+    "                                    [--depth-scale MM] [--disc-radius MM] [--delta MM] [--no-masks]\n"
+    "                                    [--robot-repeatability MM,DEG]\n\n"
     "Reads and validates a BOP dataset: camera.json (if present), models[_TYPE]/models_info.json and every\n"
     "model PLY it lists, and scene_camera/scene_gt/scene_gt_info of every scene of the split. Prints a\n"
     "summary; the first problem found is reported as an error (exit code 2).\n"
@@ -42,14 +43,17 @@ constexpr const char* kHelp =
     "repeat; scene_camera from the recorded flange pose x the calibrated hand-eye (or the top camera's\n"
     "calibration); scene_gt from the turntable's calibrated axis and encoder reading x the object's\n"
     "placement, calibrated from the recording's own eye-in-hand views (recording_gt.json: each placement,\n"
-    "its 1-sigma and residual); masks and scene_gt_info as gt-info makes them; the targets files\n"
+    "its 1-sigma and residual); scene_gt_cov.json: each GT pose's covariance from the calibrations'\n"
+    "(--robot-repeatability: the arm's 1-sigma per axis, added to the eye-in-hand views'; default 0);\n"
+    "masks and scene_gt_info as gt-info makes them; the targets files\n"
     "test_targets_bop19_<split>.json and test_targets_turntable_<split>.json. --calibration: the folder of\n"
     "`dlppf calibrate all`; --models: a BOP models folder of the recorded objects. Written whole or not at\n"
     "all (DATASET.partial until the end); DATASET must not exist.\n";
 
 int FromRecording(const std::vector<std::string>& argv) {
   namespace fs = std::filesystem;
-  const Args a(argv, {"recording", "calibration", "models", "out", "depth-scale", "disc-radius", "delta"}, {"no-masks"});
+  const Args a(argv, {"recording", "calibration", "models", "out", "depth-scale", "disc-radius", "delta", "robot-repeatability"},
+               {"no-masks"});
   RecordingDatasetOptions o;
   o.recording_dir = a.RequiredString("recording");
   o.calibration_dir = a.RequiredString("calibration");
@@ -60,7 +64,13 @@ int FromRecording(const std::vector<std::string>& argv) {
     if (!DirectoryExists(dir)) ThrowError(dir, option, "not a directory");
   o.depth_scale = a.Double("depth-scale", o.depth_scale);
   o.disc_radius_mm = a.Double("disc-radius", o.disc_radius_mm);
-  if (const std::string e = o.Check(); !e.empty()) ThrowError("", "--depth-scale/--disc-radius", e);
+  const std::vector<double> rep = a.DoubleList("robot-repeatability");
+  if (!rep.empty()) {
+    if (rep.size() != 2) ThrowError("", "--robot-repeatability", "expected MM,DEG (two numbers)");
+    o.robot_sigma_mm = rep[0];
+    o.robot_sigma_deg = rep[1];
+  }
+  if (const std::string e = o.Check(); !e.empty()) ThrowError("", "--depth-scale/--disc-radius/--robot-repeatability", e);
   GtInfoOptions g;
   g.delta_mm = a.Double("delta", g.delta_mm);
   g.write_masks = !a.Flag("no-masks");
@@ -72,6 +82,7 @@ int FromRecording(const std::vector<std::string>& argv) {
   try {
     const RecordingDatasetSummary s = WriteDatasetFromRecording(work, o);
     const BopPaths paths(work);
+    std::vector<std::vector<TestTarget>> all_targets;
     for (const std::string& split : s.splits) {
       const GtInfoReport r = WriteSplitGtInfo(work, split, g);
       std::vector<TestTarget> targets;
@@ -84,9 +95,12 @@ int FromRecording(const std::vector<std::string>& argv) {
       // the names dlppf estimate / eval and the sweep look for.
       WriteTestTargets((fs::path(work) / ("test_targets_bop19_" + split + ".json")).string(), targets);
       WriteTestTargets((fs::path(work) / ("test_targets_turntable_" + split + ".json")).string(), targets);
+      all_targets.push_back(targets);
       std::printf("%s: %zu images of %zu scenes, %zu targets, mean visib_fract %.3f\n", split.c_str(), r.images, r.scenes,
                   targets.size(), r.mean_visib_fract);
     }
+    if (WriteDefaultTestTargets(work, all_targets))
+      std::printf("test_targets_bop19.json: BOP's default targets file (every split has the same targets)\n");
     nlohmann::json gt = {{"format", "dlppf-recording-gt-1"},
                          {"recording", o.recording_dir},
                          {"calibration", o.calibration_dir},
