@@ -1,7 +1,7 @@
 dlppf_library(dlppf_eval
-  SOURCES gt_info.cc gt_results.cc metrics.cc report.cc scoring.cc
+  SOURCES gt_info.cc gt_results.cc metrics.cc report.cc scoring.cc vis.cc
   PUBLIC_DEPS dlppf_datasets dlppf_core
-  PRIVATE_DEPS dlppf_sim nanoflann::nanoflann nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS dlppf_sim nanoflann::nanoflann nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
 
 # The distance sweep (the main job): above the pipeline, so in its own library; dlppf_eval stays light.
 dlppf_library(dlppf_sweep

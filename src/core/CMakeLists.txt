@@ -1,5 +1,5 @@
 dlppf_library(dlppf_core
-  SOURCES camera.cc depth_filter.cc error.cc file_io.cc kdtree.cc mesh.cc normals.cc normals_pcl.cc planes.cc ply.cc
+  SOURCES camera.cc depth_filter.cc error.cc file_io.cc kdtree.cc mesh.cc mesh_io.cc normals.cc normals_pcl.cc planes.cc ply.cc
           point_cloud.cc pose.cc provenance.cc
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS nanoflann::nanoflann ${PCL_LIBRARIES})

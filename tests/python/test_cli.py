@@ -204,3 +204,71 @@ def test_estimate_ppf_on_the_close_split_writes_valid_bop_results(dlppf, small_s
     proc = dlppf("estimate", "--dataset", small_split, "--split", "test_hand200", "--out", tmp_path / "x.csv",
                  "--shard", "3/3", check=False)
     assert proc.returncode == 2 and "--shard" in proc.stderr and not (tmp_path / "x.csv").exists()
+
+
+def test_vis_draws_each_estimate_over_its_image(dlppf, small_split, tmp_path):
+    """dlppf vis: one PNG per image with estimates, the image's size; the estimate tinted where its model
+    renders, the image dimmed elsewhere, the legend's box dark; bad input one clear error, nothing written."""
+    import cv2
+    import numpy as np
+    gt = tmp_path / "gt.csv"
+    dlppf("results", "from-gt", "--dataset", small_split, "--split", "test_hand200", "--out", gt,
+          "--translation", "5", "--rotation", "5")
+    out = dlppf("vis", "--dataset", small_split, "--split", "test_hand200", "--results", gt,
+                "--out", tmp_path / "vis").stdout
+    files = sorted((tmp_path / "vis").glob("*.png"))
+    assert "dlppf vis: 4 estimates on 4 images" in out and len(files) == 4, out
+    assert files[0].name == "test_hand200_000003_000000.png"
+    drawn = cv2.imread(str(files[0]))[:, :, ::-1].astype(int)
+    plain = cv2.imread(str(small_split / "test_hand200" / "000003" / "rgb" / "000000.png"))[:, :, ::-1].astype(int)
+    assert drawn.shape == plain.shape
+    mask = cv2.imread(str(small_split / "test_hand200" / "000003" / "mask_visib" / "000000_000000.png"), 0) > 0
+    # Inside the object: half the first palette colour (230, 25, 75) over the dimmed image.
+    inside = drawn[mask].mean(axis=0)
+    assert inside[0] > inside[1] + 40 and inside[0] > inside[2] + 20, inside
+    # Far from it (bottom-right corner, outside the legend): the image at 0.6.
+    far = (slice(-20, None), slice(-20, None))
+    if not mask[far].any():
+        assert np.abs(drawn[far] - plain[far] * 0.6).max() <= 2
+    assert drawn[6:12, 30:60].mean() < plain[6:12, 30:60].mean() * 0.6 + 60
+    bad = tmp_path / "bad.csv"
+    bad.write_text("scene_id,im_id,obj_id,score,R,t,time\n42,0,3,1,1 0 0 0 1 0 0 0 1,0 0 300,-1\n")
+    p = dlppf("vis", "--dataset", small_split, "--split", "test_hand200", "--results", bad, "--out", tmp_path / "v2",
+              check=False)
+    assert p.returncode != 0 and "scene 42" in p.stderr and not list((tmp_path / "v2").glob("*.png"))
+    p = dlppf("vis", "--dataset", small_split, "--split", "test_hand200", "--results", gt, "--out", tmp_path / "v3",
+              "--top-n", "-1", check=False)
+    assert p.returncode != 0 and "--top-n" in p.stderr
+
+
+def test_objects_import_makes_a_bop_models_folder(dlppf, tmp_path):
+    """Your own meshes (OBJ in metres, STL) as BOP models: mm, models_eval resampled, models_info with the
+    symmetries found (a box: three half-turns), objects.json; units asked for; bad input writes nothing."""
+    import json
+    box = tmp_path / "carton.obj"
+    sx, sy, sz = 0.10, 0.06, 0.04
+    lines = [f"v {((i & 1) - 0.5) * sx} {((i >> 1 & 1) - 0.5) * sy} {((i >> 2 & 1) - 0.5) * sz}" for i in range(8)]
+    faces = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4), (2, 6, 3), (3, 6, 7), (0, 4, 2),
+             (2, 4, 6), (1, 3, 5), (3, 7, 5)]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    box.write_text("\n".join(lines) + "\n")
+    p = dlppf("objects", "import", "--out", tmp_path / "o0", box, check=False)
+    assert p.returncode != 0 and "--units" in p.stderr and "carton.obj spans 0.1 x 0.06 x 0.04" in p.stderr, p.stderr
+    out = dlppf("objects", "import", "--out", tmp_path / "objs", "--units", "m", "--ids", "12", box).stdout
+    assert "| 12 | carton | 100.0 x 60.0 x 40.0 |" in out, out
+    info = json.loads((tmp_path / "objs" / "models" / "models_info.json").read_text())["12"]
+    assert abs(info["diameter"] - (100 ** 2 + 60 ** 2 + 40 ** 2) ** 0.5) < 0.01
+    assert abs(info["size_x"] - 100) < 1e-3 and abs(info["min_z"] + 20) < 1e-3
+    assert len(info["symmetries_discrete"]) == 3 and "symmetries_continuous" not in info
+    ev = json.loads((tmp_path / "objs" / "models_eval" / "models_info.json").read_text())["12"]
+    assert len(ev["symmetries_discrete"]) == 3
+    assert (tmp_path / "objs" / "models_eval" / "obj_000012.ply").stat().st_size > 50000  # resampled: ~1 mm spacing
+    objs = json.loads((tmp_path / "objs" / "objects.json").read_text())
+    assert objs["objects"][0]["name"] == "carton" and objs["units_to_mm"] == 1000
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nf 1 2 7\n")
+    p = dlppf("objects", "import", "--out", tmp_path / "o2", "--units", "m", box, bad, check=False)
+    assert p.returncode != 0 and "bad.obj" in p.stderr and "line 3" in p.stderr
+    assert not (tmp_path / "o2").exists() and not (tmp_path / "o2.partial").exists()
+    p = dlppf("objects", "import", "--out", tmp_path / "objs", "--units", "m", box, check=False)
+    assert p.returncode != 0 and "exists already" in p.stderr

@@ -79,6 +79,12 @@ double Args::Double(const std::string& name, double fallback) const {
   return v;
 }
 
+int Args::Int(const std::string& name, int fallback) const {
+  const double v = Double(name, fallback);
+  if (v != std::floor(v) || std::abs(v) > 1e9) ThrowError("", "--" + name, "expected an integer");
+  return static_cast<int>(v);
+}
+
 bool Args::Shard(const std::string& name, int* k, int* n) const {
   const auto it = values_.find(name);
   if (it == values_.end()) return false;

@@ -26,6 +26,7 @@ class Args {
   std::string String(const std::string& name, const std::string& fallback) const;
   std::string RequiredString(const std::string& name) const;
   double Double(const std::string& name, double fallback) const;  // finite values only
+  int Int(const std::string& name, int fallback) const;           // whole numbers within +-1e9
   std::vector<int> IntList(const std::string& name) const;        // "1,2,3"
   std::vector<double> DoubleList(const std::string& name) const;  // "0.2,0.85", finite; empty when absent
   // A shard "K/N" with integers 0 <= K < N; false (k, n untouched) when the option is absent.

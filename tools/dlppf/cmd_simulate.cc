@@ -30,7 +30,8 @@ constexpr const char* kHelp =
     "The paper's turntable protocol (Section 4.2) on the simulated rig: for each object, each rotation step\n"
     "and each repeat, one top-view rc_visard capture and one eye-in-hand D435 capture per working distance\n"
     "(metres, to the target's highest point). Writes a BOP dataset: splits test_top and test_hand<mm>,\n"
-    "models/, camera_<split>.json, test_targets_bop19_<split>.json and rig.json (every true transform).\n\n"
+    "models/, camera_<split>.json, test_targets_bop19_<split>.json (and BOP's default test_targets_bop19.json\n"
+    "when every split has the same targets) and rig.json (every true transform).\n\n"
     "  --object-set SET   paper: Table 1's nine procedural objects (default); lmo: the eight real LineMOD\n"
     "                     scans of LM-O (ids 1,5,6,8-12), read from ../shared/data/lmo or $DLPPF_LMO_DIR\n"
     "  --objects LIST     ids or ranges of the set, e.g. 1-9 or 2,5,8 (default: the whole set)\n"
@@ -83,12 +84,6 @@ std::vector<int> ParseObjects(const std::string& s) {
   return out;
 }
 
-int IntOption(const Args& a, const std::string& name, int fallback) {
-  const double v = a.Double(name, fallback);
-  if (v != std::floor(v) || std::abs(v) > 1e9) ThrowError("", "--" + name, "expected an integer");
-  return static_cast<int>(v);
-}
-
 }  // namespace
 
 int RunSimulate(const std::vector<std::string>& argv) {
@@ -110,7 +105,7 @@ int RunSimulate(const std::vector<std::string>& argv) {
     // A markdown table: each depth mode's std on a fronto-parallel plane against the datasheet's RMS law,
     // before and after the SDK's decimation (the D435's 320x240 is 640x480 decimated by 2).
     const Args a(rest, {"frames", "seed"}, {});
-    const int frames = IntOption(a, "frames", 2);
+    const int frames = a.Int("frames", 2);
     if (frames < 1 || frames > 100) ThrowError("", "--frames", "expected an integer in [1, 100]");
     const double seed = a.Double("seed", 1);
     if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
@@ -134,10 +129,10 @@ int RunSimulate(const std::vector<std::string>& argv) {
     const Args a(rest, {"out", "object-set", "images", "seed", "heldout-occluders", "protocol-fraction"}, {"quiet"});
     DetectorDataOptions o;
     o.object_set = a.String("object-set", o.object_set);
-    o.images = IntOption(a, "images", o.images);
+    o.images = a.Int("images", o.images);
     o.protocol_fraction = a.Double("protocol-fraction", o.protocol_fraction);
     if (!(o.protocol_fraction >= 0 && o.protocol_fraction <= 1)) ThrowError("", "--protocol-fraction", "expected a number in [0, 1]");
-    o.heldout_occluders = IntOption(a, "heldout-occluders", o.heldout_occluders);
+    o.heldout_occluders = a.Int("heldout-occluders", o.heldout_occluders);
     const double seed = a.Double("seed", 1);
     if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
     o.seed = static_cast<uint64_t>(seed);
@@ -159,14 +154,14 @@ int RunSimulate(const std::vector<std::string>& argv) {
   o.object_set = a.String("object-set", o.object_set);
   o.objects = ObjectSet::Get(o.object_set).Ids();
   if (a.Has("objects")) o.objects = ParseObjects(a.String("objects", ""));
-  o.steps = IntOption(a, "steps", o.steps);
+  o.steps = a.Int("steps", o.steps);
   o.step_deg = a.Double("step-deg", o.step_deg);
-  o.repeats = IntOption(a, "repeats", o.repeats);
+  o.repeats = a.Int("repeats", o.repeats);
   if (a.Has("distances")) {
     o.distances_mm.clear();
     for (double d : a.DoubleList("distances")) o.distances_mm.push_back(d * 1000.0);  // metres on the command line
   }
-  o.occluders = IntOption(a, "occluders", o.occluders);
+  o.occluders = a.Int("occluders", o.occluders);
   const double seed = a.Double("seed", 1);
   if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
   o.seed = static_cast<uint64_t>(seed);

@@ -20,6 +20,7 @@ int RunSimulate(const std::vector<std::string>& args);
 int RunRender(const std::vector<std::string>& args);
 int RunEval(const std::vector<std::string>& args);
 int RunResults(const std::vector<std::string>& args);
+int RunVis(const std::vector<std::string>& args);
 int RunPpf(const std::vector<std::string>& args);
 int RunEstimate(const std::vector<std::string>& args);
 int RunBench(const std::vector<std::string>& args);

@@ -28,6 +28,7 @@ const dlppf::Command kCommands[] = {
     {"grasp", "pick-and-place trials on simulated piles with a 2F-85 gripper: the paper's Table 6", dlppf::RunGrasp},
     {"eval", "score pose results (BOP CSV): 5cm5deg, 3cm3deg, ADD(-S), VSD, MSSD, MSPD, AR", dlppf::RunEval},
     {"estimate", "run a pose estimator on a BOP split, write BOP results (CSV)", dlppf::RunEstimate},
+    {"vis", "draw a results file's estimates over the images, with the GT and a legend", dlppf::RunVis},
     {"bench", "pose estimators side by side on a BOP split: time per target and recall", dlppf::RunBench},
     {"ppf", "point pair feature models: train one from a mesh", dlppf::RunPpf},
     {"results", "results files: the GT as results, optionally perturbed (checks dlppf eval)", dlppf::RunResults},
