@@ -22,32 +22,44 @@ std::string GtInfoOptions::Check() const {
   return "";
 }
 
+struct ModelDepthCache::Impl {
+  BopPaths paths;
+  ModelsInfo models_info;
+  struct Model {
+    std::unique_ptr<RenderScene> scene;
+    Aabb box;
+  };
+  mutable std::map<int, Model> models;
+  explicit Impl(const std::string& dir) : paths(dir), models_info(ReadModelsInfo(paths.ModelsInfo())) {}
+};
+
+ModelDepthCache::ModelDepthCache(const std::string& dataset_dir) : impl_(std::make_unique<Impl>(dataset_dir)) {}
+ModelDepthCache::~ModelDepthCache() = default;
+
+bool ModelDepthCache::Has(int obj_id) const { return impl_->models_info.count(obj_id) > 0; }
+
+DepthImage ModelDepthCache::Render(int obj_id, const Pose& T_cam_obj, const PinholeIntrinsics& K,
+                                   const std::string& where) const {
+  auto it = impl_->models.find(obj_id);
+  if (it == impl_->models.end()) {
+    if (!Has(obj_id)) ThrowError(where, "obj_id " + std::to_string(obj_id), "not in " + impl_->paths.ModelsInfo());
+    const TriangleMesh mesh = ReadPly(impl_->paths.ModelPly(obj_id));
+    Impl::Model& m = impl_->models[obj_id];
+    m.box = ComputeAabb(mesh.vertices);
+    m.scene = std::make_unique<RenderScene>(/*high_quality_bvh=*/false);
+    m.scene->AddInstance(m.scene->AddMesh(mesh), Pose::Identity(), 0);
+    m.scene->Commit();
+    it = impl_->models.find(obj_id);
+  }
+  return BopDepthRenderer(*it->second.scene, it->second.box)(T_cam_obj, K);
+}
+
 GtInfoReport WriteSplitGtInfo(const std::string& dataset_dir, const std::string& split, const GtInfoOptions& opt) {
   const std::string problem = opt.Check();
   if (!problem.empty()) ThrowError("", "GtInfoOptions", problem);
   const BopPaths paths(dataset_dir);
   paths.RequireSplit(split);
-  const ModelsInfo models_info = ReadModelsInfo(paths.ModelsInfo());
-  // One render scene per object, loaded when first needed.
-  struct Model {
-    std::unique_ptr<RenderScene> scene;
-    Aabb box;
-  };
-  std::map<int, Model> models;
-  auto model_of = [&](int obj_id, const std::string& where) -> const Model& {
-    auto it = models.find(obj_id);
-    if (it != models.end()) return it->second;
-    if (!models_info.count(obj_id)) {
-      ThrowError(where, "obj_id " + std::to_string(obj_id), "not in " + paths.ModelsInfo());
-    }
-    const TriangleMesh mesh = ReadPly(paths.ModelPly(obj_id));
-    Model& m = models[obj_id];
-    m.box = ComputeAabb(mesh.vertices);
-    m.scene = std::make_unique<RenderScene>(/*high_quality_bvh=*/false);
-    m.scene->AddInstance(m.scene->AddMesh(mesh), Pose::Identity(), 0);
-    m.scene->Commit();
-    return m;
-  };
+  const ModelDepthCache models(dataset_dir);
   GtInfoReport report;
   double visib_sum = 0.0;
   for (const int scene_id : paths.ListScenes(split)) {
@@ -67,8 +79,7 @@ GtInfoReport WriteSplitGtInfo(const std::string& dataset_dir, const std::string&
       const PinholeIntrinsics big = BigCanvasIntrinsics(K);
       std::vector<GtInfo>& image_infos = infos[im_id];
       for (size_t g = 0; g < instances.size(); ++g) {
-        const Model& m = model_of(instances[g].obj_id, gt_path);
-        const DepthImage depth_big = BopDepthRenderer(*m.scene, m.box)(instances[g].T_cam_obj(), big);
+        const DepthImage depth_big = models.Render(instances[g].obj_id, instances[g].T_cam_obj(), big, gt_path);
         MaskImage mask, mask_visib;
         image_infos.push_back(ComputeGtInfo(depth, depth_big, K, opt.delta_mm, &mask, &mask_visib));
         if (opt.write_masks) {

@@ -5,7 +5,12 @@
 #define DLPPF_EVAL_GT_INFO_H_
 
 #include <cstddef>
+#include <memory>
 #include <string>
+
+#include "src/core/camera.h"
+#include "src/core/image.h"
+#include "src/core/pose.h"
 
 namespace dlppf {
 
@@ -19,6 +24,21 @@ struct GtInfoOptions {
 struct GtInfoReport {
   size_t scenes = 0, images = 0, instances = 0;
   double mean_visib_fract = 0.0;
+};
+
+// A dataset's models (models/) as render scenes, each read on first use: the depth of one model alone at
+// a pose, as bop_toolkit renders it (BopDepthRenderer: its pixel centres). For gt-info and vis.
+class ModelDepthCache {
+ public:
+  explicit ModelDepthCache(const std::string& dataset_dir);
+  ~ModelDepthCache();
+  // Throws dlppf::Error naming `where` for an object models_info.json lacks.
+  DepthImage Render(int obj_id, const Pose& T_cam_obj, const PinholeIntrinsics& K, const std::string& where) const;
+  bool Has(int obj_id) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 // For every scene and image of `split`: each GT instance's full model (models/, as calc_gt_info.py

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -243,7 +244,10 @@ SweepConfig ParseSweepConfig(const std::string& text, const std::string& name) {
   const Reader p = root.Object("protocol");
   p.Known({"object_set", "objects", "steps", "step_deg", "occluders", "placement_sigma_mm", "placement_sigma_deg",
            "seed", "far_view_tilt_deg"});
-  c.object_set = p.String("object_set", c.object_set, {"paper", "lmo"});
+  // paper, lmo, or a models folder (relative to the config file's folder unless absolute).
+  c.object_set = p.String("object_set", c.object_set);
+  if (c.object_set != "paper" && c.object_set != "lmo" && !std::filesystem::path(c.object_set).is_absolute())
+    c.object_set = (std::filesystem::path(name).parent_path() / c.object_set).lexically_normal().string();
   std::vector<int> set_ids;
   try {
     set_ids = ObjectSet::Get(c.object_set).Ids();

@@ -4,19 +4,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
-#include <memory>
 #include <opencv2/imgproc.hpp>
 #include <tuple>
 
 #include "datasets/bop.h"
 #include "datasets/bop_dataset.h"
 #include "datasets/bop_images.h"
-#include "eval/scoring.h"
+#include "eval/gt_info.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
-#include "src/core/mesh.h"
-#include "src/core/ply.h"
-#include "src/sim/render_scene.h"
 
 namespace dlppf {
 namespace fs = std::filesystem;
@@ -55,27 +51,10 @@ VisSummary WriteEstimateVisualisations(const std::string& dataset_dir, const std
   if (const std::string e = o.Check(); !e.empty()) ThrowError("", "VisOptions", e);
   const BopPaths paths(dataset_dir);
   paths.RequireSplit(split);
-  const ModelsInfo models_info = ReadModelsInfo(paths.ModelsInfo());
+  const ModelDepthCache models(dataset_dir);
   // The estimates per image, best score first.
   std::map<std::pair<int, int>, std::vector<const PoseEstimate*>> by_image;
   for (const PoseEstimate& e : results) by_image[{e.scene_id, e.im_id}].push_back(&e);
-  struct Model {
-    std::unique_ptr<RenderScene> scene;
-    Aabb box;
-  };
-  std::map<int, Model> models;
-  auto model_of = [&](int obj_id) -> const Model& {
-    auto it = models.find(obj_id);
-    if (it != models.end()) return it->second;
-    if (!models_info.count(obj_id)) ThrowError(paths.ModelsInfo(), "obj_id " + std::to_string(obj_id), "not in models_info.json");
-    const TriangleMesh mesh = ReadPly(paths.ModelPly(obj_id));
-    Model& m = models[obj_id];
-    m.box = ComputeAabb(mesh.vertices);
-    m.scene = std::make_unique<RenderScene>(/*high_quality_bvh=*/false);
-    m.scene->AddInstance(m.scene->AddMesh(mesh), Pose::Identity(), 0);
-    m.scene->Commit();
-    return m;
-  };
   MakeDirectories(out_dir);
   VisSummary summary;
   std::map<int, SceneCameras> cameras;
@@ -110,8 +89,7 @@ VisSummary WriteEstimateVisualisations(const std::string& dataset_dir, const std
     int colour = 0;
     for (const PoseEstimate* e : estimates) {
       if (o.top_n > 0 && drawn_of_object[e->obj_id]++ >= o.top_n) continue;
-      const Model& m = model_of(e->obj_id);
-      const cv::Mat sil = Silhouette(BopDepthRenderer(*m.scene, m.box)(e->T_cam_obj(), K));
+      const cv::Mat sil = Silhouette(models.Render(e->obj_id, e->T_cam_obj(), K, "results"));
       const cv::Vec3b c = kPalette[colour++ % (sizeof(kPalette) / sizeof(kPalette[0]))];
       const cv::Scalar col(c[0], c[1], c[2]);
       cv::Mat tint(image.size(), CV_8UC3, col);
@@ -128,9 +106,8 @@ VisSummary WriteEstimateVisualisations(const std::string& dataset_dir, const std
       const auto gt = gts[scene_id].find(im_id);
       if (gt != gts[scene_id].end()) {
         for (const GtInstance& g : gt->second) {
-          if (!models_info.count(g.obj_id)) continue;
-          const Model& m = model_of(g.obj_id);
-          Outline(&image, Silhouette(BopDepthRenderer(*m.scene, m.box)(g.T_cam_obj(), K)), cv::Scalar(255, 255, 255), 1);
+          if (!models.Has(g.obj_id)) continue;
+          Outline(&image, Silhouette(models.Render(g.obj_id, g.T_cam_obj(), K, "scene_gt")), cv::Scalar(255, 255, 255), 1);
         }
         legend.push_back({"GT (outline)", cv::Scalar(255, 255, 255)});
       }

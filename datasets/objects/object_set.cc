@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <cstdio>
 #include <filesystem>
 
 #include "datasets/bop_dataset.h"
@@ -49,21 +50,48 @@ std::string ObjectSet::LmoDir() {
 }
 
 std::unique_ptr<ObjectSet> ObjectSet::MakeLmo(const std::string& dir) {
+  if (!FileExists(BopPaths(dir).ModelsInfo()))
+    ThrowError(BopPaths(dir).ModelsInfo(), "object_set",
+               "the lmo set needs LM-O's models (set DLPPF_LMO_DIR to a folder with models/ and models_eval/)");
+  std::vector<FolderObject> objects;
+  for (const LmoName& n : kLmoNames) objects.push_back({n.obj_id, n.name, n.display_name});
+  return MakeFromFolder(dir, kLmoObjectSet, objects);
+}
+
+std::unique_ptr<ObjectSet> ObjectSet::MakeFromFolder(const std::string& dir, const std::string& name,
+                                                     std::vector<FolderObject> objects) {
   std::unique_ptr<ObjectSet> set(new ObjectSet());
-  set->name_ = kLmoObjectSet;
+  set->name_ = name;
   set->procedural_ = false;
   set->dir_ = dir;
   const BopPaths paths(dir);
-  if (!FileExists(paths.ModelsInfo())) {
-    ThrowError(paths.ModelsInfo(), "object_set",
-               "the lmo set needs LM-O's models (set DLPPF_LMO_DIR to a folder with models/ and models_eval/)");
-  }
+  if (!FileExists(paths.ModelsInfo())) ThrowError(paths.ModelsInfo(), "object_set", "missing: a models folder needs models/models_info.json");
   set->info_ = ReadModelsInfo(paths.ModelsInfo());
-  set->info_eval_ = ReadModelsInfo(paths.ModelsInfo("eval"));
-  for (const LmoName& n : kLmoNames) {
+  set->info_eval_ = FileExists(paths.ModelsInfo("eval")) ? ReadModelsInfo(paths.ModelsInfo("eval")) : set->info_;
+  if (objects.empty()) {
+    // Names from objects.json (dlppf objects import), else BOP's obj_NNNNNN.
+    std::map<int, std::string> names;
+    const std::string list = (fs::path(dir) / "objects.json").string();
+    if (FileExists(list)) {
+      const json_util::Json j = json_util::ParseFile(list);
+      if (!j.is_object() || !j.contains("objects") || !j["objects"].is_array()) ThrowError(list, "objects", "expected a list");
+      for (const json_util::Json& o : j["objects"]) {
+        if (!o.is_object() || !o.contains("obj_id") || !o["obj_id"].is_number_integer() || !o.contains("name") || !o["name"].is_string())
+          ThrowError(list, "objects", "each entry needs an integer obj_id and a name");
+        names[o["obj_id"].get<int>()] = o["name"].get<std::string>();
+      }
+    }
+    for (const auto& [id, info] : set->info_) {
+      char fallback[32];
+      std::snprintf(fallback, sizeof(fallback), "obj_%06d", id);
+      const std::string n = names.count(id) ? names[id] : fallback;
+      objects.push_back({id, Lower(n), n});
+    }
+  }
+  for (const FolderObject& n : objects) {
     auto it = set->info_.find(n.obj_id);
-    if (it == set->info_.end()) ThrowError(paths.ModelsInfo(), std::to_string(n.obj_id), "LM-O object missing");
-    if (!set->info_eval_.count(n.obj_id)) ThrowError(paths.ModelsInfo("eval"), std::to_string(n.obj_id), "LM-O object missing");
+    if (it == set->info_.end()) ThrowError(paths.ModelsInfo(), std::to_string(n.obj_id), "object missing");
+    if (!set->info_eval_.count(n.obj_id)) ThrowError(paths.ModelsInfo("eval"), std::to_string(n.obj_id), "object missing");
     CatalogueEntry e;
     e.obj_id = n.obj_id;
     e.name = n.name;
@@ -103,14 +131,17 @@ const ObjectSet& ObjectSet::Get(const std::string& name) {
     set->entries_ = Catalogue();
   } else if (key == kLmoObjectSet) {
     set = MakeLmo(LmoDir());
+  } else if (DirectoryExists(name)) {
+    set = MakeFromFolder(name, name, {});
   } else {
-    ThrowError("", "object_set", "unknown object set '" + name + "', expected paper or lmo");
+    ThrowError("", "object_set", "unknown object set '" + name + "', expected paper, lmo or a models folder (models/models_info.json)");
   }
   return *sets.emplace(key, std::move(set)).first->second;
 }
 
 int ObjectSet::PaperCounterpart(int obj_id) const {
   if (procedural_) return obj_id >= 1 && obj_id <= 9 ? obj_id : 0;
+  if (name_ != kLmoObjectSet) return 0;
   for (const LmoName& n : kLmoNames)
     if (n.obj_id == obj_id) return n.paper_id;
   return 0;
@@ -194,6 +225,18 @@ std::map<int, std::string> DatasetObjectNames(const std::string& dataset_dir, co
         set = v.get<std::string>();
       }
       for (const CatalogueEntry& e : ObjectSet::Get(set).Entries()) names[e.obj_id] = e.display_name;
+    }
+  }
+  // A dataset of one's own objects (from-recording copies `dlppf objects import`'s objects.json).
+  const std::string own = (fs::path(dataset_dir) / "objects.json").string();
+  if (FileExists(own)) {
+    const Json j = json_util::ParseFile(own);
+    if (!j.is_object() || j.value("format", "") != "dlppf-objects-1" || !j.contains("objects") || !j["objects"].is_array())
+      ThrowError(own, "format", "expected dlppf-objects-1 with a list of objects");
+    for (const Json& o : j["objects"]) {
+      if (!o.is_object() || !o.contains("obj_id") || !o["obj_id"].is_number_integer() || !o.contains("name") || !o["name"].is_string())
+        ThrowError(own, "objects", "each entry needs an integer obj_id and a name");
+      names[o["obj_id"].get<int>()] = o["name"].get<std::string>();
     }
   }
   if (!names_file.empty()) {

@@ -7,6 +7,8 @@
 //          $DLPPF_LMO_DIR) and never copied into the repository. Four are objects of the paper's own set
 //          (driller = Drill, duck, glue, holepuncher = Holep): the set tells what the procedural
 //          stand-ins change against real geometry.
+//   DIR    a lab's own objects: any models folder (`dlppf objects import`), read like lmo's; the commands
+//          that take --object-set take --models DIR for it.
 //
 // Both keep BOP's model conventions (mm, origin at the bounding-box centre, z up as the object stands),
 // so a protocol places either set's objects the same way.
@@ -28,8 +30,10 @@ constexpr const char* kLmoObjectSet = "lmo";
 
 class ObjectSet {
  public:
-  // The set called `name` ("paper" or "lmo"); throws dlppf::Error naming the valid ones, or, for lmo,
-  // the folder that is missing. Sets live for the program's lifetime.
+  // The set called `name` ("paper", "lmo", or the path of a models folder: DIR/models/ and, if present,
+  // DIR/models_eval/ as `dlppf objects import` or `objects export` writes them, names from
+  // DIR/objects.json or BOP's obj_NNNNNN); throws dlppf::Error naming the valid ones, or the folder or
+  // file that is missing. Sets live for the program's lifetime.
   static const ObjectSet& Get(const std::string& name);
   // The folder the lmo set is read from: $DLPPF_LMO_DIR if set, else the build's ../shared/data/lmo.
   static std::string LmoDir();
@@ -57,6 +61,13 @@ class ObjectSet {
  private:
   ObjectSet() = default;
   static std::unique_ptr<ObjectSet> MakeLmo(const std::string& dir);
+  struct FolderObject {
+    int obj_id;
+    std::string name, display_name;
+  };
+  // The scans of a models folder; `objects` empty: every object of its models_info.json.
+  static std::unique_ptr<ObjectSet> MakeFromFolder(const std::string& dir, const std::string& name,
+                                                   std::vector<FolderObject> objects);
 
   std::string name_;
   bool procedural_ = true;
@@ -68,7 +79,8 @@ class ObjectSet {
 };
 
 // Display names for a dataset's objects, for reports. dlppf's own datasets (a rig.json of format
-// dlppf-rig-1 beside models/) get their object set's names (Teapot .. Phone, or ape .. holepuncher);
+// dlppf-rig-1 beside models/) get their object set's names (Teapot .. Phone, or ape .. holepuncher), a
+// dataset with an objects.json (dlppf objects import's, copied by from-recording) its names;
 // `names_file` (JSON {"1": "ape", ...}; empty: none) overrides them and names a foreign dataset's objects.
 // Objects without a name are left out: reports label them obj_XXXXXX, as BOP does. A malformed rig.json
 // or names file throws dlppf::Error naming the file and field.

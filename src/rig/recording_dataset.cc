@@ -208,6 +208,9 @@ RecordingDatasetSummary WriteDatasetFromRecording(const std::string& out_dir, co
   ModelsInfo used;
   for (int obj : p.objects) used[obj] = infos.at(obj);
   WriteModelsInfo(paths.ModelsInfo(), used);
+  // The objects' names, where the models folder came from `dlppf objects import`.
+  const fs::path names = fs::path(o.models_dir).parent_path() / "objects.json";
+  if (fs::exists(names)) fs::copy_file(names, fs::path(out_dir) / "objects.json");
   // BOP's eval models (models_eval/ beside models/), where the objects' folder has them: each
   // recorded object's PLY and its own models_info entry.
   const fs::path eval_dir = fs::path(o.models_dir).parent_path() / "models_eval";

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "datasets/bop.h"
+#include "datasets/objects/object_set.h"
 #include "eval/sweep.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
@@ -158,9 +159,17 @@ TEST(SweepConfigTest, LmoConfigRunsTheProtocolOnTheScans) {
                                      "configurations": [{"name": "a"}]})");
   EXPECT_NE(bad.find("protocol.objects: expected ids of the lmo set (1, 5, 6, 8, 9, 10, 11, 12), got 2"), std::string::npos)
       << bad;
-  EXPECT_NE(ErrorOf(R"({"format": "dlppf-sweep-1", "protocol": {"object_set": "ycbv"}, "configurations": [{"name": "a"}]})")
-                .find("protocol.object_set: expected one of"),
-            std::string::npos);
+  const std::string unknown =
+      ErrorOf(R"({"format": "dlppf-sweep-1", "protocol": {"object_set": "ycbv"}, "configurations": [{"name": "a"}]})");
+  EXPECT_NE(unknown.find("protocol.object_set: "), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("expected paper, lmo or a models folder"), std::string::npos) << unknown;
+  // A lab's own objects: any models folder (here LM-O's, read as a folder: every object of its
+  // models_info.json, named obj_NNNNNN), by absolute path or relative to the config file.
+  const SweepConfig own = ParseSweepConfig(R"({"format": "dlppf-sweep-1", "protocol": {"object_set": ")" +
+                                               ObjectSet::LmoDir() + R"(", "objects": [9]}, "configurations": [{"name": "a"}]})",
+                                           "own.json");
+  EXPECT_EQ(own.objects, std::vector<int>{9});
+  EXPECT_EQ(ObjectSet::Get(own.object_set).Lookup(9).name, "obj_000009");
 }
 
 TEST(SweepTest, LmoSweepPutsThePapersDuckBesideTheScannedDuck) {

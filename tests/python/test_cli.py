@@ -265,6 +265,16 @@ def test_objects_import_makes_a_bop_models_folder(dlppf, tmp_path):
     assert (tmp_path / "objs" / "models_eval" / "obj_000012.ply").stat().st_size > 50000  # resampled: ~1 mm spacing
     objs = json.loads((tmp_path / "objs" / "objects.json").read_text())
     assert objs["objects"][0]["name"] == "carton" and objs["units_to_mm"] == 1000
+    # The imported objects on the simulated rig (--models), named from objects.json in the reports.
+    dlppf("simulate", "turntable", "--models", tmp_path / "objs", "--out", tmp_path / "ds", "--steps", "2",
+          "--repeats", "1", "--distances", "0.2", "--quiet")
+    dlppf("dataset", "check", "--dataset", tmp_path / "ds", "--split", "test_hand200")
+    dlppf("results", "from-gt", "--dataset", tmp_path / "ds", "--split", "test_hand200", "--out", tmp_path / "gt.csv")
+    ev = dlppf("eval", "--dataset", tmp_path / "ds", "--split", "test_hand200", "--results", tmp_path / "gt.csv",
+               "--out", tmp_path / "ev.json", "--per-object").stdout
+    assert "| Metric (%) | carton | Average |" in ev, ev
+    p = dlppf("simulate", "turntable", "--models", tmp_path / "nope", "--out", tmp_path / "ds2", check=False)
+    assert p.returncode != 0 and "--models" in p.stderr
     bad = tmp_path / "bad.obj"
     bad.write_text("v 0 0 0\nv 1 0 0\nf 1 2 7\n")
     p = dlppf("objects", "import", "--out", tmp_path / "o2", "--units", "m", box, bad, check=False)

@@ -17,6 +17,7 @@
 #include "src/rig/calibration_sim.h"
 #include "src/rig/recording_dataset.h"
 #include "tools/dlppf/args.h"
+#include "tools/dlppf/server_args.h"
 #include "tools/dlppf/commands.h"
 
 namespace dlppf {
@@ -229,14 +230,8 @@ std::string Report(const CalibrationTruth& t, const PivotResult& pv, const Turnt
 
 // placement --recording: each object's placement from the recording's own views.
 int PlacementFromRecording(const Args& a) {
-  RecordingDatasetOptions o;
-  o.recording_dir = a.RequiredString("recording");
-  o.calibration_dir = a.RequiredString("calibration");
-  o.models_dir = a.RequiredString("models");
+  const RecordingDatasetOptions o = RecordingOptionsFromArgs(a);
   const std::string out = a.RequiredString("out");
-  for (const auto& [dir, option] : {std::pair<std::string, const char*>{o.recording_dir, "--recording"},
-                                    {o.calibration_dir, "--calibration"}, {o.models_dir, "--models"}})
-    if (!DirectoryExists(dir)) ThrowError(dir, option, "not a directory");
   const std::map<int, PlacementResult> placements = CalibratePlacementsFromRecording(o);
   MakeDirectories(out);
   for (const auto& [obj, r] : placements) {

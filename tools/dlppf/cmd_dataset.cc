@@ -18,6 +18,7 @@
 #include "src/core/ply.h"
 #include "tools/dlppf/args.h"
 #include "tools/dlppf/commands.h"
+#include "tools/dlppf/server_args.h"
 
 namespace dlppf {
 namespace {
@@ -54,14 +55,8 @@ int FromRecording(const std::vector<std::string>& argv) {
   namespace fs = std::filesystem;
   const Args a(argv, {"recording", "calibration", "models", "out", "depth-scale", "disc-radius", "delta", "robot-repeatability"},
                {"no-masks"});
-  RecordingDatasetOptions o;
-  o.recording_dir = a.RequiredString("recording");
-  o.calibration_dir = a.RequiredString("calibration");
-  o.models_dir = a.RequiredString("models");
+  RecordingDatasetOptions o = RecordingOptionsFromArgs(a);
   const std::string out = a.RequiredString("out");
-  for (const auto& [dir, option] : {std::pair<std::string, const char*>{o.recording_dir, "--recording"},
-                                    {o.calibration_dir, "--calibration"}, {o.models_dir, "--models"}})
-    if (!DirectoryExists(dir)) ThrowError(dir, option, "not a directory");
   o.depth_scale = a.Double("depth-scale", o.depth_scale);
   o.disc_radius_mm = a.Double("disc-radius", o.disc_radius_mm);
   const std::vector<double> rep = a.DoubleList("robot-repeatability");

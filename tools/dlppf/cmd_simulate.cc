@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -20,10 +21,12 @@ namespace dlppf {
 namespace {
 
 constexpr const char* kHelp =
-    "usage: dlppf simulate turntable --out DIR [--object-set paper|lmo] [--objects 1-9] [--steps 12] [--repeats 25]\n"
+    "usage: dlppf simulate turntable --out DIR [--object-set paper|lmo | --models DIR] [--objects 1-9]\n"
+    "                                [--steps 12] [--repeats 25]\n"
     "       dlppf simulate calibration --out DIR [--seed S]\n"
     "       dlppf simulate noise [--frames 2] [--seed S]   (depth noise per sensor mode vs the RMS law)\n"
-    "       dlppf simulate detector-train --out DIR [--object-set paper|lmo] [--images 1000] [--seed S]\n"
+    "       dlppf simulate detector-train --out DIR [--object-set paper|lmo | --models DIR] [--images 1000]\n"
+    "                                [--seed S]\n"
     "                                [--heldout-occluders 3]\n"
     "                                [--protocol-fraction 0.3] [--quiet]\n"
     "                                [--distances 1.0,0.85,0.2] [--occluders N] [--seed S] [--quiet]\n\n"
@@ -34,6 +37,8 @@ constexpr const char* kHelp =
     "when every split has the same targets) and rig.json (every true transform).\n\n"
     "  --object-set SET   paper: Table 1's nine procedural objects (default); lmo: the eight real LineMOD\n"
     "                     scans of LM-O (ids 1,5,6,8-12), read from ../shared/data/lmo or $DLPPF_LMO_DIR\n"
+    "  --models DIR       your own objects instead: a models folder (dlppf objects import), names from its\n"
+    "                     objects.json\n"
     "  --objects LIST     ids or ranges of the set, e.g. 1-9 or 2,5,8 (default: the whole set)\n"
     "  --steps N          turntable steps of --step-deg (default 12 x 30 deg)\n"
     "  --step-deg DEG     rotation per step (default 30)\n"
@@ -84,6 +89,16 @@ std::vector<int> ParseObjects(const std::string& s) {
   return out;
 }
 
+// --object-set paper|lmo, or --models DIR (a models folder, as `dlppf objects import` writes it: its path,
+// absolute, is the set's name, so that the dataset's rig.json finds the objects' names again).
+std::string ObjectSetFromArgs(const Args& a, const std::string& fallback) {
+  if (a.Has("models") && a.Has("object-set")) ThrowError("", "--models", "give --object-set or --models, not both");
+  if (!a.Has("models")) return a.String("object-set", fallback);
+  const std::string dir = a.RequiredString("models");
+  if (!DirectoryExists(dir)) ThrowError(dir, "--models", "not a directory");
+  return std::filesystem::absolute(dir).lexically_normal().string();
+}
+
 }  // namespace
 
 int RunSimulate(const std::vector<std::string>& argv) {
@@ -126,9 +141,9 @@ int RunSimulate(const std::vector<std::string>& argv) {
     return 0;
   }
   if (argv[0] == "detector-train") {
-    const Args a(rest, {"out", "object-set", "images", "seed", "heldout-occluders", "protocol-fraction"}, {"quiet"});
+    const Args a(rest, {"out", "object-set", "models", "images", "seed", "heldout-occluders", "protocol-fraction"}, {"quiet"});
     DetectorDataOptions o;
-    o.object_set = a.String("object-set", o.object_set);
+    o.object_set = ObjectSetFromArgs(a, o.object_set);
     o.images = a.Int("images", o.images);
     o.protocol_fraction = a.Double("protocol-fraction", o.protocol_fraction);
     if (!(o.protocol_fraction >= 0 && o.protocol_fraction <= 1)) ThrowError("", "--protocol-fraction", "expected a number in [0, 1]");
@@ -146,12 +161,12 @@ int RunSimulate(const std::vector<std::string>& argv) {
     return 0;
   }
   if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable, calibration, noise or detector-train");
-  const Args a(rest, {"out", "object-set", "objects", "steps", "step-deg", "repeats", "distances", "occluders", "seed",
-                      "stereo", "calibration", "placement-noise"},
+  const Args a(rest, {"out", "object-set", "models", "objects", "steps", "step-deg", "repeats", "distances", "occluders",
+                      "seed", "stereo", "calibration", "placement-noise"},
                {"quiet", "no-masks"});
   TurntableProtocolOptions o;
   const std::string out = a.RequiredString("out");
-  o.object_set = a.String("object-set", o.object_set);
+  o.object_set = ObjectSetFromArgs(a, o.object_set);
   o.objects = ObjectSet::Get(o.object_set).Ids();
   if (a.Has("objects")) o.objects = ParseObjects(a.String("objects", ""));
   o.steps = a.Int("steps", o.steps);

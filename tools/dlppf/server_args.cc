@@ -92,4 +92,15 @@ ServerOptions ServerOptionsFromArgs(const Args& a, const std::string& command, i
   return so;
 }
 
+RecordingDatasetOptions RecordingOptionsFromArgs(const Args& a) {
+  RecordingDatasetOptions o;
+  o.recording_dir = a.RequiredString("recording");
+  o.calibration_dir = a.RequiredString("calibration");
+  o.models_dir = a.RequiredString("models");
+  for (const auto& [dir, option] : {std::pair<std::string, const char*>{o.recording_dir, "--recording"},
+                                    {o.calibration_dir, "--calibration"}, {o.models_dir, "--models"}})
+    if (!DirectoryExists(dir)) ThrowError(dir, option, "not a directory");
+  return o;
+}
+
 }  // namespace dlppf

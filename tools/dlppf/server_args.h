@@ -6,6 +6,7 @@
 #include <set>
 #include <string>
 
+#include "src/rig/recording_dataset.h"
 #include "src/rig/sim_session.h"
 #include "src/server/service.h"
 #include "tools/dlppf/args.h"
@@ -27,6 +28,10 @@ struct SimRigArgs {
 };
 const std::set<std::string>& SimRigArgNames();
 SimRigArgs SimRigArgsFromArgs(const Args& a);
+
+// --recording, --calibration and --models of `dataset from-recording` and `calibrate placement
+// --recording`, each checked to be a folder.
+RecordingDatasetOptions RecordingOptionsFromArgs(const Args& a);
 
 // The token of a token file: its first line without surrounding white space. The token is never
 // printed, not even in an error.
