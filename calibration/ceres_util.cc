@@ -97,6 +97,7 @@ bool JointCovariance(ceres::Problem* problem, const std::vector<const double*>& 
     const Eigen::MatrixXd H = J.transpose() * J;
     full = Eigen::MatrixXd::Zero(dof, dof);
     int row = 0, groups = 0;
+    bool jackknife = true;
     for (const auto& c : clusters) {
       int rows = 0;
       for (ceres::ResidualBlockId id : c) rows += problem->GetCostFunctionForResidualBlock(id)->num_residuals();
@@ -105,14 +106,21 @@ bool JointCovariance(ceres::Problem* problem, const std::vector<const double*>& 
       const Eigen::VectorXd g = Jc.transpose() * res.segment(row, rows);
       const Eigen::MatrixXd H_without = H - Jc.transpose() * Jc;
       const Eigen::LDLT<Eigen::MatrixXd> ldlt(scale.asDiagonal() * H_without * scale.asDiagonal());
-      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;  // one view alone pins a parameter
+      if (ldlt.info() != Eigen::Success || !ldlt.isPositive() ||
+          ldlt.vectorD().minCoeff() < 1e-12 * ldlt.vectorD().maxCoeff()) {
+        jackknife = false;  // one cluster alone pins a parameter: no jackknife without it
+        break;
+      }
       const Eigen::VectorXd step = scale.asDiagonal() * ldlt.solve(scale.asDiagonal() * g);
       full += step * step.transpose();
       row += rows;
       ++groups;
     }
-    if (groups < 2) return false;
-    full *= static_cast<double>(groups - 1) / groups;
+    if (jackknife && groups >= 2) {
+      full *= static_cast<double>(groups - 1) / groups;
+    } else {
+      full = H_inv * (2.0 * cost / (m - dof));  // the classical one, the best there is then
+    }
   }
   int n = 0;
   for (const double* b : blocks) n += problem->ParameterBlockTangentSize(b);

@@ -55,8 +55,9 @@ using ResidualClusters = std::vector<std::vector<ceres::ResidualBlockId>>;
 // every residual's error is independent. With clusters: the cluster jackknife (CR3: leave each cluster
 // out, linearised; Cameron & Miller, "A Practitioner's Guide to Cluster-Robust Inference", 2015), right
 // when errors are correlated within a cluster: the classical one then counts each view's shared error
-// once per corner and is too small by about the square root of the corners per view. Returns false
-// when J^T J (or J^T J without one cluster) is rank deficient.
+// once per corner and is too small by about the square root of the corners per view. Where leaving a
+// cluster out leaves a parameter undetermined (or there is one cluster), the classical one is returned.
+// Returns false when J^T J is rank deficient.
 bool JointCovariance(ceres::Problem* problem, const std::vector<const double*>& blocks,
                      const ResidualClusters& clusters, Eigen::MatrixXd* covariance);
 

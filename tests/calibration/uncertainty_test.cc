@@ -9,6 +9,7 @@
 #include <random>
 
 #include "calibration/calibration.h"
+#include "calibration/ceres_util.h"
 #include "src/core/error.h"
 
 namespace dlppf {
@@ -61,6 +62,48 @@ TEST(UncertaintyTest, PropagationIsExactForALinearMap) {
       PropagateCovariance([&](const Eigen::VectorXd& x) -> Eigen::VectorXd { return A * x + Eigen::Vector2d(5, 6); }, C, &J);
   EXPECT_LT((J - A).norm(), 1e-9);
   EXPECT_LT((out - A * C * A.transpose()).norm(), 1e-9);
+}
+
+// y = x + noise, one residual per measurement.
+struct OffsetCost {
+  double y;
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    r[0] = x[0] - T(y);
+    return true;
+  }
+};
+
+// The jackknife over clusters against the exact answer: two clusters of measurements of one mean, each
+// cluster offset as a whole (variance of the mean = that of the cluster offsets / 2, whatever the count
+// per cluster); and where one cluster alone fixes a parameter, the classical covariance instead.
+TEST(UncertaintyTest, ClusterJackknifeAndItsFallback) {
+  using namespace calib_internal;
+  double x[1] = {0.0}, y[1] = {0.0};
+  ceres::Problem problem;
+  ResidualClusters clusters(2);
+  const double offsets[2] = {-1.0, 1.0};
+  for (int c = 0; c < 2; ++c)
+    for (int i = 0; i < 50; ++i)
+      clusters[c].push_back(problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<OffsetCost, 1, 1>(new OffsetCost{offsets[c] + 0.01 * (i % 5 - 2)}), nullptr, x));
+  Solve(&problem);
+  Eigen::MatrixXd cov;
+  ASSERT_TRUE(JointCovariance(&problem, {x}, clusters, &cov));
+  // Leave-one-out moves the mean by 1 either way: (G - 1) / G sum = 1/2 (1 + 1) = 1.
+  EXPECT_NEAR(cov(0, 0), 1.0, 1e-6);
+  Eigen::MatrixXd classical;
+  ASSERT_TRUE(JointCovariance(&problem, {x}, {}, &classical));
+  EXPECT_LT(classical(0, 0), 0.02);  // counts 100 independent measurements: far too small
+  // A second parameter measured by the second cluster only: no jackknife, the classical covariance.
+  clusters[1].push_back(
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OffsetCost, 1, 1>(new OffsetCost{3.0}), nullptr, y));
+  clusters[1].push_back(
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OffsetCost, 1, 1>(new OffsetCost{3.2}), nullptr, y));
+  Solve(&problem);
+  ASSERT_TRUE(JointCovariance(&problem, {x, y}, clusters, &cov));
+  ASSERT_TRUE(JointCovariance(&problem, {x, y}, {}, &classical));
+  EXPECT_LT((cov - classical).norm(), 1e-12);
 }
 
 // Hand-eye from synthetic corners: every view's flange pose is off by the robot's repeatability (the
