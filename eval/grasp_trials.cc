@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "datasets/objects/catalogue.h"
+#include "datasets/objects/object_set.h"
 #include "datasets/visibility.h"
 #include "src/core/error.h"
 #include "src/core/provenance.h"
@@ -67,7 +68,7 @@ std::string Fixed(double v, int digits) {
 class GraspRig {
  public:
   explicit GraspRig(const GraspTrialsOptions& o)
-      : world_(layout_, 2.0),
+      : world_(layout_, 2.0, o.object_set),
         robot_(SimNoiseOptions(), o.seed),
         top_("top", &world_, RcVisardDepth(RcVisardMode::k640x480), 2, [this]() { return layout_.T_base_cam_top; }),
         hand_("hand", &world_, D435Depth(D435Mode::k320x240), 2,
@@ -222,12 +223,14 @@ std::vector<Eigen::Vector3d> ObservedObstacles(const RgbdFrame& top, const Pose&
 std::string GraspTrialsOptions::Check() const {
   if (objects.empty()) return "objects: give at least one object";
   for (int id : objects)
-    if (!HasGraspDefinitions(id)) return "objects: no grasps are defined for object " + std::to_string(id) + " (only duck and banana)";
+    if (object_set == "paper" && !HasGraspDefinitions(id))
+      return "objects: no grasps are defined for object " + std::to_string(id) + " (only duck and banana)";
   if (trials < 1 || trials > 10000) return "trials must be in 1..10000";
   if (pile_size < 1 || pile_size > 12) return "pile_size must be in 1..12";
   if (locate != "oracle" && locate != "detector") return "locate: expected oracle or detector, got '" + locate + "'";
   if (locate == "detector") {
     if (detector_model.empty()) return "locate detector needs the compact model folder (--detector)";
+    if (object_set != "paper") return "locate detector: the compact detector knows Table 1's nine objects only (use oracle)";
     for (int id : objects)
       if (id > 9) return "locate detector: the compact detector knows Table 1's nine objects, not " + std::to_string(id);
   }
@@ -255,7 +258,9 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   // end) and their grasps.
   const std::string work_dir = (fs::path(o.out_dir) / ".work").string();
   const std::string models_dir = (fs::path(work_dir) / "models").string();
-  ExportCatalogue(work_dir, CatalogueOptions(), o.objects);
+  const ObjectSet& set = ObjectSet::Get(o.object_set);
+  for (int id : o.objects) set.Lookup(id);  // an id the set lacks is refused before anything runs
+  set.Export(work_dir, CatalogueOptions(), o.objects);
   const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator("ppf", models_dir);
   const std::map<int, double> diameters = DiametersFromModelsInfo((fs::path(models_dir) / "models_info.json").string());
 
@@ -263,7 +268,8 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   std::map<int, std::vector<GraspDefinition>> grasps;
   std::map<int, std::unique_ptr<KdTree3>> model_trees;  // to tell the target's points from the clutter
   for (int id : o.objects) {
-    grasps[id] = GraspDefinitions(rig.world().Model(id));
+    grasps[id] = set.procedural() ? GraspDefinitions(rig.world().Model(id)) : GeometricGraspDefinitions(rig.world().Model(id));
+    if (grasps[id].empty()) ThrowError("", "objects", "no grasp of " + set.Lookup(id).name + " fits the 2F-85's 85 mm stroke");
     model_trees[id] = std::make_unique<KdTree3>(rig.world().Model(id).mesh.vertices);
   }
   PipelineOptions po;
@@ -317,7 +323,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
         if (loc.ok) located.emplace_back(-(rig.calibration().T_base_cam_top * loc.A_cam).z(), loc);
       }
       std::stable_sort(located.begin(), located.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-      if (list.queries.empty()) r.error = "no " + CatalogueLookup(obj).name + " in the top view";
+      if (list.queries.empty()) r.error = "no " + set.Lookup(obj).name + " in the top view";
       else if (located.empty()) r.error = "locate: no valid disparity at any instance";
       r.located = !located.empty();
       struct Attempt {
@@ -423,12 +429,12 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
         cv::Mat right = ToMat(view.rgb);
         cv::resize(left, left, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
         cv::resize(right, right, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
-        const std::string label = CatalogueLookup(obj).name + " trial " + std::to_string(t) + ": " +
+        const std::string label = set.Lookup(obj).name + " trial " + std::to_string(t) + ": " +
                                   (r.success ? std::string("success") : r.failure);
         cv::putText(left, label, cv::Point(10, 25), cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(255, 255, 255), 2);
         cv::Mat both;
         cv::hconcat(left, right, both);
-        const std::string rel = "images/trial_" + CatalogueLookup(obj).name + "_" + std::to_string(t) + ".png";
+        const std::string rel = "images/trial_" + set.Lookup(obj).name + "_" + std::to_string(t) + ".png";
         std::vector<uchar> png;
         cv::imencode(".png", both, png);
         WriteFileAtomic((fs::path(o.out_dir) / rel).string(), std::string(png.begin(), png.end()));
@@ -437,7 +443,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
 
       std::string pile_ids;
       for (int id : r.pile) pile_ids += (pile_ids.empty() ? "" : " ") + std::to_string(id);
-      csv += CatalogueLookup(obj).name + "," + std::to_string(t) + "," + std::to_string(r.seed) + "," + pile_ids + "," +
+      csv += set.Lookup(obj).name + "," + std::to_string(t) + "," + std::to_string(r.seed) + "," + pile_ids + "," +
              (r.located ? "1" : "0") + "," + std::to_string(r.views) + "," + (r.estimated ? "1" : "0") + ",\"" + r.error + "\"," + std::to_string(r.target) +
              "," + Fixed(r.t_err_mm, 2) + "," + Fixed(r.r_err_deg, 2) + "," + r.grasp + "," + Fixed(r.tilt_deg, 1) + "," +
              (r.clear_of_obstacles ? "1" : "0") + "," + r.first_contact + "," + std::to_string(r.neighbours_hit) + "," + Fixed(r.target_moved_mm, 2) + "," +
@@ -462,7 +468,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   int paper_total = 0, paper_success = 0, our_total = 0, our_success = 0;
   for (int obj : o.objects) {
     const auto p = PaperTable6().find(obj);
-    if (p != PaperTable6().end()) {
+    if (set.procedural() && p != PaperTable6().end()) {
       md += "| " + std::string(p->second.name) + ", paper | " + std::to_string(p->second.total) + " | " +
             std::to_string(p->second.success) + " | " + std::to_string(p->second.total - p->second.success) + " | " +
             Fixed(100.0 * p->second.success / p->second.total, 2) + " |\n";
@@ -470,7 +476,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
       paper_success += p->second.success;
     }
     const int n = summary.total[obj], s = summary.success[obj];
-    md += "| " + CatalogueLookup(obj).display_name + ", ours | " + std::to_string(n) + " | " + std::to_string(s) + " | " +
+    md += "| " + set.Lookup(obj).display_name + ", ours | " + std::to_string(n) + " | " + std::to_string(s) + " | " +
           std::to_string(n - s) + " | " + Fixed(100.0 * s / n, 2) + " |\n";
     our_total += n;
     our_success += s;
@@ -512,7 +518,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
       std::sort(v.begin(), v.end());
       return Fixed(v[v.size() / 2], 1);
     };
-    fmd += "| " + CatalogueLookup(obj).display_name + " | " + std::to_string(summary.total[obj]) + " | " +
+    fmd += "| " + set.Lookup(obj).display_name + " | " + std::to_string(summary.total[obj]) + " | " +
            std::to_string(summary.total[obj] - summary.success[obj]) + " |";
     for (const std::string& c : causes) fmd += " " + std::to_string(n[c]) + " |";
     fmd += " " + std::to_string(touched) + " | " + median(te) + " | " + median(re) + " |\n";
@@ -533,7 +539,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
     e["total"] = summary.total[obj];
     e["success"] = summary.success[obj];
     e["rate"] = double(summary.success[obj]) / summary.total[obj];
-    js["objects"][CatalogueLookup(obj).name] = e;
+    js["objects"][set.Lookup(obj).name] = e;
   }
   js["overall_rate"] = double(our_success) / our_total;
   WriteFileAtomic((fs::path(o.out_dir) / "table6.md").string(), md);

@@ -16,7 +16,10 @@
 namespace dlppf {
 
 struct GraspTrialsOptions {
-  std::vector<int> objects = {3, 10};  // catalogue ids with grasps: duck, banana; `trials` of each
+  // The objects: "paper" (the catalogue; the duck and banana have designed grasps) or a models folder
+  // (`dlppf objects import`; grasps from each object's geometry, GeometricGraspDefinitions).
+  std::string object_set = "paper";
+  std::vector<int> objects = {3, 10};  // ids of the set with grasps (paper: duck, banana); `trials` of each
   int trials = 30;                     // per object (the paper's 30)
   int pile_size = 5;                   // objects per pile: the target's class first, then the others in turn
   bool bin = true;                     // an open bin on the turntable (false: the bare disc)

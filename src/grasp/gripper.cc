@@ -1,10 +1,12 @@
 #include "src/grasp/gripper.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 
 #include "datasets/objects/shapes.h"
 #include "src/core/error.h"
+#include "src/core/mesh.h"
 
 namespace dlppf {
 namespace {
@@ -121,6 +123,36 @@ std::vector<GraspDefinition> GraspDefinitions(const ObjectModel& model) {
       const std::string at = std::to_string(int(std::lround(100 * f)));
       add("tube_n_" + at, p, n);
       add("tube_y_" + at, p, Eigen::Vector3d::UnitY());
+    }
+  }
+  return out;
+}
+
+std::vector<GraspDefinition> GeometricGraspDefinitions(const ObjectModel& model, double stroke_mm) {
+  const PointCloud sample = SampleSurfaceUniform(model.mesh, 20000, static_cast<uint64_t>(model.entry.obj_id));
+  TriangleMesh points;
+  points.vertices = sample.points;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : sample.points) c += p.cast<double>();
+  c /= static_cast<double>(sample.points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3f& p : sample.points) cov += (p.cast<double>() - c) * (p.cast<double>() - c).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const Eigen::Vector3d longest = eig.eigenvectors().col(2);
+  double lo = 1e9, hi = -1e9;
+  for (const Eigen::Vector3f& p : sample.points) {
+    lo = std::min(lo, (p.cast<double>() - c).dot(longest));
+    hi = std::max(hi, (p.cast<double>() - c).dot(longest));
+  }
+  std::vector<GraspDefinition> out;
+  for (double f : {0.5, 0.3, 0.7}) {
+    for (int axis = 0; axis < 2; ++axis) {
+      GraspDefinition d;
+      d.closing_obj = eig.eigenvectors().col(axis);
+      d.center_obj = c + (lo + f * (hi - lo)) * longest;
+      d.width_mm = WidthAcross(points, d.closing_obj, 3.0, &d.center_obj);
+      d.name = std::string(axis == 0 ? "across_minor_" : "across_middle_") + std::to_string(int(std::lround(100 * f)));
+      if (d.width_mm > 2.0 && d.width_mm < stroke_mm - 5.0) out.push_back(d);
     }
   }
   return out;

@@ -58,6 +58,11 @@ struct GraspDefinition {
 // centre. Throws dlppf::Error for an object without grasps.
 std::vector<GraspDefinition> GraspDefinitions(const ObjectModel& model);
 bool HasGraspDefinitions(int obj_id);
+// Grasps of any object from its geometry (a lab's own objects, `dlppf objects import`): across each of
+// its two shorter principal axes, through the surface centroid and through the points at 30 % and 70 %
+// along its longest axis; each width measured on a surface sample across the centre (which moves to the
+// material's midpoint), and kept where the 2F-85's stroke spans it.
+std::vector<GraspDefinition> GeometricGraspDefinitions(const ObjectModel& model, double stroke_mm = 85.0);
 
 struct GraspPlanOptions {
   double approach_step_deg = 15.0;    // approach directions sampled around each closing axis

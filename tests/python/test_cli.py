@@ -282,3 +282,28 @@ def test_objects_import_makes_a_bop_models_folder(dlppf, tmp_path):
     assert not (tmp_path / "o2").exists() and not (tmp_path / "o2.partial").exists()
     p = dlppf("objects", "import", "--out", tmp_path / "objs", "--units", "m", box, check=False)
     assert p.returncode != 0 and "exists already" in p.stderr
+
+
+def test_grasp_trials_on_imported_objects(dlppf, tmp_path):
+    """dlppf grasp --models: a lab's own object in the pick-and-place trials, grasped across its principal
+    axes; the table names it and has no paper row beside it; every trial ends in a result or a named cause."""
+    import csv
+    box = tmp_path / "carton.obj"
+    lines = [f"v {((i & 1) - 0.5) * 100} {((i >> 1 & 1) - 0.5) * 60} {((i >> 2 & 1) - 0.5) * 40}" for i in range(8)]
+    faces = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4), (2, 6, 3), (3, 6, 7), (0, 4, 2),
+             (2, 4, 6), (1, 3, 5), (3, 7, 5)]
+    box.write_text("\n".join(lines + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]) + "\n")
+    dlppf("objects", "import", "--out", tmp_path / "objs", "--units", "mm", box)
+    out = dlppf("grasp", "--models", tmp_path / "objs", "--objects", "carton", "--trials", "2", "--pile", "1",
+                "--images", "0", "--out", tmp_path / "g", "--quiet").stdout
+    assert "carton" in out and "/2 picked" in out, out
+    table = (tmp_path / "g" / "table6.md").read_text()
+    assert "| carton, ours | 2 |" in table and ", paper |" not in table
+    rows = list(csv.DictReader((tmp_path / "g" / "trials.csv").open()))
+    assert len(rows) == 2
+    for r in rows:
+        assert r["success"] == "1" or r["failure"] in {"not_found", "pose_error", "finger_collision", "unreachable",
+                                                       "slipped"}, r
+    p = dlppf("grasp", "--models", tmp_path / "objs", "--objects", "carton", "--locate", "detector", "--detector",
+              tmp_path, "--out", tmp_path / "g2", check=False)
+    assert p.returncode != 0 and "oracle" in p.stderr

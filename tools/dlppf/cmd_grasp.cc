@@ -1,11 +1,14 @@
 // dlppf grasp
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "datasets/objects/catalogue.h"
+#include "datasets/objects/object_set.h"
+#include "src/core/file_io.h"
 #include "eval/grasp_trials.h"
 #include "src/core/error.h"
 #include "tools/dlppf/args.h"
@@ -18,7 +21,7 @@ namespace {
 constexpr const char* kHelp =
     "usage: dlppf grasp --out DIR [--objects duck,banana] [--trials 30] [--pile 5] [--seed S]\n"
     "                   [--no-bin] [--locate oracle|detector] [--detector MODEL_DIR] [--distance MM]\n"
-    "                   [--images K] [--quiet]\n\n"
+    "                   [--images K] [--models DIR] [--quiet]\n\n"
     "Pick-and-place trials in simulation (Le et al., Section 4.3, Table 6). Each trial drops a pile of\n"
     "--pile objects (the target's class first, then the other objects in turn) into a bin on the turntable\n"
     "with Bullet, runs the pipeline on the rig's simulated cameras (top view, boxes, OoIDH, eq. 2 + min-Z,\n"
@@ -28,14 +31,16 @@ constexpr const char* kHelp =
     "true pile (approach, close with the grip force, lift 150 mm). Boxes come from each object's visible mask (--locate oracle:\n"
     "the compact detector has no banana class) or from the compact detector (duck-only runs).\n"
     "Writes DIR/table6.md (with the paper's rows), failures.md (causes, drawn trials), trials.csv,\n"
-    "summary.json and images/. Deterministic per --seed (default 1).\n";
+    "summary.json and images/. Deterministic per --seed (default 1).\n"
+    "--models DIR: your own objects (a models folder, dlppf objects import; --objects by their names), each\n"
+    "grasped across its shorter principal axes (the duck's and banana's grasps are designed), boxes oracle.\n";
 
-std::vector<int> ParseObjects(const std::string& list) {
+std::vector<int> ParseObjects(const std::string& list, const ObjectSet& set) {
   std::vector<int> ids;
   std::stringstream ss(list);
   std::string item;
   while (std::getline(ss, item, ','))
-    if (!item.empty()) ids.push_back(CatalogueLookup(item).obj_id);
+    if (!item.empty()) ids.push_back(set.Lookup(item).obj_id);
   if (ids.empty()) ThrowError("", "--objects", "expected a comma-separated list of objects, e.g. duck,banana");
   return ids;
 }
@@ -53,11 +58,18 @@ int Integer(const Args& a, const char* name, double fallback, double lo, double 
 int RunGrasp(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
-  const Args a(argv, {"out", "objects", "trials", "pile", "seed", "locate", "detector", "distance", "images"},
+  const Args a(argv, {"out", "objects", "trials", "pile", "seed", "locate", "detector", "distance", "images", "models"},
                {"no-bin", "quiet"});
   GraspTrialsOptions o;
   o.out_dir = a.RequiredString("out");
-  if (a.Has("objects")) o.objects = ParseObjects(a.String("objects", ""));
+  if (a.Has("models")) {
+    const std::string dir = a.RequiredString("models");
+    if (!DirectoryExists(dir)) ThrowError(dir, "--models", "not a directory");
+    o.object_set = std::filesystem::absolute(dir).lexically_normal().string();
+    o.objects = ObjectSet::Get(o.object_set).Ids();
+  }
+  const ObjectSet& set = ObjectSet::Get(o.object_set);
+  if (a.Has("objects")) o.objects = ParseObjects(a.String("objects", ""), set);
   o.trials = Integer(a, "trials", 30, 1, 10000);
   o.pile_size = Integer(a, "pile", 5, 1, 12);
   o.seed = static_cast<uint64_t>(Integer(a, "seed", 1, 0, 2147483647));
@@ -76,7 +88,7 @@ int RunGrasp(const std::vector<std::string>& argv) {
   for (const auto& [obj, total] : s.total) {
     n += total;
     ok += s.success.at(obj);
-    std::printf("%-8s %d/%d picked (%.1f %%)\n", CatalogueLookup(obj).name.c_str(), s.success.at(obj), total,
+    std::printf("%-8s %d/%d picked (%.1f %%)\n", set.Lookup(obj).name.c_str(), s.success.at(obj), total,
                 100.0 * s.success.at(obj) / total);
   }
   std::printf("overall  %d/%d (%.1f %%) in %.0f s; wrote %s/table6.md\n", ok, n, 100.0 * ok / n, s.seconds, o.out_dir.c_str());
