@@ -257,7 +257,11 @@ ImportedObject ImportObject(const std::string& path, int obj_id, const ImportOpt
   m.colors.clear();
   m.texcoords.clear();
   m.texture_file.clear();
-  r.mesh = WeldVertices(m);
+  // Long edges split (to 5 mm): a CAD mesh's large triangles have no vertices inside, and PPF's model
+  // and the grasp widths read vertices. The surface is unchanged.
+  m = WeldVertices(m);
+  r.mesh.vertices = m.vertices;
+  r.mesh.faces = SplitLongEdges(&r.mesh.vertices, m.faces, 5.0f);
   const Aabb box = ComputeAabb(r.mesh.vertices);
   const Eigen::Vector3d size = box.Size();
   if (!(size.minCoeff() > 0.5) || size.maxCoeff() > 5000)

@@ -40,7 +40,8 @@ struct ImportOptions {
 struct ImportedObject {
   int obj_id = 0;
   std::string name, source;            // name: the file's stem; source: its path
-  TriangleMesh mesh, eval_mesh;        // mm, the file's own frame (z up as it stands on the disc)
+  TriangleMesh mesh, eval_mesh;        // mm, the file's own frame (z up as it stands on the disc); mesh's
+                                       // edges split to 5 mm at most (the same surface)
   ModelInfo info, eval_info;
   double symmetry_tolerance_mm = 0.0;
 };

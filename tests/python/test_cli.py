@@ -307,3 +307,20 @@ def test_grasp_trials_on_imported_objects(dlppf, tmp_path):
     p = dlppf("grasp", "--models", tmp_path / "objs", "--objects", "carton", "--locate", "detector", "--detector",
               tmp_path, "--out", tmp_path / "g2", check=False)
     assert p.returncode != 0 and "oracle" in p.stderr
+
+
+def test_sweep_on_imported_objects(dlppf, tmp_path):
+    """dlppf sweep --models: the protocol on a models folder's objects (here LM-O's duck imported as one's own),
+    the tables naming them from objects.json."""
+    from conftest import ROOT, oracle_sweep_config
+    duck = ROOT.parent / "shared" / "data" / "lmo" / "models" / "obj_000009.ply"
+    if not duck.exists():
+        pytest.skip(f"LM-O's models not found at {duck.parent}")
+    dlppf("objects", "import", "--out", tmp_path / "objs", "--units", "mm", "--ids", "4", duck)
+    cfg = tmp_path / "sweep.json"
+    cfg.write_text(json.dumps(oracle_sweep_config(2, 1, 1)))
+    dlppf("sweep", "--config", cfg, "--models", tmp_path / "objs", "--out", tmp_path / "sw", "--quiet")
+    table = (tmp_path / "sw" / "table3.md").read_text()
+    assert "obj_000009" in table, table
+    p = dlppf("sweep", "--config", cfg, "--models", tmp_path / "none", "--out", tmp_path / "sw2", check=False)
+    assert p.returncode != 0 and "--models" in p.stderr

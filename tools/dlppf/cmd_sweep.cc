@@ -10,7 +10,9 @@
 #include <vector>
 
 #include "eval/sweep.h"
+#include "datasets/objects/object_set.h"
 #include "src/core/error.h"
+#include "src/core/file_io.h"
 #include "tools/dlppf/args.h"
 #include "tools/dlppf/commands.h"
 
@@ -19,7 +21,7 @@ namespace {
 
 constexpr const char* kHelp =
     "usage: dlppf sweep --config FILE --out DIR [--quick] [--resume] [--threads N]\n"
-    "                   [--calibration DIR|nominal] [--detector MODEL_DIR] [--quiet]\n"
+    "                   [--calibration DIR|nominal] [--detector MODEL_DIR] [--models DIR] [--quiet]\n"
     "                   [--shard K/N | --slurm [--array-size N] [--partition P] [--time T]]\n"
     "       dlppf sweep merge DIR [--config FILE] [--quick] [--calibration ...] [--detector ...] [--threads N]\n"
     "       dlppf sweep --config FILE --export-top DIR [--quick]\n\n"
@@ -33,7 +35,9 @@ constexpr const char* kHelp =
     "--quick: each configuration's quick repeats and step stride. --resume: continue DIR's journal after a\n"
     "crash or Ctrl-C (same config and mode); the final files equal an uninterrupted run's. --threads: samples\n"
     "in parallel (default 1). --calibration / --detector override the config's calibration folder and\n"
-    "compact detector model. --export-top writes the sweep's top views (the same images) as a BOP dataset\n"
+    "compact detector model; --models DIR runs the protocol on a models folder's objects (dlppf objects\n"
+    "import; its configurations must locate them: oracle, or a detector trained on them). --export-top\n"
+    "writes the sweep's top views (the same images) as a BOP dataset\n"
     "(split test_top, scene = object, image = step x repeats + repeat) for an external detector such as the\n"
     "paper's Mask R-CNN (`python3 -m dlppf.detect infer`), whose detections file a configuration with\n"
     "\"locate\": \"detections\" reads.\n\n"
@@ -65,6 +69,7 @@ std::string CanonicalCommand(const SweepConfig& config, const Args& a) {
   if (a.Flag("quick")) c += " --quick";
   if (a.Has("calibration")) c += " --calibration " + a.String("calibration", "");
   if (a.Has("detector")) c += " --detector " + a.String("detector", "");
+  if (a.Has("models")) c += " --models " + a.String("models", "");
   return c;
 }
 
@@ -72,6 +77,14 @@ SweepConfig LoadConfig(const Args& a, const std::string& path) {
   SweepConfig config = ReadSweepConfig(path);
   if (a.Has("calibration")) config.calibration = a.String("calibration", "");
   if (a.Has("detector")) config.detector_model = a.String("detector", "");
+  if (a.Has("models")) {
+    // A lab's own objects: the protocol on every object of the models folder.
+    const std::string dir = a.String("models", "");
+    if (!DirectoryExists(dir)) ThrowError(dir, "--models", "not a directory");
+    config.object_set = std::filesystem::absolute(dir).lexically_normal().string();
+    config.objects = ObjectSet::Get(config.object_set).Ids();
+    if (const std::string e = config.Check(); !e.empty()) ThrowError(path, "--models", e);
+  }
   config.hash = SweepConfigHash(config);
   return config;
 }
@@ -84,7 +97,7 @@ int Threads(const Args& a) {
 
 // dlppf sweep merge DIR [--config FILE] ...
 int RunSweepMerge(const std::vector<std::string>& argv) {
-  const Args a(std::vector<std::string>(argv.begin() + 2, argv.end()), {"config", "threads", "calibration", "detector"},
+  const Args a(std::vector<std::string>(argv.begin() + 2, argv.end()), {"config", "threads", "calibration", "detector", "models"},
                {"quick", "quiet"});
   const std::string dir = argv[1];
   std::string config_path = a.String("config", "");
@@ -124,8 +137,8 @@ int RunSweep(const std::vector<std::string>& argv) {
     if (argv.size() < 2 || argv[1].rfind("--", 0) == 0) ThrowError("", "merge", "expected the sweep's folder: dlppf sweep merge DIR");
     return RunSweepMerge(argv);
   }
-  const Args a(argv, {"config", "out", "threads", "calibration", "detector", "stop-after", "export-top", "shard", "array-size",
-                      "partition", "time"},
+  const Args a(argv, {"config", "out", "threads", "calibration", "detector", "models", "stop-after", "export-top", "shard",
+                      "array-size", "partition", "time"},
                {"quick", "resume", "quiet", "slurm"});
   const SweepConfig config = LoadConfig(a, a.RequiredString("config"));
   if (a.Has("export-top")) {
@@ -157,7 +170,7 @@ int RunSweep(const std::vector<std::string>& argv) {
     so.workdir = std::filesystem::current_path().string();
     for (const char* f : {"quick"})
       if (a.Flag(f)) so.extra_args += std::string(so.extra_args.empty() ? "" : " ") + "--" + f;
-    for (const char* k : {"calibration", "detector"})
+    for (const char* k : {"calibration", "detector", "models"})
       if (a.Has(k)) so.extra_args += std::string(so.extra_args.empty() ? "" : " ") + "--" + k + " '" + a.String(k, "") + "'";
     const SlurmScripts scripts = WriteSlurmScripts(config, o.out_dir, so);
     std::printf("dlppf sweep: wrote %s and %s\n", scripts.array_script.c_str(), scripts.merge_script.c_str());
