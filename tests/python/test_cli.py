@@ -1,6 +1,7 @@
 """The dlppf command line: help texts, the catalogue table, and bad input handled as one clear error."""
 import json
 import os
+import pathlib
 
 import pytest
 
@@ -324,3 +325,22 @@ def test_sweep_on_imported_objects(dlppf, tmp_path):
     assert "obj_000009" in table, table
     p = dlppf("sweep", "--config", cfg, "--models", tmp_path / "none", "--out", tmp_path / "sw2", check=False)
     assert p.returncode != 0 and "--models" in p.stderr
+
+
+def test_detector_trains_on_imported_objects(dlppf, tmp_path):
+    """tools/detector.sh --models: the compact detector's training data and model for one's own objects."""
+    import subprocess
+    from conftest import ROOT
+    box = tmp_path / "carton.obj"
+    lines = [f"v {((i & 1) - 0.5) * 100} {((i >> 1 & 1) - 0.5) * 60} {((i >> 2 & 1) - 0.5) * 40}" for i in range(8)]
+    faces = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4), (2, 6, 3), (3, 6, 7), (0, 4, 2),
+             (2, 4, 6), (1, 3, 5), (3, 7, 5)]
+    box.write_text("\n".join(lines + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]) + "\n")
+    dlppf("objects", "import", "--out", tmp_path / "objs", "--units", "mm", "--ids", "3", box)
+    p = subprocess.run(["bash", str(ROOT / "tools" / "detector.sh"), "--models", str(tmp_path / "objs"), "--iterations", "3",
+                        "--images", "4"], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    model = pathlib.Path(p.stdout.strip().splitlines()[-1])
+    assert model == tmp_path / "objs" / "detector" / "compact" and (model / "compact.onnx").exists()
+    gt = json.loads((tmp_path / "objs" / "detector" / "data" / "train_pbr" / "000000" / "scene_gt.json").read_text())
+    assert {g["obj_id"] for insts in gt.values() for g in insts} == {3}

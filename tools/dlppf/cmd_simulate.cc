@@ -1,4 +1,5 @@
 // dlppf simulate turntable
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -7,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "datasets/objects/object_set.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/rig/calibration_sim.h"
@@ -144,6 +146,8 @@ int RunSimulate(const std::vector<std::string>& argv) {
     const Args a(rest, {"out", "object-set", "models", "images", "seed", "heldout-occluders", "protocol-fraction"}, {"quiet"});
     DetectorDataOptions o;
     o.object_set = ObjectSetFromArgs(a, o.object_set);
+    // A set of fewer objects than a scene's default maximum (a lab's own few): scenes of at most all of them.
+    o.max_objects = std::min(o.max_objects, static_cast<int>(ObjectSet::Get(o.object_set).Ids().size()));
     o.images = a.Int("images", o.images);
     o.protocol_fraction = a.Double("protocol-fraction", o.protocol_fraction);
     if (!(o.protocol_fraction >= 0 && o.protocol_fraction <= 1)) ThrowError("", "--protocol-fraction", "expected a number in [0, 1]");
