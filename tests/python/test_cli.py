@@ -242,17 +242,21 @@ def test_vis_draws_each_estimate_over_its_image(dlppf, small_split, tmp_path):
     assert p.returncode != 0 and "--top-n" in p.stderr
 
 
+def write_box_obj(path, sx, sy, sz):
+    """A box of sx x sy x sz (in the file's units) centred at the origin as a Wavefront OBJ: 8 vertices,
+    12 outward triangles."""
+    lines = [f"v {((i & 1) - 0.5) * sx} {((i >> 1 & 1) - 0.5) * sy} {((i >> 2 & 1) - 0.5) * sz}" for i in range(8)]
+    faces = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4), (2, 6, 3), (3, 6, 7), (0, 4, 2),
+             (2, 4, 6), (1, 3, 5), (3, 7, 5)]
+    path.write_text("\n".join(lines + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]) + "\n")
+    return path
+
+
 def test_objects_import_makes_a_bop_models_folder(dlppf, tmp_path):
     """Your own meshes (OBJ in metres, STL) as BOP models: mm, models_eval resampled, models_info with the
     symmetries found (a box: three half-turns), objects.json; units asked for; bad input writes nothing."""
     import json
-    box = tmp_path / "carton.obj"
-    sx, sy, sz = 0.10, 0.06, 0.04
-    lines = [f"v {((i & 1) - 0.5) * sx} {((i >> 1 & 1) - 0.5) * sy} {((i >> 2 & 1) - 0.5) * sz}" for i in range(8)]
-    faces = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4), (2, 6, 3), (3, 6, 7), (0, 4, 2),
-             (2, 4, 6), (1, 3, 5), (3, 7, 5)]
-    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
-    box.write_text("\n".join(lines) + "\n")
+    box = write_box_obj(tmp_path / "carton.obj", 0.10, 0.06, 0.04)
     p = dlppf("objects", "import", "--out", tmp_path / "o0", box, check=False)
     assert p.returncode != 0 and "--units" in p.stderr and "carton.obj spans 0.1 x 0.06 x 0.04" in p.stderr, p.stderr
     out = dlppf("objects", "import", "--out", tmp_path / "objs", "--units", "m", "--ids", "12", box).stdout
@@ -289,11 +293,7 @@ def test_grasp_trials_on_imported_objects(dlppf, tmp_path):
     """dlppf grasp --models: a lab's own object in the pick-and-place trials, grasped across its principal
     axes; the table names it and has no paper row beside it; every trial ends in a result or a named cause."""
     import csv
-    box = tmp_path / "carton.obj"
-    lines = [f"v {((i & 1) - 0.5) * 100} {((i >> 1 & 1) - 0.5) * 60} {((i >> 2 & 1) - 0.5) * 40}" for i in range(8)]
-    faces = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4), (2, 6, 3), (3, 6, 7), (0, 4, 2),
-             (2, 4, 6), (1, 3, 5), (3, 7, 5)]
-    box.write_text("\n".join(lines + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]) + "\n")
+    box = write_box_obj(tmp_path / "carton.obj", 100, 60, 40)
     dlppf("objects", "import", "--out", tmp_path / "objs", "--units", "mm", box)
     out = dlppf("grasp", "--models", tmp_path / "objs", "--objects", "carton", "--trials", "2", "--pile", "1",
                 "--images", "0", "--out", tmp_path / "g", "--quiet").stdout
@@ -331,11 +331,7 @@ def test_detector_trains_on_imported_objects(dlppf, tmp_path):
     """tools/detector.sh --models: the compact detector's training data and model for one's own objects."""
     import subprocess
     from conftest import ROOT
-    box = tmp_path / "carton.obj"
-    lines = [f"v {((i & 1) - 0.5) * 100} {((i >> 1 & 1) - 0.5) * 60} {((i >> 2 & 1) - 0.5) * 40}" for i in range(8)]
-    faces = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4), (2, 6, 3), (3, 6, 7), (0, 4, 2),
-             (2, 4, 6), (1, 3, 5), (3, 7, 5)]
-    box.write_text("\n".join(lines + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]) + "\n")
+    box = write_box_obj(tmp_path / "carton.obj", 100, 60, 40)
     dlppf("objects", "import", "--out", tmp_path / "objs", "--units", "mm", "--ids", "3", box)
     p = subprocess.run(["bash", str(ROOT / "tools" / "detector.sh"), "--models", str(tmp_path / "objs"), "--iterations", "3",
                         "--images", "4"], capture_output=True, text=True, timeout=600)
