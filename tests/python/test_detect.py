@@ -214,7 +214,7 @@ def test_lmo_set_trains_a_detector_with_its_object_ids(dlppf, tmp_path):
     dlppf("detect", "--model", model, "--dataset", data, "--split", "train_pbr", "--out", dets, "--min-score", "0.01")
     assert all(1 <= d["category_id"] <= 12 for d in json.loads(dets.read_text()))
     bad = dlppf("simulate", "detector-train", "--object-set", "ycbv", "--out", tmp_path / "x", "--quiet", check=False)
-    assert bad.returncode != 0 and "expected paper or lmo" in bad.stderr and not (tmp_path / "x").exists()
+    assert bad.returncode != 0 and "expected paper, lmo or a models folder" in bad.stderr and not (tmp_path / "x").exists()
 
 
 def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tmp_path):
