@@ -209,6 +209,8 @@ struct PlacementResult {
 // nominal placement: alternating nearest-neighbour correspondences (model points facing each camera)
 // and a Ceres solve, the inlier distance shrinking from `max_distance_mm`. `upstream_covariance` (12 x 12,
 // hand-eye then turntable, as d_upstream) is propagated into `covariance`; zero leaves the clouds' part.
+// The placement's upstream covariance in d_upstream's layout: hand-eye and turntable, independent.
+Eigen::Matrix<double, 12, 12> PlacementUpstreamCovariance(const Matrix6d& hand_eye, const Matrix6d& turntable);
 PlacementResult CalibratePlacement(const std::vector<PlacementView>& views, const PointCloud& model_points_normals,
                                    const Pose& T_table_obj_nominal, const Pose& T_flange_cam,
                                    const Pose& T_base_table, double encoder_offset_rad, double max_distance_mm = 20.0,

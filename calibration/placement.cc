@@ -83,12 +83,10 @@ PlacementResult CalibratePlacement(const std::vector<PlacementView>& views, cons
     // The upstream part, by implicit differentiation of the normal equations at the solution:
     // d(pose) = -(J_p^T J_p)^-1 J_p^T J_u d(upstream), J_u from re-evaluating the residuals (fixed
     // correspondences) with the hand-eye and turntable perturbed.
+    // The scene points are grouped by view, so the clusters in view order list the residuals in the
+    // order of `matches`.
     std::vector<ceres::ResidualBlockId> order;
     for (const auto& c : clusters) order.insert(order.end(), c.begin(), c.end());
-    std::vector<int> match_of_row;
-    for (size_t vi = 0; vi < views.size(); ++vi)
-      for (const auto& m : matches)
-        if (scene[m.first].view == static_cast<int>(vi)) match_of_row.push_back(&m - &matches[0]);
     ceres::Problem::EvaluateOptions eo;
     eo.parameter_blocks = {pose.q, pose.t};
     eo.residual_blocks = order;
@@ -106,15 +104,15 @@ PlacementResult CalibratePlacement(const std::vector<PlacementView>& views, cons
       const Pose flange_cam = PerturbPose(T_flange_cam, d_he);
       std::vector<Pose> T_table_cam;
       for (const PlacementView& v : views) T_table_cam.push_back(table_cam(v, flange_cam, base_table, o));
-      Eigen::VectorXd res(match_of_row.size());
-      for (size_t row = 0; row < match_of_row.size(); ++row) {
-        const auto& m = matches[match_of_row[row]];
+      Eigen::VectorXd res(matches.size());
+      for (size_t row = 0; row < matches.size(); ++row) {
+        const auto& m = matches[row];
         const Eigen::Vector3d x = T_obj_table_fit * (T_table_cam[scene[m.first].view] * scene[m.first].p_cam);
         res(row) = model.normals[m.second].cast<double>().dot(x - model.points[m.second].cast<double>());
       }
       return res;
     };
-    Eigen::MatrixXd Ju(match_of_row.size(), 12);
+    Eigen::MatrixXd Ju(matches.size(), 12);
     const double h = 1e-5;
     for (int k = 0; k < 12; ++k) {
       Vector6d a = Vector6d::Zero(), b = Vector6d::Zero();

@@ -125,6 +125,13 @@ Pose PerturbedPlacement(const GtChainUncertainty& u, const Eigen::VectorXd& he, 
 }
 }  // namespace
 
+Eigen::Matrix<double, 12, 12> PlacementUpstreamCovariance(const Matrix6d& hand_eye, const Matrix6d& turntable) {
+  Eigen::Matrix<double, 12, 12> c = Eigen::Matrix<double, 12, 12>::Zero();
+  c.topLeftCorner<6, 6>() = hand_eye;
+  c.bottomRightCorner<6, 6>() = turntable;
+  return c;
+}
+
 Matrix6d RobotRepeatabilityCovariance(double rotation_sigma_deg, double translation_sigma_mm) {
   Vector6d v;
   const double r = rotation_sigma_deg * M_PI / 180.0, t = translation_sigma_mm;

@@ -389,11 +389,9 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
       const PointCloud model = SampleSurfaceUniform(world.Model(obj).mesh, 20000, SampleSeed(opt.seed, 8, obj, 0, 0, 0));
       // The placement's prior: upright at the disc's centre (where the person meant to put it).
       const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
-      Eigen::Matrix<double, 12, 12> upstream = Eigen::Matrix<double, 12, 12>::Zero();
-      upstream.topLeftCorner<6, 6>() = chain.hand_eye_covariance;
-      upstream.bottomRightCorner<6, 6>() = chain.turntable_covariance;
-      const PlacementResult pl = CalibratePlacement(placement_views, model, T_table_target_nominal, cal_T_flange_cam,
-                                                    cal_T_base_table, cal_offset, 20.0, upstream);
+      const PlacementResult pl =
+          CalibratePlacement(placement_views, model, T_table_target_nominal, cal_T_flange_cam, cal_T_base_table, cal_offset,
+                             20.0, PlacementUpstreamCovariance(chain.hand_eye_covariance, chain.turntable_covariance));
       GtChainUncertainty target_chain = chain;
       target_chain.T_table_obj = pl.T_table_obj;
       target_chain.placement_covariance_measurement = pl.covariance_measurement;

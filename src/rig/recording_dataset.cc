@@ -102,7 +102,6 @@ struct LoadedRecording {
   RecordingProtocol p;
   bool has_top = false;
   GtChainUncertainty chain;  // the calibrations and their covariances (zero where a result predates them)
-  Eigen::Matrix<double, 12, 12> upstream = Eigen::Matrix<double, 12, 12>::Zero();  // hand-eye, turntable
   ModelsInfo infos;
   std::map<int, TriangleMesh> meshes;
 };
@@ -139,8 +138,6 @@ LoadedRecording Load(const RecordingDatasetOptions& o, bool read_top_camera) {
     c.top_camera_covariance = ReadCalibrationCovariance((cal / "top_camera_result.json").string(), "top-camera");
   }
   c.flange_covariance = RobotRepeatabilityCovariance(o.robot_sigma_deg, o.robot_sigma_mm);
-  L.upstream.topLeftCorner<6, 6>() = c.hand_eye_covariance;
-  L.upstream.bottomRightCorner<6, 6>() = c.turntable_covariance;
   // models_dir is the folder of models_info.json and the PLYs, as --models is everywhere.
   const std::string info_path = (fs::path(o.models_dir) / "models_info.json").string();
   L.infos = ReadModelsInfo(info_path);
@@ -177,7 +174,8 @@ std::map<int, PlacementResult> Placements(const LoadedRecording& L, const Record
     const Pose nominal = MakePose(Eigen::Matrix3d::Identity(), {-centre.x(), -centre.y(), -mi.min.z()});
     const PointCloud model = SampleSurfaceUniform(L.meshes.at(obj), 20000, o.seed + static_cast<uint64_t>(obj));
     out[obj] = CalibratePlacement(views, model, nominal, c.T_flange_cam, c.T_base_table, c.encoder_offset_rad,
-                                  o.placement_max_distance_mm, L.upstream);
+                                  o.placement_max_distance_mm,
+                                  PlacementUpstreamCovariance(c.hand_eye_covariance, c.turntable_covariance));
   }
   return out;
 }

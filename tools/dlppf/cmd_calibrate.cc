@@ -154,11 +154,9 @@ PlacementResult DoPlacement(const std::string& in, const std::string& hand_eye, 
     pv.cloud_cam.points = ReadPly(Resolve(in, v.cloud)).vertices;
     views.push_back(pv);
   }
-  Eigen::Matrix<double, 12, 12> upstream = Eigen::Matrix<double, 12, 12>::Zero();
-  upstream.topLeftCorner<6, 6>() = ReadCalibrationCovariance(hand_eye, "hand-eye");
-  upstream.bottomRightCorner<6, 6>() = ReadCalibrationCovariance(turntable, "turntable");
-  const PlacementResult r =
-      CalibratePlacement(views, model, m.T_table_obj_nominal, T_flange_cam, T_base_table, offset, 20.0, upstream);
+  const PlacementResult r = CalibratePlacement(
+      views, model, m.T_table_obj_nominal, T_flange_cam, T_base_table, offset, 20.0,
+      PlacementUpstreamCovariance(ReadCalibrationCovariance(hand_eye, "hand-eye"), ReadCalibrationCovariance(turntable, "turntable")));
   WritePlacementResult(out, r);
   std::printf("placement: rms %.3f mm over %d points -> %s\n", r.stats.rms, r.stats.observations, out.c_str());
   return r;
