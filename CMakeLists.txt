@@ -37,6 +37,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
+include(GNUInstallDirs)
 include(cmake/Dependencies.cmake)
 include(cmake/DlppfTargets.cmake)
 
@@ -52,6 +53,21 @@ add_subdirectory(src/grasp)
 add_subdirectory(src/server)
 add_subdirectory(eval)
 add_subdirectory(tools/dlppf)
+
+# The install tree (cmake --install build --prefix P): the libraries as dlppf::core ... dlppf::grasp_trials,
+# their headers under P/include/dlppf (spelled as in the source tree), the dlppf command, and
+# P/lib/cmake/dlppf/dlppfConfig.cmake for find_package(dlppf). tests/install builds an outside project on it.
+install(DIRECTORY src datasets calibration eval DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dlppf
+        FILES_MATCHING PATTERN "*.h" PATTERN "configs" EXCLUDE)
+install(TARGETS dlppf RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(DLPPF_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dlppf)
+install(EXPORT dlppfTargets NAMESPACE dlppf:: DESTINATION ${DLPPF_CMAKE_DIR})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/dlppfConfig.cmake.in ${CMAKE_BINARY_DIR}/dlppfConfig.cmake
+                              INSTALL_DESTINATION ${DLPPF_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/dlppfConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/dlppfConfig.cmake ${CMAKE_BINARY_DIR}/dlppfConfigVersion.cmake
+        DESTINATION ${DLPPF_CMAKE_DIR})
 
 if(DLPPF_BUILD_TESTS)
   enable_testing()

@@ -12,3 +12,8 @@ add_subdirectory(detect)
 add_subdirectory(pipeline)
 add_subdirectory(grasp)
 add_subdirectory(server)
+
+# find_package(dlppf) from an install prefix: an outside project configured, built and run against it.
+add_test(NAME install_find_package
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/install_test)
+set_tests_properties(install_find_package PROPERTIES TIMEOUT 600 LABELS slow)
