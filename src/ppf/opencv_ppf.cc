@@ -51,6 +51,7 @@ std::string OpencvPpfOptions::Check() const {
   if (!(relative_scene_sample_step > 0 && relative_scene_sample_step <= 1)) return "relative_scene_sample_step must be in (0, 1]";
   if (!(relative_scene_distance > 0)) return "relative_scene_distance must be positive";
   if (icp_iterations < 0 || refine_top < 1) return "icp_iterations must be >= 0 and refine_top >= 1";
+  if (!(model_voxel_rel > 0 && model_voxel_rel <= 4)) return "model_voxel_rel must be in (0, 4]";
   return "";
 }
 
@@ -70,11 +71,12 @@ OpencvPpfEstimator::Detector* OpencvPpfEstimator::DetectorFor(int obj_id) const 
     if (!mesh.HasNormals()) ComputeVertexNormals(&mesh);
     auto d = std::make_unique<Detector>(options_);
     // A uniform surface sampling, as for dlppf's and PCL's models (mesh vertices are unevenly
-    // spread), voxel-averaged at half the sampling step: PPF3DDetector samples it down to
+    // spread), voxel-averaged at model_voxel_rel of the sampling step: PPF3DDetector samples it down to
     // relative_sampling_step itself, but its training slows down badly with the input size.
     const PointCloud dense = SampleSurfaceUniform(mesh, 40000, 1);
     const double diameter = ComputeDiameter(mesh.vertices);
-    const PointCloud input = NormalAwareDownsample(dense, 0.5 * options_.relative_sampling_step * diameter, 180.0 - 1e-3);
+    const PointCloud input = NormalAwareDownsample(dense, options_.model_voxel_rel * options_.relative_sampling_step * diameter,
+                                                   180.0 - 1e-3);
     d->model = ToCvCloud(input.points, input.normals);
     // Without setSearchParams the clustering thresholds are 0.05 scene units and ~30 rad, i.e. no
     // clustering at all (../shared/reference/ppf-method-and-peers.md, pitfall d): set Drost's.

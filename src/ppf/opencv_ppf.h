@@ -22,6 +22,10 @@ struct OpencvPpfOptions {
   int refine_top = 5;                     // poses refined by ICP
   double cluster_translation_rel = 0.1;   // setSearchParams: x diameter (Drost)
   double cluster_rotation_deg = 12.0;
+  // The model cloud handed to trainModel: the mesh's uniform sampling voxel-averaged at this fraction of
+  // relative_sampling_step x diameter. PPF3DDetector quantises it again (per axis of the box, so finer than
+  // the step along a flat object's short axis), and its training time grows with the square of what is left.
+  double model_voxel_rel = 0.5;
   std::string Check() const;
 };
 

@@ -1,1 +1,1 @@
-dlppf_test(grasp_test SOURCES grasp_test.cc DEPS dlppf_grasp)
+dlppf_test(grasp_test SOURCES grasp_test.cc DEPS dlppf_grasp SLOW "Grasp.PileIsDeterministicPerSeedAndStaysInTheBin")

@@ -277,6 +277,10 @@ TEST(PpfRealScanTest, AgreesWithOpencvOnTheParasaurolophusInRs1) {
   OpencvPpfOptions oo;
   oo.relative_sampling_step = 0.025;
   oo.relative_scene_sample_step = 1.0 / 40;
+  // The model voxelised at 0.8 of the step instead of 0.5: OpenCV's training (its O(n^2) pair table, 93 of
+  // this test's 95 s) takes 16 s. Measured apart by 1.25 / 1.34 / 1.51 / 1.75 mm at 0.5 / 0.6 / 0.7 / 0.8;
+  // coarser inputs stop being monotonic (1.0 misses the model, 1.25 finds it).
+  oo.model_voxel_rel = 0.8;
   const OpencvPpfEstimator opencv(models, oo);
   const EstimateOutput theirs = opencv.Estimate(scene, 1);
 

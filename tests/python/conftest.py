@@ -1,4 +1,4 @@
-"""Shared fixtures: the dlppf binary built by tools/setup.sh."""
+"""Shared fixtures: the dlppf binary built by tools/setup.sh; the test tiers (`slow`)."""
 import os
 import pathlib
 import subprocess
@@ -8,6 +8,21 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DLPPF = ROOT / "build" / "bin" / "dlppf"
+
+# Fixtures that take seconds to minutes (a trained detector, the simulated rig's calibration, a tiny training
+# set): the tests that use them are slow.
+SLOW_FIXTURES = {"detector_model", "calibrated", "tiny_data"}
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: more than a few seconds on 2 cores; left out of the fast tier "
+                                       "(bash tools/test.sh --fast runs pytest -m 'not slow')")
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if SLOW_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session")

@@ -30,6 +30,8 @@ import cv2
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow  # the full tier only (conftest.py)
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BOP_TOOLKIT = ROOT.parent / "shared" / "reference" / "bop_toolkit"
 SCRIPTS = BOP_TOOLKIT / "scripts"

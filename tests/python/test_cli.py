@@ -327,6 +327,7 @@ def test_sweep_on_imported_objects(dlppf, tmp_path):
     assert p.returncode != 0 and "--models" in p.stderr
 
 
+@pytest.mark.slow
 def test_detector_trains_on_imported_objects(dlppf, tmp_path):
     """tools/detector.sh --models: the compact detector's training data and model for one's own objects."""
     import subprocess

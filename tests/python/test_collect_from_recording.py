@@ -16,6 +16,8 @@ import pytest
 
 from conftest import DLPPF
 
+pytestmark = pytest.mark.slow  # the full tier only (conftest.py)
+
 
 def _pose(cam, gt):
     """T_base_obj of one image: scene_camera's world->camera and scene_gt's model->camera."""

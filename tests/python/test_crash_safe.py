@@ -8,6 +8,10 @@ import time
 
 from conftest import DLPPF, oracle_sweep_config
 
+import pytest
+
+pytestmark = pytest.mark.slow  # the full tier only (conftest.py)
+
 CONFIG = oracle_sweep_config(8, 2, 11)
 DETERMINISTIC = ["results/proposed_200.csv", "table3.md", "table4.md", "failures.md"]
 

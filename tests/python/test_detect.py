@@ -191,6 +191,7 @@ def test_onnx_export_matches_torch_and_cpp_writes_bop_detections(dlppf, tiny_dat
     assert bad.returncode == 2 and "compact.json" in bad.stderr and not (tmp_path / "x.json").exists()
 
 
+@pytest.mark.slow
 def test_lmo_set_trains_a_detector_with_its_object_ids(dlppf, tmp_path):
     """The lmo object set by the same path: detector-train renders LM-O's scans with their BOP ids, training
     makes a class per id up to 12 (absent ids unused), the export and `dlppf detect` (C++) use them."""
@@ -219,14 +220,17 @@ def test_lmo_set_trains_a_detector_with_its_object_ids(dlppf, tmp_path):
 
 def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tmp_path):
     model = tmp_path / "mr"
+    # The paper's network on a smaller input (160 x 120) and 16 instead of 200 proposals per image for its
+    # heads (whose 12544 x 1024 layer took most of the time): this test in 21 s instead of 55 s on 2 cores.
     common = ["--arch", "maskrcnn", "--backbone", "mobilenet_v3", "--data", tiny_data, "--out", model, "--quiet",
-              "--threads", "2", "--minutes", "30", "--lr", "0.1"]
+              "--threads", "2", "--minutes", "30", "--lr", "0.1", "--input-size", "160x120", "--roi-samples", "16"]
     p = _run_detect("train", *common, "--max-iterations", "12")
     assert p.returncode == 0, p.stderr
     hist = json.loads(p.stdout.splitlines()[-1])["history"]
     assert [h["iterations"] for h in hist] == [1, 10]
     meta = json.loads((model / "maskrcnn.json").read_text())
     assert meta["format"] == "dlppf-maskrcnn-1" and meta["backbone"] == "mobilenet_v3" and meta["iterations"] == 12
+    assert (meta["input_width"], meta["input_height"]) == (160, 120)
     assert meta["version"] == 2 and meta["norm"] == "batch" and meta["device"] == "cpu (2 threads)"
     p = _run_detect("train", *common, "--max-iterations", "20", "--resume")
     assert p.returncode == 0, p.stderr

@@ -92,6 +92,7 @@ def test_results_writer_on_a_full_disk_leaves_no_file(in_namespace, tmp_path):
     assert (out / "listing").read_text().split() == ["filler"]
 
 
+@pytest.mark.slow
 def test_sweep_whose_disk_fills_mid_run_resumes_to_identical_results(in_namespace, tmp_path):
     (tmp_path / "full.json").write_text(json.dumps(oracle_sweep_config(8, 2, 11)))
     ref = subprocess.run([str(DLPPF), "sweep", "--config", "full.json", "--out", "ref", "--quiet"], cwd=tmp_path,

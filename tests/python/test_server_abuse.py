@@ -149,6 +149,7 @@ def test_clients_that_hang_up_before_the_answer_do_not_kill_it(server):
     _assert_alive(url, proc)
 
 
+@pytest.mark.slow
 def test_stalled_connections_cannot_starve_the_rest(server):
     url, port, proc = server
     stalled, refused = [], 0

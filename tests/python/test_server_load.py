@@ -140,6 +140,7 @@ class Client(threading.Thread):
                 self.garbage(u.hostname, u.port, u.path)
 
 
+@pytest.mark.slow
 def test_sixteen_clients_a_thousand_mixed_requests_each(server, tmp_path):
     url, proc = server
     clients = [Client(url, i) for i in range(CLIENTS)]

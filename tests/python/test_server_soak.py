@@ -10,6 +10,10 @@ import xmlrpc.client
 
 from conftest import start_server
 
+import pytest
+
+pytestmark = pytest.mark.slow  # the full tier only (conftest.py)
+
 CYCLES = 1000
 # Bounds the run, not its speed: 1000 cycles took 87 s on CI's 2 cores and ~300 s on a slower 2-core VM
 # (each capture renders the top view, 1280x960 colour and 640x480 stereo depth).

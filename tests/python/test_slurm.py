@@ -18,6 +18,8 @@ import pytest
 
 from conftest import DLPPF, oracle_sweep_config
 
+pytestmark = pytest.mark.slow  # the full tier only (conftest.py)
+
 CONFIG = oracle_sweep_config(3, 1, 7)
 
 NEEDED = ["slurmctld", "slurmd", "sbatch", "squeue", "scontrol", "munged", "mungekey"]

@@ -258,7 +258,7 @@ def infer(args):
 def train_maskrcnn(args):
     from . import maskrcnn
     torch.set_num_threads(args.threads)
-    images, maps, ids, _ = load_split(args.data, "train_pbr", INPUT_SIZE, args.max_images)
+    images, maps, ids, _ = load_split(args.data, "train_pbr", args.input_size or INPUT_SIZE, args.max_images)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     state = maskrcnn.train(args, images, maps, ids, out, augment, _bar)
@@ -306,6 +306,17 @@ def compare(args):
     print(text)
 
 
+def _input_size(text):
+    """'WxH' -> (W, H), each 64..2048."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected WxH, e.g. 160x120") from None
+    if not (64 <= w <= 2048 and 64 <= h <= 2048):
+        raise argparse.ArgumentTypeError(f"{text!r}: width and height must be 64..2048")
+    return w, h
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python3 -m dlppf.detect")
     sub = p.add_subparsers(dest="command", required=True)
@@ -326,6 +337,11 @@ def main(argv=None):
                    help="initial learning rate: compact (Adam, cosine decay to 2 %%) 3e-3; maskrcnn (SGD) 0.01")
     t.add_argument("--backbone", default="resnet101", choices=["resnet101", "resnet50", "mobilenet_v3"])
     t.add_argument("--init", default=None, help="maskrcnn: start from these weights (a maskrcnn.pt)")
+    t.add_argument("--roi-samples", type=int, default=200,
+                   help="maskrcnn: proposals per image the box and mask heads train on (the paper's 200)")
+    t.add_argument("--input-size", type=_input_size, default=None,
+                   help="maskrcnn: the network's input WxH (default 640x480; the images are resized to it, and "
+                        "inference resizes to the size the model was trained at)")
     t.add_argument("--patience", type=int, default=3, help="epochs without a better validation loss before stopping")
     t.add_argument("--quiet", action="store_true")
     e = sub.add_parser("export")
@@ -366,6 +382,10 @@ def main(argv=None):
                 args.minutes = 10.0
             if args.minutes is not None and args.minutes <= 0 or args.threads < 1:
                 raise DataError("--minutes must be > 0 and --threads >= 1")
+            if not 8 <= args.roi_samples <= 2000:
+                raise DataError("--roi-samples must be in [8, 2000]")
+            if args.input_size is not None and args.arch != "maskrcnn":
+                raise DataError("--input-size is for --arch maskrcnn (the compact network's input is fixed)")
             if args.arch == "maskrcnn":
                 train_maskrcnn(args)
             else:

@@ -41,15 +41,16 @@ STAGES = [(5, 1.0, True), (12, 1.0, False), (2, 0.1, False), (1, 0.01, False)]  
 NORMS = {"batch": nn.BatchNorm2d, "frozen": FrozenBatchNorm2d}
 
 
-def build(backbone="resnet101", min_size=480, max_size=640, norm="batch"):
+def build(backbone="resnet101", min_size=480, max_size=640, norm="batch", roi_samples=200):
     """torchvision's Mask R-CNN with the paper's settings; `norm` is the backbone's normalisation ("batch":
-    trained batch norm, for training from scratch; "frozen": fixed statistics, version-1 models)."""
+    trained batch norm, for training from scratch; "frozen": fixed statistics, version-1 models);
+    `roi_samples` the proposals per image the box and mask heads train on (the paper's 200; training only)."""
     if norm not in NORMS:
         raise DataError(f"unknown normalisation {norm!r} (batch or frozen)")
     common = dict(num_classes=NUM_CLASSES + 1, min_size=min_size, max_size=max_size,
                   rpn_pre_nms_top_n_train=6000, rpn_pre_nms_top_n_test=6000,
                   rpn_post_nms_top_n_train=2000, rpn_post_nms_top_n_test=1000, rpn_nms_thresh=0.7,
-                  box_batch_size_per_image=200, box_positive_fraction=0.33, box_nms_thresh=0.3,
+                  box_batch_size_per_image=roi_samples, box_positive_fraction=0.33, box_nms_thresh=0.3,
                   box_detections_per_img=100)
     if backbone in ("resnet101", "resnet50"):
         bb = resnet_fpn_backbone(backbone_name=backbone, weights=None, norm_layer=NORMS[norm], trainable_layers=5)
@@ -100,7 +101,7 @@ def train(args, images, maps, ids, out, augment, bar):
         norm = init["meta"].get("norm", "frozen")
     else:
         norm = "batch"
-    model = build(args.backbone, images.shape[1], images.shape[2], norm).to(device)
+    model = build(args.backbone, images.shape[1], images.shape[2], norm, args.roi_samples).to(device)
     if init is not None:
         model.load_state_dict(init["model"], strict=False)
     params = [p for p in model.parameters() if p.requires_grad]
