@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "src/core/error.h"
+#include "src/core/pose_json.h"
 #include "src/core/file_io.h"
 
 namespace dlppf {
@@ -44,19 +45,6 @@ std::vector<double> Numbers(const std::string& path, const Json& v, size_t n, co
   return out;
 }
 
-Pose PoseFrom(const std::string& path, const Json& v, const std::string& field) {
-  const std::vector<double> a = Numbers(path, v, 16, field);
-  Eigen::Matrix4d M;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) M(r, c) = a[4 * r + c];
-  const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
-  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-4 || R.determinant() < 0 ||
-      (M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9)
-    ThrowError(path, field, "not a rigid transform (rotation part not orthonormal, or last row not 0 0 0 1)");
-  return MakePose(ProjectToRotation(R), M.topRightCorner<3, 1>());
-}
-
-Json PoseJson(const Pose& T) { return Json(PoseToRowMajor(T)); }
 Json VecJson(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 Json MatrixJson(const Eigen::MatrixXd& M) {
   Json a = Json::array();
@@ -108,13 +96,13 @@ std::vector<Pose> ReadPivotMeasurements(const std::string& path) {
   const Json j = Parse(path, "dlppf-pivot-1");
   std::vector<Pose> out;
   const Json& a = Array(path, j, "T_base_flange");
-  for (size_t i = 0; i < a.size(); ++i) out.push_back(PoseFrom(path, a[i], "T_base_flange[" + std::to_string(i) + "]"));
+  for (size_t i = 0; i < a.size(); ++i) out.push_back(PoseFromJson(a[i], path, "T_base_flange[" + std::to_string(i) + "]"));
   return out;
 }
 
 void WritePivotMeasurements(const std::string& path, const std::vector<Pose>& poses) {
   Json a = Json::array();
-  for (const Pose& T : poses) a.push_back(PoseJson(T));
+  for (const Pose& T : poses) a.push_back(PoseToJson(T));
   Write(path, {{"format", "dlppf-pivot-1"}, {"T_base_flange", a}});
 }
 
@@ -131,7 +119,7 @@ TurntableMeasurements ReadTurntableMeasurements(const std::string& path) {
     if (mark < 0 || mark >= m.marks_table.size() || mark != std::floor(mark)) ThrowError(path, w + "mark", "not an index into marks_table_mm");
     t.mark = static_cast<int>(mark);
     t.reading_rad = Number(path, touches[i], "reading_deg", w) * M_PI / 180.0;
-    t.T_base_flange = PoseFrom(path, Field(path, touches[i], "T_base_flange", w), w + "T_base_flange");
+    t.T_base_flange = PoseFromJson(Field(path, touches[i], "T_base_flange", w), path, w + "T_base_flange");
     m.touches.push_back(t);
   }
   return m;
@@ -141,7 +129,7 @@ void WriteTurntableMeasurements(const std::string& path, const TurntableMeasurem
   Json marks = Json::array(), touches = Json::array();
   for (const Eigen::Vector3d& p : m.marks_table) marks.push_back(VecJson(p));
   for (const auto& t : m.touches)
-    touches.push_back({{"mark", t.mark}, {"reading_deg", t.reading_rad * 180.0 / M_PI}, {"T_base_flange", PoseJson(t.T_base_flange)}});
+    touches.push_back({{"mark", t.mark}, {"reading_deg", t.reading_rad * 180.0 / M_PI}, {"T_base_flange", PoseToJson(t.T_base_flange)}});
   Write(path, {{"format", "dlppf-turntable-touch-1"}, {"marks_table_mm", marks}, {"touches", touches}});
 }
 
@@ -177,7 +165,7 @@ BoardMeasurements ReadBoardMeasurements(const std::string& path) {
   for (size_t i = 0; i < views.size(); ++i) {
     const std::string wv = "views[" + std::to_string(i) + "].";
     BoardMeasurements::View v;
-    v.T_base_flange = PoseFrom(path, Field(path, views[i], "T_base_flange", wv), wv + "T_base_flange");
+    v.T_base_flange = PoseFromJson(Field(path, views[i], "T_base_flange", wv), path, wv + "T_base_flange");
     if (views[i].contains("corners")) {
       const Json& c = views[i]["corners"];
       const Json& ids = Field(path, c, "ids", wv + "corners.");
@@ -217,7 +205,7 @@ std::string MeasurementFormat(const std::string& path) {
 void WriteBoardMeasurements(const std::string& path, const BoardMeasurements& m) {
   Json views = Json::array();
   for (const auto& v : m.views) {
-    Json jv = {{"T_base_flange", PoseJson(v.T_base_flange)}};
+    Json jv = {{"T_base_flange", PoseToJson(v.T_base_flange)}};
     if (v.corners) {
       Json px = Json::array();
       for (const Eigen::Vector2d& p : v.corners->pixels) px.push_back({p.x(), p.y()});
@@ -249,12 +237,12 @@ PlacementMeasurements ReadPlacementMeasurements(const std::string& path) {
   const Json& model = Field(path, j, "model", "");
   if (!model.is_string() || model.get<std::string>().empty()) ThrowError(path, "model", "expected a path");
   m.model = model.get<std::string>();
-  m.T_table_obj_nominal = PoseFrom(path, Field(path, j, "T_table_obj_nominal", ""), "T_table_obj_nominal");
+  m.T_table_obj_nominal = PoseFromJson(Field(path, j, "T_table_obj_nominal", ""), path, "T_table_obj_nominal");
   const Json& views = Array(path, j, "views");
   for (size_t i = 0; i < views.size(); ++i) {
     const std::string w = "views[" + std::to_string(i) + "].";
     PlacementMeasurements::View v;
-    v.T_base_flange = PoseFrom(path, Field(path, views[i], "T_base_flange", w), w + "T_base_flange");
+    v.T_base_flange = PoseFromJson(Field(path, views[i], "T_base_flange", w), path, w + "T_base_flange");
     v.reading_rad = Number(path, views[i], "reading_deg", w) * M_PI / 180.0;
     const Json& c = Field(path, views[i], "cloud", w);
     if (!c.is_string() || c.get<std::string>().empty()) ThrowError(path, w + "cloud", "expected a path");
@@ -267,8 +255,8 @@ PlacementMeasurements ReadPlacementMeasurements(const std::string& path) {
 void WritePlacementMeasurements(const std::string& path, const PlacementMeasurements& m) {
   Json views = Json::array();
   for (const auto& v : m.views)
-    views.push_back({{"T_base_flange", PoseJson(v.T_base_flange)}, {"reading_deg", v.reading_rad * 180.0 / M_PI}, {"cloud", v.cloud}});
-  Write(path, {{"format", "dlppf-placement-1"}, {"model", m.model}, {"T_table_obj_nominal", PoseJson(m.T_table_obj_nominal)},
+    views.push_back({{"T_base_flange", PoseToJson(v.T_base_flange)}, {"reading_deg", v.reading_rad * 180.0 / M_PI}, {"cloud", v.cloud}});
+  Write(path, {{"format", "dlppf-placement-1"}, {"model", m.model}, {"T_table_obj_nominal", PoseToJson(m.T_table_obj_nominal)},
                {"views", views}});
 }
 
@@ -285,12 +273,12 @@ void WritePivotResult(const std::string& path, const PivotResult& r) {
 
 void WriteTurntableResult(const std::string& path, const TurntableResult& r) {
   Json j = Result("turntable", r.stats);
-  j["T_base_table"] = PoseJson(r.T_base_table);
+  j["T_base_table"] = PoseToJson(r.T_base_table);
   j["encoder_offset_deg"] = r.encoder_offset_rad * 180.0 / M_PI;
   j["sigma_centre_mm"] = VecJson(r.sigma_centre_mm);
   j["sigma_axis_deg"] = r.sigma_axis_rad * 180.0 / M_PI;
   j["sigma_encoder_offset_deg"] = r.sigma_offset_rad * 180.0 / M_PI;
-  j["linear_T_base_table"] = PoseJson(r.linear_T_base_table);
+  j["linear_T_base_table"] = PoseToJson(r.linear_T_base_table);
   j["linear_encoder_offset_deg"] = r.linear_encoder_offset_rad * 180.0 / M_PI;
   j["covariance"] = MatrixJson(r.covariance);
   j["covariance_order"] = kTurntableCovarianceOrder;
@@ -300,15 +288,15 @@ void WriteTurntableResult(const std::string& path, const TurntableResult& r) {
 namespace {
 Json OpencvJson(const std::vector<OpencvHandEye>& o, const std::string& key) {
   Json a = Json::array();
-  for (const OpencvHandEye& e : o) a.push_back({{"method", e.method}, {key, PoseJson(e.T)}, {"reprojection_rms_px", e.reprojection_rms_px}});
+  for (const OpencvHandEye& e : o) a.push_back({{"method", e.method}, {key, PoseToJson(e.T)}, {"reprojection_rms_px", e.reprojection_rms_px}});
   return a;
 }
 }  // namespace
 
 void WriteHandEyeResult(const std::string& path, const HandEyeResult& r) {
   Json j = Result("hand-eye", r.stats);
-  j["T_flange_cam"] = PoseJson(r.T_flange_cam);
-  j["T_base_board"] = PoseJson(r.T_base_board);
+  j["T_flange_cam"] = PoseToJson(r.T_flange_cam);
+  j["T_base_board"] = PoseToJson(r.T_base_board);
   j["sigma_rotation_deg"] = VecJson(r.sigma_rotation_deg);
   j["sigma_translation_mm"] = VecJson(r.sigma_translation_mm);
   j["covariance"] = MatrixJson(r.covariance);
@@ -319,8 +307,8 @@ void WriteHandEyeResult(const std::string& path, const HandEyeResult& r) {
 
 void WriteTopCameraResult(const std::string& path, const TopCameraResult& r) {
   Json j = Result("top-camera", r.stats);
-  j["T_base_cam"] = PoseJson(r.T_base_cam);
-  j["T_flange_board"] = PoseJson(r.T_flange_board);
+  j["T_base_cam"] = PoseToJson(r.T_base_cam);
+  j["T_flange_board"] = PoseToJson(r.T_flange_board);
   j["sigma_rotation_deg"] = VecJson(r.sigma_rotation_deg);
   j["sigma_translation_mm"] = VecJson(r.sigma_translation_mm);
   j["covariance"] = MatrixJson(r.covariance);
@@ -331,7 +319,7 @@ void WriteTopCameraResult(const std::string& path, const TopCameraResult& r) {
 
 void WritePlacementResult(const std::string& path, const PlacementResult& r) {
   Json j = Result("placement", r.stats);
-  j["T_table_obj"] = PoseJson(r.T_table_obj);
+  j["T_table_obj"] = PoseToJson(r.T_table_obj);
   j["sigma_rotation_deg"] = VecJson(r.sigma_rotation_deg);
   j["sigma_translation_mm"] = VecJson(r.sigma_translation_mm);
   j["covariance"] = MatrixJson(r.covariance);
@@ -349,23 +337,23 @@ Eigen::Vector3d ReadPivotTip(const std::string& path) {
 
 void ReadTurntableCalibration(const std::string& path, Pose* T_base_table, double* offset) {
   const Json j = ResultOf(path, "turntable");
-  *T_base_table = PoseFrom(path, Field(path, j, "T_base_table", ""), "T_base_table");
+  *T_base_table = PoseFromJson(Field(path, j, "T_base_table", ""), path, "T_base_table");
   *offset = Number(path, j, "encoder_offset_deg") * M_PI / 180.0;
 }
 
 Pose ReadHandEyeCalibration(const std::string& path) {
   const Json j = ResultOf(path, "hand-eye");
-  return PoseFrom(path, Field(path, j, "T_flange_cam", ""), "T_flange_cam");
+  return PoseFromJson(Field(path, j, "T_flange_cam", ""), path, "T_flange_cam");
 }
 
 Pose ReadTopCameraCalibration(const std::string& path) {
   const Json j = ResultOf(path, "top-camera");
-  return PoseFrom(path, Field(path, j, "T_base_cam", ""), "T_base_cam");
+  return PoseFromJson(Field(path, j, "T_base_cam", ""), path, "T_base_cam");
 }
 
 Pose ReadPlacementCalibration(const std::string& path) {
   const Json j = ResultOf(path, "placement");
-  return PoseFrom(path, Field(path, j, "T_table_obj", ""), "T_table_obj");
+  return PoseFromJson(Field(path, j, "T_table_obj", ""), path, "T_table_obj");
 }
 
 Eigen::Matrix3d ReadPivotTipCovariance(const std::string& path) {
@@ -379,7 +367,7 @@ Matrix6d ReadCalibrationCovariance(const std::string& path, const std::string& k
 PlacementResult ReadPlacementResult(const std::string& path) {
   const Json j = ResultOf(path, "placement");
   PlacementResult r;
-  r.T_table_obj = PoseFrom(path, Field(path, j, "T_table_obj", ""), "T_table_obj");
+  r.T_table_obj = PoseFromJson(Field(path, j, "T_table_obj", ""), path, "T_table_obj");
   r.covariance = MatrixFrom(path, j, "covariance", 6, 6);
   r.covariance_measurement = MatrixFrom(path, j, "covariance_measurement", 6, 6);
   r.d_upstream = MatrixFrom(path, j, "d_upstream", 6, 12);

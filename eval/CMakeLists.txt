@@ -6,8 +6,8 @@ dlppf_library(dlppf_eval
 # The distance sweep (the main job): above the pipeline, so in its own library; dlppf_eval stays light.
 dlppf_library(dlppf_sweep
   SOURCES sweep_config.cc sweep_run.cc sweep_report.cc sweep_slurm.cc
-  PUBLIC_DEPS dlppf_core
-  PRIVATE_DEPS dlppf_eval dlppf_pipeline dlppf_rig dlppf_sim dlppf_detect dlppf_ppf dlppf_calibration dlppf_datasets
+  PUBLIC_DEPS dlppf_sim dlppf_core
+  PRIVATE_DEPS dlppf_eval dlppf_pipeline dlppf_rig dlppf_detect dlppf_ppf dlppf_calibration dlppf_datasets
                dlppf_objects nlohmann_json::nlohmann_json Threads::Threads)
 
 # The pick-and-place trials (Table 6): the pipeline on Bullet piles with a simulated 2F-85.

@@ -220,6 +220,14 @@ std::vector<Eigen::Vector3d> ObservedObstacles(const RgbdFrame& top, const Pose&
 
 }  // namespace
 
+const char* GraspLocateName(GraspLocate locate) { return locate == GraspLocate::kOracle ? "oracle" : "detector"; }
+
+bool ParseGraspLocate(const std::string& name, GraspLocate* locate) {
+  if (name != "oracle" && name != "detector") return false;
+  *locate = name == "oracle" ? GraspLocate::kOracle : GraspLocate::kDetector;
+  return true;
+}
+
 std::string GraspTrialsOptions::Check() const {
   if (objects.empty()) return "objects: give at least one object";
   for (int id : objects)
@@ -227,8 +235,7 @@ std::string GraspTrialsOptions::Check() const {
       return "objects: no grasps are defined for object " + std::to_string(id) + " (only duck and banana)";
   if (trials < 1 || trials > 10000) return "trials must be in 1..10000";
   if (pile_size < 1 || pile_size > 12) return "pile_size must be in 1..12";
-  if (locate != "oracle" && locate != "detector") return "locate: expected oracle or detector, got '" + locate + "'";
-  if (locate == "detector") {
+  if (locate == GraspLocate::kDetector) {
     if (detector_model.empty()) return "locate detector needs the compact model folder (--detector)";
     if (object_set != "paper") return "locate detector: the compact detector knows Table 1's nine objects only (use oracle)";
     for (int id : objects)
@@ -249,7 +256,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   const auto t_start = std::chrono::steady_clock::now();
   // The detector first: a bad model folder is refused before anything is written.
   std::unique_ptr<Detector2D> detector;
-  if (o.locate == "detector") detector = LoadCompactDetector(o.detector_model);
+  if (o.locate == GraspLocate::kDetector) detector = LoadCompactDetector(o.detector_model);
   MakeDirectories(o.out_dir);
   MakeDirectories((fs::path(o.out_dir) / "images").string());
   GraspTrialsSummary summary;
@@ -461,7 +468,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   std::string md = "# Table 6: pick-up success rate with a 2-finger gripper (simulated)\n\n" + stamp +
                    "\n\nPiles of " + std::to_string(o.pile_size) + " objects (the target's class and the others in turn) "
                    "dropped into " + (o.bin ? "a bin" : "the turntable") + " by Bullet; boxes: " +
-                   (o.locate == "oracle" ? "each object's visible box in the top view (a perfect detector)" : "the compact detector") +
+                   (o.locate == GraspLocate::kOracle ? "each object's visible box in the top view (a perfect detector)" : "the compact detector") +
                    "; one-stage move to " + Fixed(o.working_distance_mm, 0) + " mm; PPF with the class; a Robotiq 2F-85 "
                    "model closes on the true pile and lifts 150 mm.\n\n"
                    "| | Total trials | Success | Fail | Success rate (%) |\n|---|---:|---:|---:|---:|\n";
@@ -533,7 +540,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   js["seed"] = o.seed;
   js["pile_size"] = o.pile_size;
   js["bin"] = o.bin;
-  js["locate"] = o.locate;
+  js["locate"] = GraspLocateName(o.locate);
   for (int obj : o.objects) {
     Json e;
     e["total"] = summary.total[obj];

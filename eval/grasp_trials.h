@@ -15,6 +15,12 @@
 
 namespace dlppf {
 
+// Step 2's boxes: each object's visible box in the top view (as a perfect detector would give), or the
+// compact detector's.
+enum class GraspLocate { kOracle, kDetector };
+const char* GraspLocateName(GraspLocate locate);  // "oracle", "detector"
+bool ParseGraspLocate(const std::string& name, GraspLocate* locate);  // false for an unknown name
+
 struct GraspTrialsOptions {
   // The objects: "paper" (the catalogue; the duck and banana have designed grasps) or a models folder
   // (`dlppf objects import`; grasps from each object's geometry, GeometricGraspDefinitions).
@@ -23,9 +29,8 @@ struct GraspTrialsOptions {
   int trials = 30;                     // per object (the paper's 30)
   int pile_size = 5;                   // objects per pile: the target's class first, then the others in turn
   bool bin = true;                     // an open bin on the turntable (false: the bare disc)
-  // Step 2's boxes: "oracle" (each object's visible box in the top view, as a perfect detector would
-  // give; the compact detector has no banana class) or "detector" (the compact model, duck-only piles).
-  std::string locate = "oracle";
+  // The compact detector has no banana class: kDetector runs duck-only piles.
+  GraspLocate locate = GraspLocate::kOracle;
   std::string detector_model;          // the compact model folder, for locate = detector
   double working_distance_mm = 200.0;  // the one-stage move (Section 3.3, Step 5)
   double min_visible_fraction = 0.5;   // candidates for the pick: at least this much of them in view

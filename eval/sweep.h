@@ -17,26 +17,51 @@
 #include <string>
 #include <vector>
 
+#include "src/sim/sensor_modes.h"
+
 namespace dlppf {
+
+// The modes of a sweep configuration, parsed once from the config file's names (ModeName / ParseMode
+// below); an unknown name is an error naming the key.
+// Where the eye-in-hand camera looks from: the protocol's fixed oblique view of the turntable at the
+// distance (the paper's Vidal et al. captures, Fig. 19a-b), or the one-stage move to the distance straight
+// above the located target (Fig. 19c).
+enum class SweepView { kFar, kMove };
+// Where the target is in the top view: nowhere (the whole scene goes to PPF), the compact CNN in C++, a
+// BOP detections file over the sweep's top views (e.g. the paper's Mask R-CNN), the GT box of the target's
+// visible mask.
+enum class SweepLocate { kNone, kDetector, kDetections, kOracle };
+// What of the capture goes to the estimator: all of it, the class's size around the located point (Step 6),
+// or the capture without its largest planes (the whole-scene baseline's support-plane removal).
+enum class SweepCrop { kNone, kSize, kPlanes };
+// How the eye-in-hand depth is simulated: the stereo error model, or an IR pair rendered with the
+// projector's pattern and matched by OpenCV's SGBM (real matching failures on edges, dark and slanted
+// surfaces; a sensor ablation).
+enum class HandStereo { kAnalytic, kSgbm };
+
+// The config file's names: "far" "move"; "none" "detector" "detections" "oracle"; "none" "size" "planes";
+// "analytic" "sgbm".
+const char* ModeName(SweepView mode);
+const char* ModeName(SweepLocate mode);
+const char* ModeName(SweepCrop mode);
+const char* ModeName(HandStereo mode);
+// The mode of `name`; false (and *mode unchanged) for an unknown name.
+bool ParseMode(const std::string& name, SweepView* mode);
+bool ParseMode(const std::string& name, SweepLocate* mode);
+bool ParseMode(const std::string& name, SweepCrop* mode);
+bool ParseMode(const std::string& name, HandStereo* mode);
 
 // One way of estimating the target's pose on a sample.
 struct SweepConfiguration {
   std::string name;     // e.g. vidal_1000, proposed_200
   std::string group;    // main, ablation, curve, estimators, detectors (where the reports put it)
-  // Where the eye-in-hand camera looks from: "far" is the protocol's fixed oblique view of the turntable
-  // at distance_mm (the paper's Vidal et al. captures, Fig. 19a-b); "move" is the one-stage move to
-  // distance_mm straight above the located target (Fig. 19c).
-  std::string view = "far";
+  SweepView view = SweepView::kFar;
   double distance_mm = 1000.0;
-  // Where the target is in the top view: none (the whole scene goes to PPF), detector (the compact CNN
-  // in C++), detections (a BOP detections file over the sweep's top views, e.g. the paper's Mask R-CNN),
-  // oracle (the GT box of the target's visible mask).
-  std::string locate = "none";
-  std::string detections_file;  // locate == detections; an empty or missing file skips the configuration
-  // none | size (Step 6: the class's size around the located point) | planes (the whole capture without
-  // its largest planes: the whole-scene baseline's optional support-plane removal, RemoveLargestPlanes)
-  std::string crop = "none";
-  std::string estimator = "ppf";  // ppf | ppf-scene (whole-scene settings) | opencv-ppf | pcl-ppf
+  SweepLocate locate = SweepLocate::kNone;
+  std::string detections_file;  // kDetections; an empty or missing file skips the configuration
+  SweepCrop crop = SweepCrop::kNone;
+  // A PoseEstimatorMethods() name: ppf | ppf-scene (whole-scene settings) | opencv-ppf | pcl-ppf.
+  std::string estimator = "ppf";
   // Which samples: repeats [0, repeats) of every step_stride-th step (full mode), quick_* in quick mode.
   int repeats = 25, step_stride = 1;
   int quick_repeats = 2, quick_step_stride = 1;
@@ -61,11 +86,8 @@ struct SweepConfig {
   // Robot repeatability, turntable encoder offset and positioning noise (SimNoiseOptions).
   double robot_translation_sigma_mm = 0.02, robot_rotation_sigma_deg = 0.01;
   double turntable_offset_deg = 0.35, turntable_sigma_deg = 0.02;
-  std::string hand_mode = "320x240";  // D435 depth mode (the paper's)
-  // How the eye-in-hand depth is simulated: "analytic" (the stereo error model, the default) or "sgbm"
-  // (an IR pair rendered with the projector's pattern and matched by OpenCV's SGBM: real matching
-  // failures on edges, dark and slanted surfaces; a sensor ablation).
-  std::string hand_stereo = "analytic";
+  D435Mode hand_mode = D435Mode::k320x240;  // D435 depth mode (the paper's)
+  HandStereo hand_stereo = HandStereo::kAnalytic;
   // The rig's calibration: a `dlppf calibrate all` folder, or "nominal" (the layout's own values; the
   // GT still comes from the calibrated chain with the placement calibrated from the eye-in-hand views).
   std::string calibration = "nominal";

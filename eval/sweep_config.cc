@@ -19,6 +19,50 @@ namespace {
 
 using Json = nlohmann::json;
 
+// Each mode's names in the config files.
+constexpr std::pair<SweepView, const char*> kViews[] = {{SweepView::kFar, "far"}, {SweepView::kMove, "move"}};
+constexpr std::pair<SweepLocate, const char*> kLocates[] = {{SweepLocate::kNone, "none"},
+                                                            {SweepLocate::kDetector, "detector"},
+                                                            {SweepLocate::kDetections, "detections"},
+                                                            {SweepLocate::kOracle, "oracle"}};
+constexpr std::pair<SweepCrop, const char*> kCrops[] = {
+    {SweepCrop::kNone, "none"}, {SweepCrop::kSize, "size"}, {SweepCrop::kPlanes, "planes"}};
+constexpr std::pair<HandStereo, const char*> kStereos[] = {{HandStereo::kAnalytic, "analytic"},
+                                                           {HandStereo::kSgbm, "sgbm"}};
+
+template <typename E, size_t N>
+const char* NameIn(const std::pair<E, const char*> (&table)[N], E mode) {
+  for (const auto& [m, n] : table)
+    if (m == mode) return n;
+  return "?";
+}
+template <typename E, size_t N>
+bool ParseIn(const std::pair<E, const char*> (&table)[N], const std::string& name, E* mode) {
+  for (const auto& [m, n] : table) {
+    if (name == n) {
+      *mode = m;
+      return true;
+    }
+  }
+  return false;
+}
+template <typename E, size_t N>
+std::vector<E> ModesIn(const std::pair<E, const char*> (&table)[N]) {
+  std::vector<E> out;
+  for (const auto& [m, n] : table) out.push_back(m);
+  return out;
+}
+template <typename E>
+std::vector<E> AllModes();
+template <>
+std::vector<SweepView> AllModes() { return ModesIn(kViews); }
+template <>
+std::vector<SweepLocate> AllModes() { return ModesIn(kLocates); }
+template <>
+std::vector<SweepCrop> AllModes() { return ModesIn(kCrops); }
+template <>
+std::vector<HandStereo> AllModes() { return ModesIn(kStereos); }
+
 // A JSON object read key by key: every key must be known, every value of the expected type and range;
 // errors name the file and the key's path.
 class Reader {
@@ -61,6 +105,16 @@ class Reader {
       Fail(key, "expected one of " + list + ", got '" + s + "'");
     }
     return s;
+  }
+  // A mode by its name; `allowed` (default: every name of the mode) lists those this key accepts.
+  template <typename E>
+  E Mode(const std::string& key, E fallback, std::vector<E> allowed = {}) const {
+    if (allowed.empty()) allowed = AllModes<E>();
+    std::set<std::string> names;
+    for (E m : allowed) names.insert(ModeName(m));
+    E mode = fallback;
+    if (Has(key)) ParseMode(String(key, "", names), &mode);
+    return mode;
   }
   std::vector<int> IntList(const std::string& key, const std::vector<int>& fallback, int lo, int hi) const {
     if (!Has(key)) return fallback;
@@ -118,11 +172,11 @@ SweepConfiguration ReadConfiguration(const Reader& r, const SamplingDefaults& d)
   if (!r.Has("name")) r.Fail("name", "missing");
   c.name = r.String("name", "");
   c.group = r.String("group", "main", {"main", "ablation", "curve", "estimators"});
-  c.view = r.String("view", "far", {"far", "move"});
+  c.view = r.Mode("view", SweepView::kFar);
   c.distance_mm = r.Number("distance_mm", 1000.0, 150.0, 1500.0);
-  c.locate = r.String("locate", "none", {"none", "detector", "detections", "oracle"});
+  c.locate = r.Mode("locate", SweepLocate::kNone);
   c.detections_file = r.String("detections_file", "");
-  c.crop = r.String("crop", "none", {"none", "size", "planes"});
+  c.crop = r.Mode("crop", SweepCrop::kNone);
   c.estimator = r.String("estimator", "ppf", Methods());
   ReadSampling(r, d, &c);
   if (const std::string e = c.Check(); !e.empty()) r.Fail("", e);
@@ -150,13 +204,14 @@ std::string CanonicalJson(const SweepConfig& c) {
   j["seed"] = c.seed;
   j["tilt"] = c.far_view_tilt_deg;
   j["noise"] = {c.robot_translation_sigma_mm, c.robot_rotation_sigma_deg, c.turntable_offset_deg, c.turntable_sigma_deg};
-  j["hand_mode"] = c.hand_mode;
-  if (c.hand_stereo != "analytic") j["hand_stereo"] = c.hand_stereo;  // older configs keep their hash
+  j["hand_mode"] = D435ModeName(c.hand_mode);
+  if (c.hand_stereo != HandStereo::kAnalytic) j["hand_stereo"] = ModeName(c.hand_stereo);  // older configs keep their hash
   j["calibration"] = c.calibration;
   j["detector"] = {c.detector_model, c.detector_min_score};
   Json cs = Json::array();
   for (const SweepConfiguration& s : c.configurations) {
-    cs.push_back({s.name, s.group, s.view, s.distance_mm, s.locate, s.detections_file, s.crop, s.estimator, s.repeats,
+    cs.push_back({s.name, s.group, ModeName(s.view), s.distance_mm, ModeName(s.locate), s.detections_file, ModeName(s.crop),
+                  s.estimator, s.repeats,
                   s.step_stride, s.quick_repeats, s.quick_step_stride, s.in_quick});
   }
   j["configurations"] = cs;
@@ -165,13 +220,23 @@ std::string CanonicalJson(const SweepConfig& c) {
 
 }  // namespace
 
+const char* ModeName(SweepView mode) { return NameIn(kViews, mode); }
+const char* ModeName(SweepLocate mode) { return NameIn(kLocates, mode); }
+const char* ModeName(SweepCrop mode) { return NameIn(kCrops, mode); }
+const char* ModeName(HandStereo mode) { return NameIn(kStereos, mode); }
+bool ParseMode(const std::string& name, SweepView* mode) { return ParseIn(kViews, name, mode); }
+bool ParseMode(const std::string& name, SweepLocate* mode) { return ParseIn(kLocates, name, mode); }
+bool ParseMode(const std::string& name, SweepCrop* mode) { return ParseIn(kCrops, name, mode); }
+bool ParseMode(const std::string& name, HandStereo* mode) { return ParseIn(kStereos, name, mode); }
+
 std::string SweepConfiguration::Check() const {
   if (name.empty() || name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-.@") != std::string::npos)
     return "name must be non-empty, of a-z 0-9 _ - . @, got '" + name + "'";
-  if (view == "move" && (locate == "none")) return "a move view needs a located target (locate detector, detections or oracle)";
-  if (crop == "size" && locate == "none") return "crop size needs a located target";
-  if (crop != "none" && crop != "size" && crop != "planes") return "crop must be none, size or planes";
-  if (locate == "detections" && detections_file.empty()) return "locate detections needs detections_file";
+  if (view == SweepView::kMove && locate == SweepLocate::kNone)
+    return "a move view needs a located target (locate detector, detections or oracle)";
+  if (crop == SweepCrop::kSize && locate == SweepLocate::kNone) return "crop size needs a located target";
+  if (locate == SweepLocate::kDetections && detections_file.empty()) return "locate detections needs detections_file";
+  if (!Methods().count(estimator)) return "estimator: unknown method '" + estimator + "'";
   if (!(distance_mm >= 150 && distance_mm <= 1500)) return "distance_mm must be in [150, 1500]";
   if (repeats < 1 || step_stride < 1 || quick_repeats < 1 || quick_step_stride < 1) return "repeats and strides must be >= 1";
   if (quick_repeats > repeats) return "quick_repeats must not exceed repeats";
@@ -181,7 +246,8 @@ std::string SweepConfiguration::Check() const {
 std::string SweepConfiguration::Signature() const {
   char b[64];
   std::snprintf(b, sizeof(b), "%.3f", distance_mm);
-  return view + "|" + b + "|" + locate + "|" + detections_file + "|" + crop + "|" + estimator;
+  return std::string(ModeName(view)) + "|" + b + "|" + ModeName(locate) + "|" + detections_file + "|" + ModeName(crop) +
+         "|" + estimator;
 }
 
 std::string SweepConfig::Check() const {
@@ -206,9 +272,6 @@ std::string SweepConfig::Check() const {
     if (const std::string e = c.Check(); !e.empty()) return "configuration " + c.name + ": " + e;
     if (!names.insert(c.name).second) return "configurations: the name " + c.name + " twice";
   }
-  if (hand_mode != "320x240" && hand_mode != "424x240" && hand_mode != "640x480" && hand_mode != "848x480")
-    return "sensors.hand_mode must be 320x240, 424x240, 640x480 or 848x480";
-  if (hand_stereo != "analytic" && hand_stereo != "sgbm") return "sensors.hand_stereo must be analytic or sgbm";
   return "";
 }
 
@@ -276,8 +339,8 @@ SweepConfig ParseSweepConfig(const std::string& text, const std::string& name) {
   c.turntable_sigma_deg = n.Number("turntable_sigma_deg", c.turntable_sigma_deg, 0.0, 5.0);
   const Reader s = root.Object("sensors");
   s.Known({"hand_mode", "hand_stereo"});
-  c.hand_mode = s.String("hand_mode", c.hand_mode, {"320x240", "424x240", "640x480", "848x480"});
-  c.hand_stereo = s.String("hand_stereo", c.hand_stereo, {"analytic", "sgbm"});
+  D435ModeFromName(s.String("hand_mode", D435ModeName(c.hand_mode), {"320x240", "424x240", "640x480", "848x480"}), &c.hand_mode);
+  c.hand_stereo = s.Mode("hand_stereo", c.hand_stereo);
   c.calibration = root.String("calibration", c.calibration);
   if (c.calibration.empty()) root.Fail("calibration", "expected a calibration folder or \"nominal\"");
   const Reader d = root.Object("detector");
@@ -312,10 +375,10 @@ SweepConfig ParseSweepConfig(const std::string& text, const std::string& name) {
       SweepConfiguration k;
       k.name = "curve_" + std::to_string(static_cast<int>(std::lround(dist)));
       k.group = "curve";
-      k.view = "move";
+      k.view = SweepView::kMove;
       k.distance_mm = dist;
-      k.locate = cu.String("locate", "detector", {"detector", "oracle"});
-      k.crop = cu.String("crop", "size", {"none", "size"});
+      k.locate = cu.Mode("locate", SweepLocate::kDetector, {SweepLocate::kDetector, SweepLocate::kOracle});
+      k.crop = cu.Mode("crop", SweepCrop::kSize, {SweepCrop::kNone, SweepCrop::kSize});
       k.estimator = cu.String("estimator", "ppf", Methods());
       ReadSampling(cu, sd, &k);
       c.configurations.push_back(k);

@@ -24,6 +24,7 @@
 #include "datasets/visibility.h"
 #include "eval/sweep_internal.h"
 #include "src/core/error.h"
+#include "src/core/pose_json.h"
 #include "src/core/provenance.h"
 #include "src/core/seed.h"
 #include "src/core/file_io.h"
@@ -42,15 +43,6 @@ using Json = nlohmann::json;
 
 namespace {
 
-Json PoseJ(const Pose& T) { return Json(PoseToRowMajor(T)); }
-Pose PoseFromJ(const Json& j) {
-  Require(j.is_array() && j.size() == 16, "", "pose", "expected 16 numbers");
-  Eigen::Matrix4d M;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) M(r, c) = j.at(4 * r + c).get<double>();
-  return MakePose(M.topLeftCorner<3, 3>(), M.topRightCorner<3, 1>());
-}
-
 Json BoxesJ(const std::vector<SweepBox>& boxes) {
   Json a = Json::array();
   for (const SweepBox& b : boxes) a.push_back({b.obj_id, b.score, b.bbox[0], b.bbox[1], b.bbox[2], b.bbox[3]});
@@ -66,13 +58,6 @@ std::vector<SweepBox> BoxesFromJ(const Json& a) {
     out.push_back(b);
   }
   return out;
-}
-
-// The config's hand mode; SweepConfig's parser admits only the four names.
-D435Mode HandMode(const std::string& m) {
-  D435Mode mode;
-  Require(D435ModeFromName(m, &mode), "", "sensors.hand_mode", "expected 320x240, 424x240, 640x480 or 848x480, got '" + m + "'");
-  return mode;
 }
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
@@ -121,9 +106,9 @@ class SweepRig {
         robot_(Noise(), config.seed),
         turntable_(&world_, Noise(), config.seed),
         top_("top", &world_, RcVisardDepth(RcVisardMode::k640x480), 2, [this]() { return layout_.T_base_cam_top; }),
-        hand_("hand", &world_, D435Depth(HandMode(config.hand_mode)), 2,
+        hand_("hand", &world_, D435Depth(config.hand_mode), 2,
               [this]() { return robot_.TruePose() * layout_.T_flange_cam_hand; }) {
-    hand_.SetUseSgbm(config.hand_stereo == "sgbm");
+    hand_.SetUseSgbm(config.hand_stereo == HandStereo::kSgbm);
   }
 
   SimNoiseOptions Noise() const {
@@ -258,8 +243,8 @@ SweepSample SweepRig::Process(size_t index, const SampleKey& k, const std::vecto
   s.T_base_obj_true = world_.T_base_obj(placed_[0]);
   bool need_top = false, need_detector = false;
   for (const SweepConfiguration* c : configs) {
-    need_top |= c->locate != "none";
-    need_detector |= c->locate == "detector";
+    need_top |= c->locate != SweepLocate::kNone;
+    need_detector |= c->locate == SweepLocate::kDetector;
   }
   RgbdFrame top;
   if (need_top) {
@@ -288,7 +273,7 @@ SweepSample SweepRig::Process(size_t index, const SampleKey& k, const std::vecto
   // The top view's cost is shared by the configurations that locate the target.
   const double top_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sample).count();
   size_t locating = 0;
-  for (const SweepConfiguration* c : configs) locating += c->locate != "none";
+  for (const SweepConfiguration* c : configs) locating += c->locate != SweepLocate::kNone;
   std::map<std::string, std::string> by_signature;
   for (const SweepConfiguration* c : configs) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -301,7 +286,7 @@ SweepSample SweepRig::Process(size_t index, const SampleKey& k, const std::vecto
       by_signature[sig] = c->name;
     }
     (*seconds)[c->name] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() +
-                          (c->locate != "none" ? top_s / locating : 0.0);
+                          (c->locate != SweepLocate::kNone ? top_s / locating : 0.0);
   }
   return s;
 }
@@ -310,8 +295,8 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
   SweepResult r;
   PipelineOptions po;
   po.move.working_distance_mm = c.distance_mm;
-  po.remove_outside = c.crop == "size";
-  po.remove_support_planes = c.crop == "planes";
+  po.remove_outside = c.crop == SweepCrop::kSize;
+  po.remove_support_planes = c.crop == SweepCrop::kPlanes;
   RigCalibration rc;
   rc.T_base_cam_top = cal_.T_base_cam_top;
   rc.T_flange_cam_hand = cal_.T_flange_cam_hand;
@@ -320,9 +305,9 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
   HybridPipeline pipeline(&robot_, &top_, &hand_, estimators_.at(c.estimator), diameters_, rc, po);
   StepTiming timing;
   TargetLocation loc;
-  if (c.locate != "none") {
+  if (c.locate != SweepLocate::kNone) {
     std::vector<Detection2D> dets;
-    if (c.locate == "oracle") {
+    if (c.locate == SweepLocate::kOracle) {
       const SweepBox& g = s->gt_boxes.at(0);
       if (g.score > 0) {
         Detection2D d;
@@ -332,7 +317,7 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
         dets.push_back(d);
       }
     } else {
-      const std::string source = c.locate == "detector" ? "compact" : c.detections_file;
+      const std::string source = c.locate == SweepLocate::kDetector ? "compact" : c.detections_file;
       r.detect_ms = s->detect_ms[source];
       for (const SweepBox& b : s->detections[source]) {
         Detection2D d;
@@ -359,7 +344,7 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
   }
   r.located = true;
   Pose T_base_flange;
-  if (c.view == "far") {
+  if (c.view == SweepView::kFar) {
     T_base_flange = FarViewFlange(k.obj, c.distance_mm);
   } else {
     const MovePlan plan = pipeline.PlanMove(loc);
@@ -503,8 +488,8 @@ uint64_t SweepSeed(uint64_t seed, int what, int obj, int step, int rep, uint64_t
 
 uint64_t ViewKey(const SweepConfiguration& c) {
   uint64_t h = 0;
-  const std::string s = c.view + "|" + std::to_string(std::lround(c.distance_mm * 10)) + "|" +
-                        (c.view == "far" ? std::string("-") : c.locate + "|" + c.detections_file);
+  const std::string s = ModeName(c.view) + ("|" + std::to_string(std::lround(c.distance_mm * 10)) + "|") +
+                        (c.view == SweepView::kFar ? std::string("-") : ModeName(c.locate) + ("|" + c.detections_file));
   for (unsigned char ch : s) h = MixSeed(h, ch);
   return h;
 }
@@ -516,7 +501,7 @@ Json SampleToJson(const SweepSample& s) {
   j["step"] = s.step;
   j["rep"] = s.rep;
   j["reading_rad"] = s.reading_rad;
-  j["T_base_obj_true"] = PoseJ(s.T_base_obj_true);
+  j["T_base_obj_true"] = PoseToJson(s.T_base_obj_true);
   if (s.has_top) {
     j["gt_boxes"] = BoxesJ(s.gt_boxes);
     Json d = Json::object();
@@ -528,14 +513,14 @@ Json SampleToJson(const SweepSample& s) {
   for (const auto& [name, r] : s.results) {
     Json x = {{"located", r.located}, {"estimated", r.estimated}, {"error", r.error}};
     if (r.located) {
-      x["T_base_flange"] = PoseJ(r.T_base_flange);
+      x["T_base_flange"] = PoseToJson(r.T_base_flange);
       x["A_base"] = {r.A_base.x(), r.A_base.y(), r.A_base.z()};
       x["cloud_points"] = r.cloud_points;
       x["kept_points"] = r.kept_points;
     }
     if (r.estimated) {
-      x["T_base_obj"] = PoseJ(r.T_base_obj);
-      x["T_cam_obj"] = PoseJ(r.T_cam_obj);
+      x["T_base_obj"] = PoseToJson(r.T_base_obj);
+      x["T_cam_obj"] = PoseToJson(r.T_cam_obj);
       x["score"] = r.score;
     }
     x["ms"] = {r.detect_ms, r.mapping_ms, r.capture_ms, r.removal_ms, r.ppf_ms, r.total_ms};
@@ -552,7 +537,7 @@ SweepSample SampleFromJson(const Json& j) {
   s.step = j.at("step").get<int>();
   s.rep = j.at("rep").get<int>();
   s.reading_rad = j.at("reading_rad").get<double>();
-  s.T_base_obj_true = PoseFromJ(j.at("T_base_obj_true"));
+  s.T_base_obj_true = PoseFromJson(j.at("T_base_obj_true"), "journal", "T_base_obj_true");
   if (j.contains("gt_boxes")) {
     s.has_top = true;
     s.gt_boxes = BoxesFromJ(j.at("gt_boxes"));
@@ -566,14 +551,14 @@ SweepSample SampleFromJson(const Json& j) {
     r.estimated = x.at("estimated").get<bool>();
     r.error = x.at("error").get<std::string>();
     if (r.located) {
-      r.T_base_flange = PoseFromJ(x.at("T_base_flange"));
+      r.T_base_flange = PoseFromJson(x.at("T_base_flange"), "journal", "T_base_flange");
       r.A_base = Eigen::Vector3d(x.at("A_base").at(0).get<double>(), x.at("A_base").at(1).get<double>(), x.at("A_base").at(2).get<double>());
       r.cloud_points = x.at("cloud_points").get<size_t>();
       r.kept_points = x.at("kept_points").get<size_t>();
     }
     if (r.estimated) {
-      r.T_base_obj = PoseFromJ(x.at("T_base_obj"));
-      r.T_cam_obj = PoseFromJ(x.at("T_cam_obj"));
+      r.T_base_obj = PoseFromJson(x.at("T_base_obj"), "journal", "T_base_obj");
+      r.T_cam_obj = PoseFromJson(x.at("T_cam_obj"), "journal", "T_cam_obj");
       r.score = x.at("score").get<double>();
     }
     const Json& ms = x.at("ms");
@@ -608,14 +593,14 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
       summary.skipped.push_back(c.name + ": full protocol only (\"quick\": false)");
       continue;
     }
-    if (c.locate == "detections") {
+    if (c.locate == SweepLocate::kDetections) {
       if (!FileExists(c.detections_file)) {
         summary.skipped.push_back(c.name + ": no detections file " + c.detections_file);
         continue;
       }
       if (!detection_files.count(c.detections_file)) detection_files[c.detections_file] = ReadDetections(c.detections_file);
     }
-    need_detector |= c.locate == "detector";
+    need_detector |= c.locate == SweepLocate::kDetector;
     methods.insert(c.estimator);
     active.push_back(&c);
   }
@@ -772,7 +757,7 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
       try {
         const Json j = Json::parse(ReadFileToString(path));
         if (j.at("config_hash").get<std::string>() == config.hash) {
-          gt[obj] = {PoseFromJ(j.at("T_table_obj_calibrated")), PoseFromJ(j.at("T_table_obj_true")), j.at("rms_mm").get<double>()};
+          gt[obj] = {PoseFromJson(j.at("T_table_obj_calibrated"), "journal", "T_table_obj_calibrated"), PoseFromJson(j.at("T_table_obj_true"), "journal", "T_table_obj_true"), j.at("rms_mm").get<double>()};
           continue;
         }
       } catch (const std::exception&) {
@@ -794,8 +779,8 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
               CalibratePlacement(views, model, nominal, cal.T_flange_cam_hand, cal.T_base_table, cal.encoder_offset_rad);
           const SweepGt g{pl.T_table_obj, rig.placed()[0].T_placement, pl.stats.rms};
           const Json j = {{"config_hash", config.hash},
-                          {"T_table_obj_calibrated", PoseJ(g.T_table_obj_calibrated)},
-                          {"T_table_obj_true", PoseJ(g.T_table_obj_true)},
+                          {"T_table_obj_calibrated", PoseToJson(g.T_table_obj_calibrated)},
+                          {"T_table_obj_true", PoseToJson(g.T_table_obj_true)},
                           {"rms_mm", g.rms_mm},
                           {"views", views.size()}};
           WriteFileAtomic((fs::path(gt_dir) / ("obj_" + std::to_string(obj) + ".json")).string(), j.dump(1) + "\n");
@@ -856,7 +841,7 @@ size_t ExportSweepTopViews(const SweepConfig& config, bool quick, const std::str
         const SampleKey k{obj, step, rep};
         bool any = false;
         for (const SweepConfiguration& c : config.configurations)
-          any |= (!quick || c.in_quick) && c.locate != "none" && Applies(c, k, quick);
+          any |= (!quick || c.in_quick) && c.locate != SweepLocate::kNone && Applies(c, k, quick);
         if (!any) continue;
         const int im_id = step * P_full + rep;
         std::vector<GtInstance> g;

@@ -1,7 +1,7 @@
 dlppf_library(dlppf_core
   SOURCES camera.cc depth_filter.cc error.cc file_io.cc kdtree.cc mesh.cc mesh_io.cc normals.cc normals_pcl.cc planes.cc ply.cc
-          point_cloud.cc pose.cc provenance.cc
-  PUBLIC_DEPS Eigen3::Eigen
+          point_cloud.cc pose.cc pose_json.cc provenance.cc
+  PUBLIC_DEPS Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_DEPS nanoflann::nanoflann ${PCL_LIBRARIES})
 target_include_directories(dlppf_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(dlppf_core PRIVATE ${PCL_DEFINITIONS})

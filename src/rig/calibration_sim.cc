@@ -9,6 +9,7 @@
 #include "calibration/io.h"
 #include "datasets/bop_images.h"
 #include "src/core/error.h"
+#include "src/core/pose_json.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
 #include "src/rig/recording_dataset.h"
@@ -75,15 +76,6 @@ std::vector<uint8_t> RenderBoardView(const std::vector<uint8_t>& board, int bw, 
 }
 
 namespace {
-
-Json PoseJson(const Pose& T) { return Json(PoseToRowMajor(T)); }
-Pose PoseFromJson(const std::string& path, const Json& j, const std::string& key) {
-  if (!j.contains(key) || !j[key].is_array() || j[key].size() != 16) ThrowError(path, key, "expected 16 numbers");
-  Eigen::Matrix4d M;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) M(r, c) = j[key][4 * r + c].get<double>();
-  return MakePose(ProjectToRotation(M.topLeftCorner<3, 3>()), M.topRightCorner<3, 1>());
-}
 
 Eigen::Matrix3d RandomTilt(std::mt19937_64* rng, double max_deg) {
   std::normal_distribution<double> g(0.0, 1.0);
@@ -324,11 +316,11 @@ void WriteCalibrationTruth(const std::string& path, const CalibrationTruth& t) {
   Json j = {{"format", "dlppf-calibration-truth-1"},
             {"t_flange_tip_mm", {t.t_flange_tip.x(), t.t_flange_tip.y(), t.t_flange_tip.z()}},
             {"p_base_pivot_mm", {t.p_base_pivot.x(), t.p_base_pivot.y(), t.p_base_pivot.z()}},
-            {"T_base_table", PoseJson(t.T_base_table)},
+            {"T_base_table", PoseToJson(t.T_base_table)},
             {"encoder_offset_deg", t.encoder_offset_rad * 180.0 / M_PI},
-            {"T_flange_cam", PoseJson(t.T_flange_cam)},
-            {"T_base_cam_top", PoseJson(t.T_base_cam_top)},
-            {"T_table_obj", PoseJson(t.T_table_obj)}};
+            {"T_flange_cam", PoseToJson(t.T_flange_cam)},
+            {"T_base_cam_top", PoseToJson(t.T_base_cam_top)},
+            {"T_table_obj", PoseToJson(t.T_table_obj)}};
   WriteFileAtomic(path, j.dump(1) + "\n");
 }
 
@@ -347,12 +339,12 @@ CalibrationTruth ReadCalibrationTruth(const std::string& path) {
   };
   t.t_flange_tip = vec("t_flange_tip_mm");
   t.p_base_pivot = vec("p_base_pivot_mm");
-  t.T_base_table = PoseFromJson(path, j, "T_base_table");
+  t.T_base_table = PoseFromJson(j.value("T_base_table", Json()), path, "T_base_table");
   if (!j.contains("encoder_offset_deg") || !j["encoder_offset_deg"].is_number()) ThrowError(path, "encoder_offset_deg", "expected a number");
   t.encoder_offset_rad = j["encoder_offset_deg"].get<double>() * M_PI / 180.0;
-  t.T_flange_cam = PoseFromJson(path, j, "T_flange_cam");
-  t.T_base_cam_top = PoseFromJson(path, j, "T_base_cam_top");
-  t.T_table_obj = PoseFromJson(path, j, "T_table_obj");
+  t.T_flange_cam = PoseFromJson(j.value("T_flange_cam", Json()), path, "T_flange_cam");
+  t.T_base_cam_top = PoseFromJson(j.value("T_base_cam_top", Json()), path, "T_base_cam_top");
+  t.T_table_obj = PoseFromJson(j.value("T_table_obj", Json()), path, "T_table_obj");
   return t;
 }
 

@@ -17,6 +17,7 @@
 #include "calibration/io.h"
 #include "src/core/mesh.h"
 #include "src/core/error.h"
+#include "src/core/pose_json.h"
 #include "src/core/file_io.h"
 #include "src/rig/collect.h"
 #include "src/rig/recording_dataset.h"
@@ -42,7 +43,6 @@ uint64_t SampleSeed(uint64_t seed, int what, int obj, int step, int repeat, int 
   return s;
 }
 
-Json PoseJson(const Pose& T) { return Json(PoseToRowMajor(T)); }
 
 struct SplitState {
   std::string name;
@@ -309,8 +309,8 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
                                                              opt.far_view_tilt_deg, opt.close_distance_mm);
             robot.Reseed(SampleSeed(opt.seed, 5, obj, step, rep, static_cast<int>(si)));
             robot.MoveTo(T_base_cam_desired * T_flange_cam.inverse());
-            record["T_base_flange_commanded"] = PoseJson(robot.CurrentPose());
-            record["T_base_flange_true"] = PoseJson(robot.TruePose());
+            record["T_base_flange_commanded"] = PoseToJson(robot.CurrentPose());
+            record["T_base_flange_true"] = PoseToJson(robot.TruePose());
             record["working_distance_mm"] = d;
           }
           cam.SetSeed(cam_seed);
@@ -365,13 +365,13 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
                                                             cal_T_base_table, cal_offset, opt.layout.turntable_radius_mm));
             }
           }
-          record["T_base_cam_true"] = PoseJson(T_base_cam);
+          record["T_base_cam_true"] = PoseToJson(T_base_cam);
           record["turntable_reading_deg"] = turntable.Angle() * 180.0 / M_PI;
           record["turntable_true_deg"] = world.turntable_angle() * 180.0 / M_PI;
           Json objs = Json::array();
           for (const SimWorld::PlacedObject& o : placed) {
             objs.push_back({{"gt_index", o.gt_index}, {"obj_id", o.obj_id}, {"on_turntable", o.on_turntable},
-                            {"T_base_obj_true", PoseJson(world.T_base_obj(o))}});
+                            {"T_base_obj_true", PoseToJson(world.T_base_obj(o))}});
           }
           record["objects"] = objs;
           split.images.push_back(record);
@@ -397,8 +397,8 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
       target_chain.placement_covariance_measurement = pl.covariance_measurement;
       target_chain.placement_d_upstream = pl.d_upstream;
       const PoseError pe = ComparePoses(pl.T_table_obj, placed[0].T_placement);
-      calibration_json[std::to_string(obj)] = {{"T_table_obj_calibrated", PoseJson(pl.T_table_obj)},
-                                               {"T_table_obj_true", PoseJson(placed[0].T_placement)},
+      calibration_json[std::to_string(obj)] = {{"T_table_obj_calibrated", PoseToJson(pl.T_table_obj)},
+                                               {"T_table_obj_true", PoseToJson(placed[0].T_placement)},
                                                {"placement_error_mm", pe.translation_mm},
                                                {"placement_error_deg", pe.rotation_deg},
                                                {"placement_rms_mm", pl.stats.rms}};
@@ -462,9 +462,9 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
   Json rig = Json::object();
   rig["format"] = "dlppf-rig-1";
   rig["frames"] = "base = robot base (world), z up; T_a_b maps points from b to a; mm; 4x4 row-major";
-  rig["T_base_table"] = PoseJson(opt.layout.T_base_table);
-  rig["T_base_cam_top"] = PoseJson(opt.layout.T_base_cam_top);
-  rig["T_flange_cam_hand"] = PoseJson(opt.layout.T_flange_cam_hand);
+  rig["T_base_table"] = PoseToJson(opt.layout.T_base_table);
+  rig["T_base_cam_top"] = PoseToJson(opt.layout.T_base_cam_top);
+  rig["T_flange_cam_hand"] = PoseToJson(opt.layout.T_flange_cam_hand);
   rig["turntable_radius_mm"] = opt.layout.turntable_radius_mm;
   rig["noise"] = {{"robot_translation_sigma_mm", opt.noise.robot_translation_sigma_mm},
                   {"robot_rotation_sigma_deg", opt.noise.robot_rotation_sigma_deg},
@@ -504,10 +504,10 @@ TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableP
   WriteDefaultTestTargets(out_dir, all_targets);
   if (calibrated) {
     rig["calibration"] = {{"dir", opt.calibration_dir},
-                          {"T_flange_cam_hand", PoseJson(cal_T_flange_cam)},
-                          {"T_base_table", PoseJson(cal_T_base_table)},
+                          {"T_flange_cam_hand", PoseToJson(cal_T_flange_cam)},
+                          {"T_base_table", PoseToJson(cal_T_base_table)},
                           {"encoder_offset_deg", cal_offset * 180.0 / M_PI},
-                          {"T_base_cam_top", PoseJson(cal_T_base_cam_top)},
+                          {"T_base_cam_top", PoseToJson(cal_T_base_cam_top)},
                           {"placements", calibration_json}};
     for (auto& [name, acc] : summary_gt_error) {
       TurntableDatasetSummary::GtError e = acc.first;

@@ -9,6 +9,7 @@
 #include "datasets/bop_images.h"
 #include "datasets/json_util.h"
 #include "src/core/error.h"
+#include "src/core/pose_json.h"
 #include "src/core/file_io.h"
 
 namespace dlppf {
@@ -62,13 +63,7 @@ std::shared_ptr<RecordedSession> RecordedSession::Open(const std::string& dir) {
       if (!bad.empty()) ThrowError(path, f + ".depth_cam_K", bad);
     }
     if (e.contains("T_base_flange")) {
-      const std::vector<double> v = ju::Numbers(e["T_base_flange"], 16, path, f + ".T_base_flange");
-      Eigen::Matrix4d M;
-      for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) M(r, c) = v[4 * r + c];
-      Require(IsRotation(M.topLeftCorner<3, 3>(), 1e-4) && M.row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1)), path,
-              f + ".T_base_flange", "expected a rigid 4x4 transform");
-      info.T_base_flange = MakePose(M.topLeftCorner<3, 3>(), M.topRightCorner<3, 1>());
+      info.T_base_flange = PoseFromJson(e["T_base_flange"], path, f + ".T_base_flange");
     }
     if (e.contains("turntable_angle_deg")) {
       info.turntable_angle_rad = ju::Number(e["turntable_angle_deg"], path, f + ".turntable_angle_deg") * M_PI / 180.0;
@@ -165,7 +160,7 @@ void WriteCapturesJson(const std::string& dir, const std::vector<RecordedFrameIn
       e["depth_width"] = info.K_depth->width;
       e["depth_height"] = info.K_depth->height;
     }
-    if (info.T_base_flange) e["T_base_flange"] = PoseToRowMajor(*info.T_base_flange);
+    if (info.T_base_flange) e["T_base_flange"] = PoseToJson(*info.T_base_flange);
     if (info.turntable_angle_rad) e["turntable_angle_deg"] = *info.turntable_angle_rad * 180.0 / M_PI;
     if (info.obj_id) e["obj_id"] = *info.obj_id;
     if (info.step) e["step"] = *info.step;

@@ -21,6 +21,7 @@
 
 #include "datasets/bop_images.h"
 #include "src/core/error.h"
+#include "src/core/pose_json.h"
 #include "src/core/file_io.h"
 #include "src/server/xmlrpc_values.h"
 
@@ -318,7 +319,7 @@ struct PipelineService::Impl {
   void RecordTruth(int index, const std::vector<CaptureTruth>& truth) {
     nlohmann::json objects = nlohmann::json::array();
     for (const CaptureTruth& t : truth)
-      objects.push_back({{"obj_id", t.obj_id}, {"target", t.target}, {"T_base_obj", PoseToRowMajor(t.T_base_obj)}});
+      objects.push_back({{"obj_id", t.obj_id}, {"target", t.target}, {"T_base_obj", PoseToJson(t.T_base_obj)}});
     const std::string line = nlohmann::json({{"capture", index}, {"rig", rig->Name()}, {"objects", objects}}).dump();
     std::lock_guard<std::mutex> lock(session_mutex);
     truth_journal->Append(line);  // O(1) per capture: the server's life costs linear disk

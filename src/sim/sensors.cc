@@ -58,18 +58,27 @@ StereoDepthModel D435Depth(D435Mode mode) {
   return m;
 }
 
+namespace {
+constexpr std::pair<const char*, D435Mode> kD435ModeNames[] = {{"848x480", D435Mode::k848x480},
+                                                               {"640x480", D435Mode::k640x480},
+                                                               {"424x240", D435Mode::k424x240},
+                                                               {"320x240", D435Mode::k320x240}};
+}  // namespace
+
 bool D435ModeFromName(const std::string& name, D435Mode* mode) {
-  static const std::pair<const char*, D435Mode> kNames[] = {{"848x480", D435Mode::k848x480},
-                                                            {"640x480", D435Mode::k640x480},
-                                                            {"424x240", D435Mode::k424x240},
-                                                            {"320x240", D435Mode::k320x240}};
-  for (const auto& [n, m] : kNames) {
+  for (const auto& [n, m] : kD435ModeNames) {
     if (name == n) {
       *mode = m;
       return true;
     }
   }
   return false;
+}
+
+const char* D435ModeName(D435Mode mode) {
+  for (const auto& [n, m] : kD435ModeNames)
+    if (m == mode) return n;
+  return "?";
 }
 
 PinholeIntrinsics RcVisardColor() {

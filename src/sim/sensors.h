@@ -21,6 +21,7 @@
 #include "src/core/pose.h"
 #include "src/sim/render_scene.h"
 #include "src/sim/renderer.h"
+#include "src/sim/sensor_modes.h"
 
 namespace dlppf {
 
@@ -57,18 +58,11 @@ struct StereoDepthModel {
   double DepthRms(double z_mm) const { return z_mm * z_mm * subpixel_sigma_px / (intrinsics.fx * baseline_mm); }
 };
 
-// Intel RealSense D435 depth modes. The stereo imagers' 16:9 modes have the depth HFOV of 87 deg
-// (848x480: f = 424 / tan(43.5 deg) = 447 px); the 4:3 modes crop the same pixels horizontally (same
-// focal length per image height), so 640x480 has HFOV 71 deg. The D435 has no 320x240 depth mode: the
-// paper's 320x240 (k320x240) is 640x480 measured (its noise) and decimated by 2 in librealsense.
-enum class D435Mode { k848x480, k640x480, k424x240, k320x240 };
+// The Intel RealSense D435 in one of its depth modes (sensor_modes.h).
 StereoDepthModel D435Depth(D435Mode mode = D435Mode::k320x240);
-// "848x480", "640x480", "424x240", "320x240" (the paper's); false for any other name.
-bool D435ModeFromName(const std::string& name, D435Mode* mode);
 
 // Roboception rc_visard 65: 1280x960 colour (4 mm lens, H 61 deg: f = 1087 px), baseline 65 mm, disparity
 // at 640x480 ("High") or 320x240 ("Medium") with d_eps = 0.25 px; range 0.2 m to infinity.
-enum class RcVisardMode { k640x480, k320x240 };
 StereoDepthModel RcVisardDepth(RcVisardMode mode = RcVisardMode::k640x480);
 PinholeIntrinsics RcVisardColor();
 

@@ -2,10 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <random>
 
 #include "src/core/error.h"
+#include "src/core/pose_json.h"
 
 namespace dlppf {
 namespace {
@@ -187,6 +190,37 @@ TEST(PoseTest, LookAtPointsZAtTarget) {
 TEST(PoseTest, LookAtRejectsUpParallelToViewDirection) {
   EXPECT_THROW(
       LookAt(Eigen::Vector3d(0, 0, 100), Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1)), Error);
+}
+
+// The one pose codec: an exact round trip, a rotation written with few digits projected onto SO(3), and
+// every malformed value refused with the file and field named.
+TEST(PoseJsonTest, RoundTripsExactlyAndRefusesWhatIsNotARigidTransform) {
+  const Pose T = MakePose(EulerZYXToRotation({0.3, -1.1, 2.9}), {12.5, -0.125, 1e3 / 3});
+  const Pose back = PoseFromJson(PoseToJson(T), "f.json", "T");
+  EXPECT_EQ(back.matrix(), T.matrix());
+  nlohmann::json few = PoseToJson(T);
+  for (auto& v : few) v = std::round(v.get<double>() * 1e5) / 1e5;
+  const Pose projected = PoseFromJson(few, "f.json", "T");
+  EXPECT_TRUE(IsRotation(projected.linear(), 1e-12));
+  EXPECT_LT(RotationAngleBetween(projected.linear(), T.linear()), 1e-4);
+  const auto message = [](const nlohmann::json& j) {
+    try {
+      PoseFromJson(j, "rig.json", "T_base_table");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  nlohmann::json scaled = PoseToJson(T), mirrored = PoseToJson(T), last_row = PoseToJson(T), text = PoseToJson(T);
+  scaled[0] = 2.0 * scaled[0].get<double>();
+  for (int c : {0, 4, 8}) mirrored[c] = -mirrored[c].get<double>();
+  last_row[15] = 2.0;
+  text[3] = "12.5";
+  for (const nlohmann::json& bad : {nlohmann::json(), nlohmann::json::array({1, 2, 3}), scaled, mirrored, last_row, text}) {
+    const std::string m = message(bad);
+    EXPECT_NE(m.find("rig.json"), std::string::npos) << bad.dump();
+    EXPECT_NE(m.find("T_base_table"), std::string::npos) << bad.dump();
+  }
 }
 
 }  // namespace

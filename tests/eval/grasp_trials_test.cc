@@ -70,7 +70,7 @@ TEST(GraspTrials, OptionsAreChecked) {
   o.objects = {1};
   EXPECT_NE(o.Check().find("no grasps are defined for object 1"), std::string::npos);
   o = Small("/tmp/unused");
-  o.locate = "detector";
+  o.locate = GraspLocate::kDetector;
   EXPECT_NE(o.Check().find("--detector"), std::string::npos);
   o.detector_model = "/some/model";
   EXPECT_NE(o.Check().find("not 10"), std::string::npos);  // the compact detector has no banana

@@ -98,6 +98,32 @@ TEST(SweepConfigTest, ErrorsNameTheKey) {
                 .find("configurations[0].crop: expected one of"),
             std::string::npos);
   EXPECT_THROW(ReadSweepConfig("/nonexistent/paper.json"), Error);
+  // Check() catches what a program (not the parser) sets wrong.
+  SweepConfiguration k;
+  k.name = "a";
+  EXPECT_EQ(k.Check(), "");
+  k.estimator = "icp";
+  EXPECT_NE(k.Check().find("estimator: unknown method 'icp'"), std::string::npos) << k.Check();
+  k.estimator = "ppf";
+  k.view = SweepView::kMove;
+  EXPECT_NE(k.Check().find("located target"), std::string::npos);
+  // The modes' names round trip; an unknown name is refused and leaves the mode as it was.
+  for (SweepLocate m : {SweepLocate::kNone, SweepLocate::kDetector, SweepLocate::kDetections, SweepLocate::kOracle}) {
+    SweepLocate back = SweepLocate::kNone;
+    EXPECT_TRUE(ParseMode(ModeName(m), &back));
+    EXPECT_EQ(back, m);
+  }
+  for (SweepCrop m : {SweepCrop::kNone, SweepCrop::kSize, SweepCrop::kPlanes}) {
+    SweepCrop back = SweepCrop::kNone;
+    EXPECT_TRUE(ParseMode(ModeName(m), &back));
+    EXPECT_EQ(back, m);
+  }
+  SweepView v = SweepView::kFar;
+  EXPECT_FALSE(ParseMode("near", &v));
+  EXPECT_EQ(v, SweepView::kFar);
+  HandStereo st = HandStereo::kAnalytic;
+  EXPECT_TRUE(ParseMode("sgbm", &st));
+  EXPECT_EQ(st, HandStereo::kSgbm);
 }
 
 TEST(SweepConfigTest, PaperConfigExpandsCurveAndEstimators) {
@@ -109,13 +135,13 @@ TEST(SweepConfigTest, PaperConfigExpandsCurveAndEstimators) {
     EXPECT_TRUE(by_name.count(n)) << n;
   // The baseline: the whole-scene PPF settings, with the support planes kept; the ablation removes them.
   EXPECT_EQ(by_name["vidal_1000"]->estimator, "ppf-scene");
-  EXPECT_EQ(by_name["vidal_1000"]->crop, "none");
+  EXPECT_EQ(by_name["vidal_1000"]->crop, SweepCrop::kNone);
   ASSERT_TRUE(by_name.count("vidal_1000_planes"));
-  EXPECT_EQ(by_name["vidal_1000_planes"]->crop, "planes");
+  EXPECT_EQ(by_name["vidal_1000_planes"]->crop, SweepCrop::kPlanes);
   EXPECT_EQ(by_name["vidal_1000_cropopts"]->estimator, "ppf");
   EXPECT_EQ(by_name["proposed_200"]->repeats, 25);  // the paper's 9 x 12 x 25 = 2700 samples
   EXPECT_EQ(c.objects.size() * c.steps * by_name["proposed_200"]->repeats, 2700u);
-  EXPECT_EQ(by_name["curve_500"]->view, "move");
+  EXPECT_EQ(by_name["curve_500"]->view, SweepView::kMove);
   EXPECT_EQ(by_name["curve_200"]->Signature(), by_name["proposed_200"]->Signature());  // computed once
   EXPECT_FALSE(by_name["est_pcl-ppf@proposed_200"]->in_quick);
   EXPECT_EQ(c.hash.size(), 16u);
@@ -124,8 +150,8 @@ TEST(SweepConfigTest, PaperConfigExpandsCurveAndEstimators) {
 TEST(SweepConfigTest, SgbmConfigIsThePaperConfigWithAnotherSensor) {
   const SweepConfig paper = ReadSweepConfig(std::string(DLPPF_SOURCE_DIR) + "/eval/configs/paper.json");
   const SweepConfig sgbm = ReadSweepConfig(std::string(DLPPF_SOURCE_DIR) + "/eval/configs/paper_sgbm.json");
-  EXPECT_EQ(paper.hand_stereo, "analytic");
-  EXPECT_EQ(sgbm.hand_stereo, "sgbm");
+  EXPECT_EQ(paper.hand_stereo, HandStereo::kAnalytic);
+  EXPECT_EQ(sgbm.hand_stereo, HandStereo::kSgbm);
   EXPECT_NE(sgbm.hash, paper.hash);
   EXPECT_EQ(sgbm.objects, paper.objects);
   EXPECT_EQ(sgbm.seed, paper.seed);
@@ -145,10 +171,10 @@ TEST(SweepConfigTest, LmoConfigRunsTheProtocolOnTheScans) {
   // The proposed pipeline is located by the detector trained on the scans (tools/detector.sh
   // --object-set lmo), not by the paper set's model; the oracle stays as the ablation beside it.
   EXPECT_EQ(c.detector_model, "out/detector_lmo/compact");
-  std::map<std::string, std::string> locate;
+  std::map<std::string, SweepLocate> locate;
   for (const SweepConfiguration& k : c.configurations) locate[k.name] = k.locate;
-  EXPECT_EQ(locate["proposed_200"], "detector");
-  EXPECT_EQ(locate["oracle_200"], "oracle");
+  EXPECT_EQ(locate["proposed_200"], SweepLocate::kDetector);
+  EXPECT_EQ(locate["oracle_200"], SweepLocate::kOracle);
   // The object set is part of what the results depend on: the same protocol on the other set hashes
   // differently, and a paper id that LM-O lacks is refused with the key named.
   const std::string lmo = R"({"format": "dlppf-sweep-1", "protocol": {"object_set": "lmo", "objects": [9]},

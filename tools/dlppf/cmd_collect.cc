@@ -129,7 +129,7 @@ int RunCollect(const std::vector<std::string>& argv) {
     rig.place = [s, sa](int obj) {
       s->SetTurntableScene(obj, sa.occluders, 0.0, sa.placement_sigma_mm, sa.placement_sigma_deg);
     };
-    rig.name = "dlppf simulated rig (in process, seed " + std::to_string(sa.rig.seed) + ", hand " + sa.hand_mode + ")";
+    rig.name = "dlppf simulated rig (in process, seed " + std::to_string(sa.rig.seed) + ", hand " + D435ModeName(sa.rig.hand_mode) + ")";
   } else {
     for (const std::string& o : SimRigArgNames())
       if (a.Has(o)) ThrowError("", "--" + o, "is an option of the simulated rig; a remote rig is set up where it is served");

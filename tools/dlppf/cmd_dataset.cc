@@ -14,6 +14,7 @@
 #include "eval/gt_info.h"
 #include "src/rig/recording_dataset.h"
 #include "src/core/error.h"
+#include "src/core/pose_json.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
 #include "tools/dlppf/args.h"
@@ -102,7 +103,7 @@ int FromRecording(const std::vector<std::string>& argv) {
                          {"frames", "T_table_obj: the object in the disc's frame (calibration's turntable_result); mm"}};
     for (const auto& [obj, pl] : s.placements) {
       gt["placements"][std::to_string(obj)] = {
-          {"T_table_obj", PoseToRowMajor(pl.T_table_obj)},
+          {"T_table_obj", PoseToJson(pl.T_table_obj)},
           {"sigma_translation_mm", {pl.sigma_translation_mm.x(), pl.sigma_translation_mm.y(), pl.sigma_translation_mm.z()}},
           {"sigma_rotation_deg", {pl.sigma_rotation_deg.x(), pl.sigma_rotation_deg.y(), pl.sigma_rotation_deg.z()}},
           {"rms_mm", pl.stats.rms}};

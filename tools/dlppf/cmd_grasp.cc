@@ -74,7 +74,8 @@ int RunGrasp(const std::vector<std::string>& argv) {
   o.pile_size = Integer(a, "pile", 5, 1, 12);
   o.seed = static_cast<uint64_t>(Integer(a, "seed", 1, 0, 2147483647));
   o.images = Integer(a, "images", 4, 0, 10000);
-  o.locate = a.String("locate", "oracle");
+  if (!ParseGraspLocate(a.String("locate", "oracle"), &o.locate))
+    ThrowError("", "--locate", "expected oracle or detector, got '" + a.String("locate", "") + "'");
   o.detector_model = a.String("detector", "");
   o.working_distance_mm = a.Double("distance", 200.0);
   o.bin = !a.Flag("no-bin");

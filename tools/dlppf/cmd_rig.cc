@@ -60,7 +60,7 @@ int Serve(const std::vector<std::string>& argv) {
 
   SimulatedRig sim(sa.rig);
   RigEndpoints rig;
-  rig.name = "dlppf simulated rig (seed " + std::to_string(sa.rig.seed) + ", hand " + sa.hand_mode + ")";
+  rig.name = "dlppf simulated rig (seed " + std::to_string(sa.rig.seed) + ", hand " + D435ModeName(sa.rig.hand_mode) + ")";
   rig.robot = &sim.robot();
   rig.turntable = &sim.turntable();
   rig.cameras = {{"top", &sim.top_camera()}, {"hand", &sim.hand_camera()}};

@@ -28,9 +28,9 @@ SimRigArgs SimRigArgsFromArgs(const Args& a) {
   const double seed = a.Double("seed", 1);
   if (seed < 0 || seed != std::floor(seed)) ThrowError("", "--seed", "expected a non-negative integer");
   s.rig.seed = static_cast<uint64_t>(seed);
-  s.hand_mode = a.String("hand-mode", s.hand_mode);
-  if (!D435ModeFromName(s.hand_mode, &s.rig.hand_mode))
-    ThrowError("", "--hand-mode", "expected 320x240, 424x240, 640x480 or 848x480, got '" + s.hand_mode + "'");
+  const std::string hand_mode = a.String("hand-mode", D435ModeName(s.rig.hand_mode));
+  if (!D435ModeFromName(hand_mode, &s.rig.hand_mode))
+    ThrowError("", "--hand-mode", "expected 320x240, 424x240, 640x480 or 848x480, got '" + hand_mode + "'");
   if (const std::string e = s.rig.Check(); !e.empty()) ThrowError("", "--seed/--hand-mode", e);
   const double occ = a.Double("occluders", 0);
   if (occ < 0 || occ > 4 || occ != std::floor(occ)) ThrowError("", "--occluders", "expected an integer in [0, 4]");

@@ -22,7 +22,6 @@ ServerOptions ServerOptionsFromArgs(const Args& a, const std::string& command, i
 // --hand-mode, --occluders, --placement-noise MM,DEG (as simulate turntable's).
 struct SimRigArgs {
   SimRigOptions rig;
-  std::string hand_mode = "320x240";
   int occluders = 0;
   double placement_sigma_mm = 0.0, placement_sigma_deg = 0.0;
 };
