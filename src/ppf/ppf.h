@@ -179,9 +179,11 @@ struct PoseHypothesis {
   double icp_rms_mm = 0.0;
 };
 
+// MatchPpf's stages: sampling the scene, voting, clustering the candidate poses, verifying (scoring) every
+// cluster, refining (the short and full ICPs, the ranking, the near symmetries, the overlap check).
 struct PpfTiming {
-  double sampling_ms = 0, voting_ms = 0, clustering_ms = 0, refinement_ms = 0;
-  double Total() const { return sampling_ms + voting_ms + clustering_ms + refinement_ms; }
+  double sampling_ms = 0, voting_ms = 0, clustering_ms = 0, verification_ms = 0, refinement_ms = 0;
+  double Total() const { return sampling_ms + voting_ms + clustering_ms + verification_ms + refinement_ms; }
 };
 
 struct PpfResult {

@@ -427,328 +427,384 @@ Pose RefinePointToPlane(const std::vector<Eigen::Vector3f>& model_points, const 
   return T;
 }
 
-PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatchOptions& opt) {
-  const std::string problem = opt.Check();
-  if (!problem.empty()) ThrowError("", "PpfMatchOptions", problem);
-  if (m.points.empty()) ThrowError("", "MatchPpf", "empty model");
-  using namespace ppf_internal;
-  PpfResult result;
-  auto t0 = Clock::now();
+namespace {
+
+// MatchPpf's stages, each a function with its own result: sampling, voting, clustering, verification and
+// refinement (with the ranking, the near symmetries and the overlap check).
+
+// Sampling: the scene voxel-averaged at the model's step (normal-aware), its flat regions thinned.
+PointCloud SampleScene(const PpfModel& m, const PointCloud& scene_in, const PpfMatchOptions& opt) {
   PointCloud scene = NormalAwareDownsample(scene_in, opt.scene_sampling_rel * m.diameter, m.options.normal_cluster_deg);
   if (m.options.flat_radius_rel > 0) scene = ThinFlatRegions(scene, m.options.flat_radius_rel * m.step, m.options.flat_deg);
-  result.scene_points = scene.size();
-  auto t1 = Clock::now();
-  result.timing.sampling_ms = Ms(t0, t1);
-  if (scene.size() < 3) return result;
+  return scene;
+}
 
-  const KdTree3 tree(scene.points);
+// One reference point's votes: the (model point, alpha bin) accumulator and the counts.
+struct ReferenceVotes {
+  std::vector<float> acc;          // n_model x n_alpha
+  std::vector<uint32_t> flags;     // Hinterstoisser's flag per model key (one bit per alpha_s bin)
+  std::vector<uint32_t> touched;   // the keys whose flags are set
+  size_t pairs = 0, votes = 0;
+};
+
+// Voting of reference point r (Drost 2010 with Hinterstoisser 2016's flags and spread votes): every scene
+// point within the pair radius looks up its feature's model pairs and votes for (model point, alpha).
+void VoteReference(const PpfModel& m, const PointCloud& scene, const KdTree3& tree, size_t r,
+                   const PpfMatchOptions& opt, ReferenceVotes* rv) {
+  using namespace ppf_internal;
   const int n_alpha = m.options.alpha_bins;
   const float alpha_step = static_cast<float>(2 * M_PI / n_alpha);
-  const size_t n_model = m.points.size();
-  std::vector<float> acc(n_model * n_alpha);
-  std::vector<uint32_t> flags(m.KeyCount(), 0);
-  std::vector<uint32_t> touched;
   const float radius = static_cast<float>(opt.pair_radius_rel * m.diameter);
   const float filter_d = static_cast<float>(m.options.pair_filter_distance_rel * m.diameter);
   const float filter_a = static_cast<float>(m.options.pair_filter_deg * M_PI / 180.0);
-  // Every 1/reference_fraction-th sampled point is a reference point, but at least min_reference_points
-  // of them where the scene has that many points (see PpfMatchOptions).
-  int stride = std::max(1, static_cast<int>(std::lround(1.0 / opt.reference_fraction)));
-  stride = std::max(1, std::min(stride, static_cast<int>(scene.size()) / opt.min_reference_points));
-  std::vector<Candidate> candidates;
-  struct Peak {
-    float votes;
-    uint32_t cell;  // model point x n_alpha + alpha bin
-  };
-  std::vector<Peak> peaks;
-  uint32_t cells[16];
   constexpr uint32_t kPointMask = (1u << PpfModel::kPointBits) - 1;
   // Level difference d in [0, 256) stands for alpha = d * 2 pi / 256 in [0, 2 pi): its accumulator bin.
   uint8_t level_to_bin[PpfModel::kAlphaLevels];
   for (int d = 0; d < PpfModel::kAlphaLevels; ++d) {
     level_to_bin[d] = static_cast<uint8_t>(std::min(n_alpha - 1, d * n_alpha / PpfModel::kAlphaLevels));
   }
+  const Eigen::Vector3f& sr = scene.points[r];
+  const Eigen::Vector3f& nr = scene.normals[r];
+  const Eigen::Matrix3f R_s = AlignToX(nr);
+  std::fill(rv->acc.begin(), rv->acc.end(), 0.0f);
+  for (uint32_t k : rv->touched) rv->flags[k] = 0;
+  rv->touched.clear();
+  uint32_t cells[16];
+  for (const Neighbour& nb : tree.Radius(sr, radius)) {
+    if (static_cast<size_t>(nb.index) == r) continue;
+    const Eigen::Vector3f& si = scene.points[nb.index];
+    const Eigen::Vector4f f = Feature(sr, nr, si, scene.normals[nb.index]);
+    if (f[0] >= m.step * (m.distance_bins - 1)) continue;
+    if (IsFilteredPair(f, filter_d, filter_a, m.options.filter_coplanar_pairs)) continue;  // not in the model either
+    ++rv->pairs;
+    const float alpha_s = Alpha(R_s, sr, si);
+    const int alpha_s_bin = std::min(n_alpha - 1, static_cast<int>((alpha_s + M_PI) / alpha_step));
+    const uint8_t alpha_s_level = static_cast<uint8_t>(
+        std::min(PpfModel::kAlphaLevels - 1, static_cast<int>((alpha_s + M_PI) / (2 * M_PI) * PpfModel::kAlphaLevels)));
+    const int nc = VoteCells(m, f, opt.spread_votes, cells);
+    for (int c = 0; c < nc; ++c) {
+      const uint32_t key = cells[c];
+      // Hinterstoisser's flag array: one vote per (cell, alpha_s bin) and reference point.
+      const uint32_t bit = 1u << alpha_s_bin;
+      if (rv->flags[key] & bit) continue;
+      if (!rv->flags[key]) rv->touched.push_back(key);
+      rv->flags[key] |= bit;
+      rv->votes += m.offsets[key + 1] - m.offsets[key];
+      // R_x(alpha) maps the model pair onto the scene pair: alpha = alpha_s - alpha_m (mod 2 pi), in
+      // 256 levels, then the accumulator bin of that level.
+      const uint32_t* entry = m.entries.data();
+      for (uint32_t e = m.offsets[key]; e < m.offsets[key + 1]; ++e) {
+        const uint8_t level = static_cast<uint8_t>(alpha_s_level - (entry[e] >> PpfModel::kPointBits));
+        rv->acc[(entry[e] & kPointMask) * n_alpha + level_to_bin[level]] += 1.0f;
+      }
+    }
+  }
+}
+
+struct Peak {
+  float votes;
+  uint32_t cell;  // model point x n_alpha + alpha bin
+};
+
+// The accumulator's peaks, with the adjacent alpha bins summed in (noise spreads alpha too): the maximum
+// first, then (peaks_per_reference > 1) further local maxima along alpha within peak_ratio of it, the
+// strongest first. None for an empty accumulator.
+std::vector<Peak> AccumulatorPeaks(const std::vector<float>& acc, size_t n_model, int n_alpha,
+                                   const PpfMatchOptions& opt) {
+  auto smoothed = [&](size_t i, int j) {
+    const float* a = &acc[i * n_alpha];
+    return a[j] + 0.5f * (a[(j + n_alpha - 1) % n_alpha] + a[(j + 1) % n_alpha]);
+  };
+  float best = 0;
+  size_t best_i = 0;
+  int best_bin = 0;
+  for (size_t i = 0; i < n_model; ++i) {
+    // smoothed(i, j) without the modulo inside the row (the same sums, in the same order).
+    const float* a = &acc[i * n_alpha];
+    for (int j = 0; j < n_alpha; ++j) {
+      const float left = a[j == 0 ? n_alpha - 1 : j - 1], right = a[j + 1 == n_alpha ? 0 : j + 1];
+      const float v = a[j] + 0.5f * (left + right);
+      if (v > best) {
+        best = v;
+        best_i = i;
+        best_bin = j;
+      }
+    }
+  }
+  if (best <= 0) return {};
+  std::vector<Peak> out = {{best, static_cast<uint32_t>(best_i * n_alpha + best_bin)}};
+  if (opt.peaks_per_reference <= 1) return out;
+  // A peak's own neighbour bins are part of it: further peaks are local maxima along alpha.
+  const float floor_votes = static_cast<float>(opt.peak_ratio) * best;
+  std::vector<Peak> peaks;
+  for (size_t i = 0; i < n_model; ++i) {
+    for (int j = 0; j < n_alpha; ++j) {
+      if (i == best_i && j == best_bin) continue;
+      const float v = smoothed(i, j);
+      if (v < floor_votes) continue;
+      if (v < smoothed(i, (j + n_alpha - 1) % n_alpha) || v < smoothed(i, (j + 1) % n_alpha)) continue;
+      peaks.push_back({v, static_cast<uint32_t>(i * n_alpha + j)});
+    }
+  }
+  const size_t extra = std::min(peaks.size(), static_cast<size_t>(opt.peaks_per_reference - 1));
+  std::partial_sort(peaks.begin(), peaks.begin() + extra, peaks.end(),
+                    [](const Peak& a, const Peak& b) { return a.votes > b.votes || (a.votes == b.votes && a.cell < b.cell); });
+  out.insert(out.end(), peaks.begin(), peaks.begin() + extra);
+  return out;
+}
+
+struct VotingResult {
+  std::vector<Candidate> candidates;  // in the order of the reference points, each one's peaks best first
+  size_t reference_points = 0, pairs = 0, votes = 0;
+};
+
+// Voting: every 1/reference_fraction-th sampled point is a reference point, but at least
+// min_reference_points of them where the scene has that many points (see PpfMatchOptions); each one's
+// accumulator peaks become candidate poses T_cam_obj = T_s_g^-1 R_x(alpha) T_m_g.
+VotingResult VoteScene(const PpfModel& m, const PointCloud& scene, const PpfMatchOptions& opt) {
+  using namespace ppf_internal;
+  VotingResult out;
+  const KdTree3 tree(scene.points);
+  const int n_alpha = m.options.alpha_bins;
+  const float alpha_step = static_cast<float>(2 * M_PI / n_alpha);
+  const size_t n_model = m.points.size();
+  ReferenceVotes rv;
+  rv.acc.resize(n_model * n_alpha);
+  rv.flags.assign(m.KeyCount(), 0);
+  int stride = std::max(1, static_cast<int>(std::lround(1.0 / opt.reference_fraction)));
+  stride = std::max(1, std::min(stride, static_cast<int>(scene.size()) / opt.min_reference_points));
   for (size_t r = 0; r < scene.size(); r += stride) {
-    ++result.reference_points;
-    const Eigen::Vector3f& sr = scene.points[r];
-    const Eigen::Vector3f& nr = scene.normals[r];
-    const Eigen::Matrix3f R_s = AlignToX(nr);
-    std::fill(acc.begin(), acc.end(), 0.0f);
-    for (uint32_t k : touched) flags[k] = 0;
-    touched.clear();
-    for (const Neighbour& nb : tree.Radius(sr, radius)) {
-      if (static_cast<size_t>(nb.index) == r) continue;
-      const Eigen::Vector3f& si = scene.points[nb.index];
-      const Eigen::Vector4f f = Feature(sr, nr, si, scene.normals[nb.index]);
-      if (f[0] >= m.step * (m.distance_bins - 1)) continue;
-      if (IsFilteredPair(f, filter_d, filter_a, m.options.filter_coplanar_pairs)) continue;  // not in the model either
-      ++result.pairs;
-      const float alpha_s = Alpha(R_s, sr, si);
-      const int alpha_s_bin = std::min(n_alpha - 1, static_cast<int>((alpha_s + M_PI) / alpha_step));
-      const uint8_t alpha_s_level = static_cast<uint8_t>(
-          std::min(PpfModel::kAlphaLevels - 1, static_cast<int>((alpha_s + M_PI) / (2 * M_PI) * PpfModel::kAlphaLevels)));
-      const int nc = VoteCells(m, f, opt.spread_votes, cells);
-      for (int c = 0; c < nc; ++c) {
-        const uint32_t key = cells[c];
-        // Hinterstoisser's flag array: one vote per (cell, alpha_s bin) and reference point.
-        const uint32_t bit = 1u << alpha_s_bin;
-        if (flags[key] & bit) continue;
-        if (!flags[key]) touched.push_back(key);
-        flags[key] |= bit;
-        result.votes += m.offsets[key + 1] - m.offsets[key];
-        // R_x(alpha) maps the model pair onto the scene pair: alpha = alpha_s - alpha_m (mod 2 pi), in
-        // 256 levels, then the accumulator bin of that level.
-        const uint32_t* entry = m.entries.data();
-        for (uint32_t e = m.offsets[key]; e < m.offsets[key + 1]; ++e) {
-          const uint8_t level = static_cast<uint8_t>(alpha_s_level - (entry[e] >> PpfModel::kPointBits));
-          acc[(entry[e] & kPointMask) * n_alpha + level_to_bin[level]] += 1.0f;
-        }
-      }
-    }
-    // The accumulator's peak, with the adjacent alpha bins summed in (noise spreads alpha too).
-    auto smoothed = [&](size_t i, int j) {
-      const float* a = &acc[i * n_alpha];
-      return a[j] + 0.5f * (a[(j + n_alpha - 1) % n_alpha] + a[(j + 1) % n_alpha]);
-    };
-    float best = 0;
-    size_t best_i = 0;
-    int best_bin = 0;
-    for (size_t i = 0; i < n_model; ++i) {
-      // smoothed(i, j) without the modulo inside the row (the same sums, in the same order).
-      const float* a = &acc[i * n_alpha];
-      for (int j = 0; j < n_alpha; ++j) {
-        const float left = a[j == 0 ? n_alpha - 1 : j - 1], right = a[j + 1 == n_alpha ? 0 : j + 1];
-        const float v = a[j] + 0.5f * (left + right);
-        if (v > best) {
-          best = v;
-          best_i = i;
-          best_bin = j;
-        }
-      }
-    }
-    if (best <= 0) continue;
+    ++out.reference_points;
+    VoteReference(m, scene, tree, r, opt, &rv);
+    const std::vector<Peak> peaks = AccumulatorPeaks(rv.acc, n_model, n_alpha, opt);
+    if (peaks.empty()) continue;
+    const Eigen::Matrix3f R_s = AlignToX(scene.normals[r]);
     Eigen::Affine3f T_s_g = Eigen::Affine3f::Identity();
     T_s_g.linear() = R_s;
-    T_s_g.translation() = -R_s * sr;
-    // T_cam_obj = T_s_g^-1 R_x(alpha) T_m_g for the peak at model point i, alpha bin j.
-    auto add_candidate = [&](size_t i, int j, float votes) {
-      const float alpha = (j + 0.5f) * alpha_step;
+    T_s_g.translation() = -R_s * scene.points[r];
+    for (const Peak& p : peaks) {
+      const size_t i = p.cell / n_alpha;
+      const float alpha = (p.cell % n_alpha + 0.5f) * alpha_step;
       const Eigen::Matrix3f R_m = AlignToX(m.normals[i]);
       Eigen::Affine3f T_m_g = Eigen::Affine3f::Identity();
       T_m_g.linear() = R_m;
       T_m_g.translation() = -R_m * m.points[i];
       const Eigen::Affine3f T = T_s_g.inverse() * Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX()) * T_m_g;
-      candidates.push_back({MakePose(T.linear().cast<double>(), T.translation().cast<double>()), votes});
-    };
-    add_candidate(best_i, best_bin, best);
-    if (opt.peaks_per_reference > 1) {
-      // Further peaks: local maxima along alpha (a peak's own neighbour bins are part of it) within
-      // peak_ratio of the maximum, the strongest first.
-      const float floor_votes = static_cast<float>(opt.peak_ratio) * best;
-      peaks.clear();
-      for (size_t i = 0; i < n_model; ++i) {
-        for (int j = 0; j < n_alpha; ++j) {
-          if (i == best_i && j == best_bin) continue;
-          const float v = smoothed(i, j);
-          if (v < floor_votes) continue;
-          if (v < smoothed(i, (j + n_alpha - 1) % n_alpha) || v < smoothed(i, (j + 1) % n_alpha)) continue;
-          peaks.push_back({v, static_cast<uint32_t>(i * n_alpha + j)});
-        }
-      }
-      const size_t extra = std::min(peaks.size(), static_cast<size_t>(opt.peaks_per_reference - 1));
-      std::partial_sort(peaks.begin(), peaks.begin() + extra, peaks.end(),
-                        [](const Peak& a, const Peak& b) { return a.votes > b.votes || (a.votes == b.votes && a.cell < b.cell); });
-      for (size_t p = 0; p < extra; ++p) add_candidate(peaks[p].cell / n_alpha, peaks[p].cell % n_alpha, peaks[p].votes);
+      out.candidates.push_back({MakePose(T.linear().cast<double>(), T.translation().cast<double>()), p.votes});
     }
   }
-  auto t2 = Clock::now();
-  result.timing.voting_ms = Ms(t1, t2);
+  out.pairs = rv.pairs;
+  out.votes = rv.votes;
+  return out;
+}
 
-  // Greedy pose clustering by votes (Drost 2010; thresholds relative to the cluster's best pose, Vidal).
+struct ClusterResult {
+  std::vector<Candidate> clusters;  // each cluster's best pose and its summed votes, best first; max_clusters
+  size_t formed = 0;                // clusters before the cut
+};
+
+// Clustering: greedy pose clustering by votes (Drost 2010; thresholds relative to the cluster's best pose,
+// Vidal 2018).
+ClusterResult ClusterCandidates(const PpfModel& m, std::vector<Candidate> candidates, const PpfMatchOptions& opt) {
   std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.votes > b.votes; });
-  struct ClusterAcc {
-    Pose best;
-    double votes;
-  };
-  std::vector<ClusterAcc> clusters;
+  ClusterResult out;
   const double t_th = opt.cluster_translation_rel * m.diameter, r_th = opt.cluster_rotation_deg * M_PI / 180.0;
   for (const Candidate& c : candidates) {
     bool joined = false;
-    for (ClusterAcc& cl : clusters) {
-      if ((cl.best.translation() - c.T.translation()).norm() < t_th &&
-          RotationAngleBetween(cl.best.linear(), c.T.linear()) < r_th) {
+    for (Candidate& cl : out.clusters) {
+      if ((cl.T.translation() - c.T.translation()).norm() < t_th && RotationAngleBetween(cl.T.linear(), c.T.linear()) < r_th) {
         cl.votes += c.votes;
         joined = true;
         break;
       }
     }
-    if (!joined) clusters.push_back({c.T, c.votes});
+    if (!joined) out.clusters.push_back(c);
   }
-  std::stable_sort(clusters.begin(), clusters.end(), [](const ClusterAcc& a, const ClusterAcc& b) { return a.votes > b.votes; });
-  result.candidates = candidates.size();
-  result.clusters = clusters.size();
-  if (static_cast<int>(clusters.size()) > opt.max_clusters) clusters.resize(opt.max_clusters);
-  auto t3 = Clock::now();
-  result.timing.clustering_ms = Ms(t2, t3);
+  std::stable_sort(out.clusters.begin(), out.clusters.end(), [](const Candidate& a, const Candidate& b) { return a.votes > b.votes; });
+  out.formed = out.clusters.size();
+  if (static_cast<int>(out.clusters.size()) > opt.max_clusters) out.clusters.resize(opt.max_clusters);
+  return out;
+}
 
-  // Refinement and verification, against the scene voxel-averaged at a fine step (which keeps their
-  // cost independent of the camera resolution), in three stages of growing cost and shrinking numbers:
-  // every cluster is scored with the sparse voting points; the best `coarse_refine` get a short ICP
-  // with few points and are scored again; the best `refine_top` of those get the full ICP (the
-  // camera-facing refinement points, up to icp_max_points) and the dense view-dependent score.
-  const PointCloud full = NormalAwareDownsample(scene_in, opt.icp_scene_sampling_rel * m.diameter, m.options.normal_cluster_deg);
-  // The short ICP, and the full ICP while its inlier distance shrinks, pair points by projection
-  // (PpfMatchOptions::projective_association). Every score and the full ICP's second half use exact
-  // nearest neighbours: the scores pick which clusters go on (a projective score let a flipped carton
-  // crowd out the right pose), the full ICP's final residuals rank near-symmetric poses (a few mm of a
-  // seam or a flap). On the quick 0.2 m bench the projective first half took the full ICP from 6.2 to
-  // 4.9 ms per target.
-  const SceneLookup exact_lookup(full, 0.0, /*projective=*/false);
-  const double median_spacing = exact_lookup.MedianSpacing();
-  // The projective grid's cells are a voxel wide, or the scene's own sampling step where the sensor is
-  // coarser (the duck at 1 m: 5 mm between measurements): finer cells would leave most 3x3 windows empty.
-  std::optional<SceneLookup> projective_lookup;
-  if (opt.projective_association) {
-    projective_lookup.emplace(full, std::max(opt.icp_scene_sampling_rel * m.diameter, median_spacing), true);
+// What verification and refinement work against: the scene voxel-averaged at a fine step (which keeps
+// their cost independent of the camera resolution), its lookups and the distances.
+struct VerificationScene {
+  VerificationScene(const PpfModel& m, const PointCloud& scene_in, const PpfMatchOptions& opt)
+      : full(NormalAwareDownsample(scene_in, opt.icp_scene_sampling_rel * m.diameter, m.options.normal_cluster_deg)),
+        exact(full, 0.0, /*projective=*/false) {
+    // The short ICP, and the full ICP while its inlier distance shrinks, pair points by projection
+    // (PpfMatchOptions::projective_association). Every score and the full ICP's second half use exact
+    // nearest neighbours: the scores pick which clusters go on (a projective score let a flipped carton
+    // crowd out the right pose), the full ICP's final residuals rank near-symmetric poses (a few mm of a
+    // seam or a flap). On the quick 0.2 m bench the projective first half took the full ICP from 6.2 to
+    // 4.9 ms per target.
+    const double median_spacing = exact.MedianSpacing();
+    // The projective grid's cells are a voxel wide, or the scene's own sampling step where the sensor is
+    // coarser (the duck at 1 m: 5 mm between measurements): finer cells would leave most 3x3 windows empty.
+    if (opt.projective_association) {
+      projective.emplace(full, std::max(opt.icp_scene_sampling_rel * m.diameter, median_spacing), true);
+    }
+    // The verification and ICP distances are relative to the object's size, but never below the scene's
+    // own sampling step: a small object seen from afar (the duck at 1 m: 5 mm between measurements, 3-4 mm
+    // of depth noise) has no scene point within 3 % of its diameter for many of its model points, and
+    // an ICP whose inlier and free-space band is below the noise pushes the right pose away.
+    const double spacing = opt.distance_floor_spacing > 0 ? opt.distance_floor_spacing * median_spacing : 0.0;
+    verify_d = std::max(opt.verify_distance_rel * m.diameter, spacing);
+    // Both ICPs shrink their inlier distance to a third: the short one from icp_d, the full one from half
+    // of it; neither ends below the spacing.
+    icp_d = std::max(opt.icp_max_distance_rel * m.diameter, 3.0 * spacing);
+    fine_icp_d = std::max(icp_d / 2, 3.0 * spacing);
+    icp = full.HasNormals() && opt.icp_iterations > 0 && full.size() >= 6;
   }
-  const SceneLookup& full_lookup = projective_lookup ? *projective_lookup : exact_lookup;
-  // The verification and ICP distances are relative to the object's size, but never below the scene's
-  // own sampling step: a small object seen from afar (the duck at 1 m: 5 mm between measurements, 3-4 mm
-  // of depth noise) has no scene point within 3 % of its diameter for many of its model points, and
-  // an ICP whose inlier and free-space band is below the noise pushes the right pose away.
-  const double spacing = opt.distance_floor_spacing > 0 ? opt.distance_floor_spacing * median_spacing : 0.0;
-  const double verify_d = std::max(opt.verify_distance_rel * m.diameter, spacing);
-  // Both ICPs shrink their inlier distance to a third: the short one from icp_d, the full one from half
-  // of it; neither ends below the spacing.
-  const double icp_d = std::max(opt.icp_max_distance_rel * m.diameter, 3.0 * spacing);
-  const double fine_icp_d = std::max(icp_d / 2, 3.0 * spacing);
-  const bool icp = full.HasNormals() && opt.icp_iterations > 0 && full.size() >= 6;
-  struct Stage {
-    PoseHypothesis h;
-    int level = 0;  // 0 scored, 1 short ICP, 2 full ICP
-    // The scene points the full ICP's score found support in (overlap suppression only).
-    std::vector<int> support;
-    bool has_support = false;
-  };
+  VerificationScene(const VerificationScene&) = delete;
+  VerificationScene& operator=(const VerificationScene&) = delete;
+  const SceneLookup& IcpLookup() const { return projective ? *projective : exact; }
+
+  PointCloud full;
+  SceneLookup exact;
+  std::optional<SceneLookup> projective;
+  double verify_d = 0, icp_d = 0, fine_icp_d = 0;
+  bool icp = false;
+};
+
+struct Stage {
+  PoseHypothesis h;
+  int level = 0;  // 0 scored, 1 short ICP, 2 full ICP
+  // The scene points the full ICP's score found support in (overlap suppression only).
+  std::vector<int> support;
+  bool has_support = false;
+};
+
+bool ByLevelThenScore(const Stage& a, const Stage& b) {
+  if (a.level != b.level) return a.level > b.level;
+  return a.h.score > b.h.score;
+}
+
+// Verification: every cluster scored with the sparse voting points (the first of three stages of growing
+// cost and shrinking numbers), best first.
+std::vector<Stage> ScoreClusters(const PpfModel& m, const std::vector<Candidate>& clusters, const VerificationScene& vs) {
   std::vector<Stage> hyps;
-  // The full ICP from the stage's pose (the camera-facing refinement points) and the dense score; the
-  // score's supported scene points are kept for the overlap check.
-  const bool keep_support = opt.overlap_suppression > 0.0;
-  auto refine_fully = [&](Stage* st) {
-    PoseHypothesis& h = st->h;
-    h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, full, full_lookup, h.T_cam_obj,
-                                opt.icp_iterations, fine_icp_d, opt.icp_max_points, &h.icp_rms_mm, &exact_lookup);
-    const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, h.T_cam_obj,
-                                  verify_d, keep_support ? &st->support : nullptr);
-    h.score = v.Score();
-    h.free_space_violation = v.violating;
-    st->level = 2;
-    st->has_support = keep_support;
-  };
-  for (const ClusterAcc& cl : clusters) {
+  for (const Candidate& cl : clusters) {
     Stage st;
     st.h.votes = cl.votes;
-    st.h.T_cam_obj = cl.best;
-    const ViewScore v = ScoreView(m.points, m.normals, m.step, full, exact_lookup, cl.best, 2 * verify_d);
+    st.h.T_cam_obj = cl.T;
+    const ViewScore v = ScoreView(m.points, m.normals, m.step, vs.full, vs.exact, cl.T, 2 * vs.verify_d);
     st.h.score = v.Score();
     st.h.free_space_violation = v.violating;
     hyps.push_back(st);
   }
-  auto by_level_then_score = [](const Stage& a, const Stage& b) {
-    if (a.level != b.level) return a.level > b.level;
-    return a.h.score > b.h.score;
-  };
-  std::stable_sort(hyps.begin(), hyps.end(), by_level_then_score);
-  if (icp) {
-    for (size_t k = 0; k < hyps.size() && static_cast<int>(k) < opt.coarse_refine; ++k) {
-      PoseHypothesis& h = hyps[k].h;
-      h.T_cam_obj = RefineVisible(m.points, m.normals, m.step, full, full_lookup, h.T_cam_obj, opt.coarse_icp_iterations,
-                                  icp_d, opt.coarse_icp_points, &h.icp_rms_mm);
-      const ViewScore v = ScoreView(m.points, m.normals, m.step, full, exact_lookup, h.T_cam_obj, verify_d);
-      h.score = v.Score();
-      h.free_space_violation = v.violating;
-      hyps[k].level = 1;
-    }
-    std::stable_sort(hyps.begin(), hyps.end(), by_level_then_score);
-    // Clusters that the short ICP brought to the same pose are one hypothesis: the duplicates are
-    // dropped so that the full ICP goes to `refine_top` distinct poses (a flipped carton found by
-    // two clusters must not crowd out the right pose).
-    const double same_t = 0.5 * opt.cluster_translation_rel * m.diameter;
-    const double same_r = 0.5 * opt.cluster_rotation_deg * M_PI / 180.0;
-    std::vector<Stage> distinct;
-    for (const Stage& st : hyps) {
-      bool duplicate = false;
-      for (const Stage& d : distinct) {
-        if (st.level != 1 || d.level != 1) continue;
-        const Pose D = d.h.T_cam_obj.inverse() * st.h.T_cam_obj;
-        duplicate |= D.translation().norm() < same_t && Eigen::AngleAxisd(D.linear()).angle() < same_r;
-      }
-      if (!duplicate) distinct.push_back(st);
-    }
-    hyps = std::move(distinct);
-    for (size_t k = 0; k < hyps.size() && static_cast<int>(k) < opt.refine_top; ++k) refine_fully(&hyps[k]);
+  std::stable_sort(hyps.begin(), hyps.end(), ByLevelThenScore);
+  return hyps;
+}
+
+// The full ICP from the stage's pose (the camera-facing refinement points, up to icp_max_points) and the
+// dense view-dependent score; the score's supported scene points are kept for the overlap check.
+void RefineFully(const PpfModel& m, const VerificationScene& vs, const PpfMatchOptions& opt, Stage* st) {
+  PoseHypothesis& h = st->h;
+  const bool keep_support = opt.overlap_suppression > 0.0;
+  h.T_cam_obj = RefineVisible(m.refine_points, m.refine_normals, m.step / 3, vs.full, vs.IcpLookup(), h.T_cam_obj,
+                              opt.icp_iterations, vs.fine_icp_d, opt.icp_max_points, &h.icp_rms_mm, &vs.exact);
+  const ViewScore v = ScoreView(m.refine_points, m.refine_normals, m.step / 3, vs.full, vs.exact, h.T_cam_obj,
+                                vs.verify_d, keep_support ? &st->support : nullptr);
+  h.score = v.Score();
+  h.free_space_violation = v.violating;
+  st->level = 2;
+  st->has_support = keep_support;
+}
+
+// Refinement: the best `coarse_refine` get a short ICP with few points and are scored again; the best
+// `refine_top` distinct ones of those get the full ICP and the dense score.
+void RefineHypotheses(const PpfModel& m, const VerificationScene& vs, const PpfMatchOptions& opt, std::vector<Stage>* hyps) {
+  for (size_t k = 0; k < hyps->size() && static_cast<int>(k) < opt.coarse_refine; ++k) {
+    PoseHypothesis& h = (*hyps)[k].h;
+    h.T_cam_obj = RefineVisible(m.points, m.normals, m.step, vs.full, vs.IcpLookup(), h.T_cam_obj,
+                                opt.coarse_icp_iterations, vs.icp_d, opt.coarse_icp_points, &h.icp_rms_mm);
+    const ViewScore v = ScoreView(m.points, m.normals, m.step, vs.full, vs.exact, h.T_cam_obj, vs.verify_d);
+    h.score = v.Score();
+    h.free_space_violation = v.violating;
+    (*hyps)[k].level = 1;
   }
-  // Less refined hypotheses rank after more refined ones: their scores are shifted down by a whole
-  // unit per missing stage (scores stay comparable within a stage).
-  const int top_level = icp ? 2 : 0;
-  for (Stage& st : hyps) st.h.score -= top_level - st.level;
-  // Best first. The verification score counts support within verify_distance (a few % of the diameter),
-  // which a pose turned onto a near symmetry also earns: a carton flipped end over end or the glue
-  // turned onto its plain side, a tell-tale of a few mm off, scores within a percent or two of the right
-  // pose. What tells them apart is how closely the surface fits after the full ICP, so the fully
-  // refined hypotheses that score within `score_tie` of the best are ranked by their ICP residual; the
-  // rest follow by score (in steps of half a percent), then residual. A flip that leaves a larger part
-  // unsupported (the hole puncher's swapped ends: 5 % of its visible points) is beyond the tie and
-  // loses on score, even where it fits the rest as closely.
-  auto rank = [&]() {
-    double best_score = -std::numeric_limits<double>::infinity();
-    for (const Stage& st : hyps) best_score = std::max(best_score, st.h.score);
-    auto tied = [&](const PoseHypothesis& h) { return h.score >= 0.0 && h.score >= best_score - opt.score_tie; };
-    auto bucket = [](double score) { return static_cast<int>(std::floor(score / 0.005)); };
-    std::stable_sort(hyps.begin(), hyps.end(), [&](const Stage& sa, const Stage& sb) {
-      const PoseHypothesis &a = sa.h, &b = sb.h;
-      if (tied(a) != tied(b)) return tied(a);
-      if (!tied(a) && bucket(a.score) != bucket(b.score)) return bucket(a.score) > bucket(b.score);
-      return a.icp_rms_mm < b.icp_rms_mm;
-    });
-  };
-  rank();
-  // The best pose turned by each of the model's near symmetries (try_near_symmetries) gets the full ICP
-  // and the dense score too, and the ranking is made again with those that fit clearly better. The
-  // clusters often hold only one of two near-symmetric poses (the right pose's votes went to the
-  // flipped one, which has as much surface to agree with), and a flip that is a few mm of a seam or a
-  // flap off fits worse only once it is refined: on the carton at 0.2 m the right pose, when refined,
-  // fit at 0.13-0.21 mm RMS against the half turn's 0.18-0.26, but 6 of 24 quick-sweep views never
-  // refined it (the full ICP's three went to the half turn and to poorer minima of it).
-  // A turned pose joins only where it is clearly the better one: it scores beyond the tie above the
-  // best, or within the tie with an ICP residual at least near_symmetry_margin lower. Where the sensor's
-  // noise is larger than the tell-tale (the carton at 1 m: 3-4 mm of noise, 2.5 mm flaps) the two fit
-  // alike and the residual would pick at random; there the votes' choice stands.
-  if (icp && opt.try_near_symmetries && !hyps.empty() && hyps[0].level == 2) {
-    const Pose best = hyps[0].h.T_cam_obj;
-    const double votes = hyps[0].h.votes, best_score = hyps[0].h.score, best_rms = hyps[0].h.icp_rms_mm;
-    for (const Pose& S : m.near_symmetries) {
-      Stage st;
-      st.h.votes = votes;
-      st.h.T_cam_obj = best * S;
-      refine_fully(&st);
-      const bool clearly_better = st.h.score > best_score + opt.score_tie ||
-                                  (st.h.score >= best_score - opt.score_tie &&
-                                   st.h.icp_rms_mm < (1.0 - opt.near_symmetry_margin) * best_rms);
-      if (clearly_better) hyps.push_back(std::move(st));
+  std::stable_sort(hyps->begin(), hyps->end(), ByLevelThenScore);
+  // Clusters that the short ICP brought to the same pose are one hypothesis: the duplicates are
+  // dropped so that the full ICP goes to `refine_top` distinct poses (a flipped carton found by
+  // two clusters must not crowd out the right pose).
+  const double same_t = 0.5 * opt.cluster_translation_rel * m.diameter;
+  const double same_r = 0.5 * opt.cluster_rotation_deg * M_PI / 180.0;
+  std::vector<Stage> distinct;
+  for (const Stage& st : *hyps) {
+    bool duplicate = false;
+    for (const Stage& d : distinct) {
+      if (st.level != 1 || d.level != 1) continue;
+      const Pose D = d.h.T_cam_obj.inverse() * st.h.T_cam_obj;
+      duplicate |= D.translation().norm() < same_t && Eigen::AngleAxisd(D.linear()).angle() < same_r;
     }
-    rank();
+    if (!duplicate) distinct.push_back(st);
   }
-  // Vidal's overlap check (overlap_suppression > 0) on the hypotheses that score >= 0 (the fully
-  // refined ones), best first: one that explains mostly scene points a better one explains already is
-  // the same object found twice (or a look-alike fitted into it), and is dropped. The less refined
-  // hypotheses carry no reliable support and are kept as ranked. The support is the full ICP's score's,
-  // computed here only for a hypothesis that did not get one.
+  *hyps = std::move(distinct);
+  for (size_t k = 0; k < hyps->size() && static_cast<int>(k) < opt.refine_top; ++k) RefineFully(m, vs, opt, &(*hyps)[k]);
+}
+
+// Best first. The verification score counts support within verify_distance (a few % of the diameter),
+// which a pose turned onto a near symmetry also earns: a carton flipped end over end or the glue
+// turned onto its plain side, a tell-tale of a few mm off, scores within a percent or two of the right
+// pose. What tells them apart is how closely the surface fits after the full ICP, so the fully
+// refined hypotheses that score within `score_tie` of the best are ranked by their ICP residual; the
+// rest follow by score (in steps of half a percent), then residual. A flip that leaves a larger part
+// unsupported (the hole puncher's swapped ends: 5 % of its visible points) is beyond the tie and
+// loses on score, even where it fits the rest as closely.
+void RankHypotheses(const PpfMatchOptions& opt, std::vector<Stage>* hyps) {
+  double best_score = -std::numeric_limits<double>::infinity();
+  for (const Stage& st : *hyps) best_score = std::max(best_score, st.h.score);
+  auto tied = [&](const PoseHypothesis& h) { return h.score >= 0.0 && h.score >= best_score - opt.score_tie; };
+  auto bucket = [](double score) { return static_cast<int>(std::floor(score / 0.005)); };
+  std::stable_sort(hyps->begin(), hyps->end(), [&](const Stage& sa, const Stage& sb) {
+    const PoseHypothesis &a = sa.h, &b = sb.h;
+    if (tied(a) != tied(b)) return tied(a);
+    if (!tied(a) && bucket(a.score) != bucket(b.score)) return bucket(a.score) > bucket(b.score);
+    return a.icp_rms_mm < b.icp_rms_mm;
+  });
+}
+
+// The best pose turned by each of the model's near symmetries (try_near_symmetries) gets the full ICP
+// and the dense score too, and the ranking is made again with those that fit clearly better. The
+// clusters often hold only one of two near-symmetric poses (the right pose's votes went to the
+// flipped one, which has as much surface to agree with), and a flip that is a few mm of a seam or a
+// flap off fits worse only once it is refined: on the carton at 0.2 m the right pose, when refined,
+// fit at 0.13-0.21 mm RMS against the half turn's 0.18-0.26, but 6 of 24 quick-sweep views never
+// refined it (the full ICP's three went to the half turn and to poorer minima of it).
+// A turned pose joins only where it is clearly the better one: it scores beyond the tie above the
+// best, or within the tie with an ICP residual at least near_symmetry_margin lower. Where the sensor's
+// noise is larger than the tell-tale (the carton at 1 m: 3-4 mm of noise, 2.5 mm flaps) the two fit
+// alike and the residual would pick at random; there the votes' choice stands.
+void TryNearSymmetries(const PpfModel& m, const VerificationScene& vs, const PpfMatchOptions& opt, std::vector<Stage>* hyps) {
+  const Pose best = (*hyps)[0].h.T_cam_obj;
+  const double votes = (*hyps)[0].h.votes, best_score = (*hyps)[0].h.score, best_rms = (*hyps)[0].h.icp_rms_mm;
+  for (const Pose& S : m.near_symmetries) {
+    Stage st;
+    st.h.votes = votes;
+    st.h.T_cam_obj = best * S;
+    RefineFully(m, vs, opt, &st);
+    const bool clearly_better = st.h.score > best_score + opt.score_tie ||
+                                (st.h.score >= best_score - opt.score_tie &&
+                                 st.h.icp_rms_mm < (1.0 - opt.near_symmetry_margin) * best_rms);
+    if (clearly_better) hyps->push_back(std::move(st));
+  }
+  RankHypotheses(opt, hyps);
+}
+
+// Vidal's overlap check (overlap_suppression > 0) on the hypotheses that score >= 0 (the fully
+// refined ones), best first: one that explains mostly scene points a better one explains already is
+// the same object found twice (or a look-alike fitted into it), and is dropped. The less refined
+// hypotheses carry no reliable support and are kept as ranked. The support is the full ICP's score's,
+// computed here only for a hypothesis that did not get one. At most max_hypotheses are returned.
+std::vector<PoseHypothesis> SuppressOverlaps(const PpfModel& m, const VerificationScene& vs, const PpfMatchOptions& opt,
+                                             std::vector<Stage>* hyps) {
+  std::vector<PoseHypothesis> out;
   std::vector<const std::vector<int>*> kept_support;
-  for (Stage& st : hyps) {
+  for (Stage& st : *hyps) {
     if (opt.overlap_suppression > 0.0 && st.h.score >= 0.0) {
       if (!st.has_support) {
-        ScoreView(m.refine_points, m.refine_normals, m.step / 3, full, exact_lookup, st.h.T_cam_obj, verify_d,
+        ScoreView(m.refine_points, m.refine_normals, m.step / 3, vs.full, vs.exact, st.h.T_cam_obj, vs.verify_d,
                   &st.support);
       }
       bool overlaps = false;
@@ -761,10 +817,53 @@ PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatch
       if (overlaps) continue;
       kept_support.push_back(&st.support);
     }
-    result.poses.push_back(st.h);
+    out.push_back(st.h);
   }
-  if (static_cast<int>(result.poses.size()) > opt.max_hypotheses) result.poses.resize(opt.max_hypotheses);
-  result.timing.refinement_ms = Ms(t3, Clock::now());
+  if (static_cast<int>(out.size()) > opt.max_hypotheses) out.resize(opt.max_hypotheses);
+  return out;
+}
+
+}  // namespace
+
+PpfResult MatchPpf(const PpfModel& m, const PointCloud& scene_in, const PpfMatchOptions& opt) {
+  const std::string problem = opt.Check();
+  if (!problem.empty()) ThrowError("", "PpfMatchOptions", problem);
+  if (m.points.empty()) ThrowError("", "MatchPpf", "empty model");
+  PpfResult result;
+  auto t0 = Clock::now();
+  const PointCloud scene = SampleScene(m, scene_in, opt);
+  result.scene_points = scene.size();
+  auto t1 = Clock::now();
+  result.timing.sampling_ms = Ms(t0, t1);
+  if (scene.size() < 3) return result;
+
+  VotingResult voting = VoteScene(m, scene, opt);
+  result.reference_points = voting.reference_points;
+  result.pairs = voting.pairs;
+  result.votes = voting.votes;
+  result.candidates = voting.candidates.size();
+  auto t2 = Clock::now();
+  result.timing.voting_ms = Ms(t1, t2);
+
+  const ClusterResult clusters = ClusterCandidates(m, std::move(voting.candidates), opt);
+  result.clusters = clusters.formed;
+  auto t3 = Clock::now();
+  result.timing.clustering_ms = Ms(t2, t3);
+
+  const VerificationScene vs(m, scene_in, opt);
+  std::vector<Stage> hyps = ScoreClusters(m, clusters.clusters, vs);
+  auto t4 = Clock::now();
+  result.timing.verification_ms = Ms(t3, t4);
+
+  if (vs.icp) RefineHypotheses(m, vs, opt, &hyps);
+  // Less refined hypotheses rank after more refined ones: their scores are shifted down by a whole
+  // unit per missing stage (scores stay comparable within a stage).
+  const int top_level = vs.icp ? 2 : 0;
+  for (Stage& st : hyps) st.h.score -= top_level - st.level;
+  RankHypotheses(opt, &hyps);
+  if (vs.icp && opt.try_near_symmetries && !hyps.empty() && hyps[0].level == 2) TryNearSymmetries(m, vs, opt, &hyps);
+  result.poses = SuppressOverlaps(m, vs, opt, &hyps);
+  result.timing.refinement_ms = Ms(t4, Clock::now());
   return result;
 }
 

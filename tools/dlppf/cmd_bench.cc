@@ -49,7 +49,7 @@ double Mean(const std::vector<double>& v) {
 struct MethodRow {
   std::string method;
   size_t estimates = 0, correct = 0, correct_sym = 0;
-  std::vector<double> ms, sampling, voting, clustering, refinement, points;
+  std::vector<double> ms, sampling, voting, clustering, verification, refinement, points;
 };
 
 }  // namespace
@@ -109,6 +109,7 @@ int RunBench(const std::vector<std::string>& argv) {
         row.sampling.push_back(out.timing.sampling_ms);
         row.voting.push_back(out.timing.voting_ms);
         row.clustering.push_back(out.timing.clustering_ms);
+        row.verification.push_back(out.timing.verification_ms);
         row.refinement.push_back(out.timing.refinement_ms);
         row.points.push_back(static_cast<double>(run.crop_points[k]));
         // Errors modulo the symmetries: the smallest over the GT instances of the object and over the
@@ -149,15 +150,15 @@ int RunBench(const std::vector<std::string>& argv) {
   char line[512];
   md << "Split " << split << " of " << dataset << ", crop " << crop << ", one thread per target.\n\n";
   md << "| method | estimates | crop points (median) | median ms | p90 ms | mean ms | 5cm5deg % | 5cm5deg mod sym. % | "
-        "sampling / voting / clustering / refinement ms (medians) |\n";
+        "sampling / voting / clustering / verification / refinement ms (medians) |\n";
   md << "|---|---:|---:|---:|---:|---:|---:|---:|---|\n";
   for (const MethodRow& r : rows) {
     const double n = std::max<size_t>(1, r.estimates);
-    std::snprintf(line, sizeof(line), "| %s | %zu | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f / %.1f / %.1f / %.1f |\n",
+    std::snprintf(line, sizeof(line), "| %s | %zu | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f / %.1f / %.1f / %.1f / %.1f |\n",
                   r.method.c_str(), r.estimates, Percentile(r.points, 0.5), Percentile(r.ms, 0.5),
                   Percentile(r.ms, 0.9), Mean(r.ms), 100.0 * r.correct / n, 100.0 * r.correct_sym / n,
                   Percentile(r.sampling, 0.5), Percentile(r.voting, 0.5), Percentile(r.clustering, 0.5),
-                  Percentile(r.refinement, 0.5));
+                  Percentile(r.verification, 0.5), Percentile(r.refinement, 0.5));
     md << line;
   }
   if (rows.size() > 1) {
