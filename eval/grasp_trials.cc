@@ -250,221 +250,240 @@ std::string GraspTrialsOptions::Check() const {
   return "";
 }
 
-GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
-                                  const std::function<void(int, int, const GraspTrialRecord&)>& progress) {
-  if (const std::string e = o.Check(); !e.empty()) ThrowError("", "grasp options", e);
-  const auto t_start = std::chrono::steady_clock::now();
-  // The detector first: a bad model folder is refused before anything is written.
-  std::unique_ptr<Detector2D> detector;
-  if (o.locate == GraspLocate::kDetector) detector = LoadCompactDetector(o.detector_model);
-  MakeDirectories(o.out_dir);
-  MakeDirectories((fs::path(o.out_dir) / "images").string());
-  GraspTrialsSummary summary;
+namespace {
 
-  // The models the estimator matches (BOP models/ of the listed objects, a work folder removed at the
-  // end) and their grasps.
-  const std::string work_dir = (fs::path(o.out_dir) / ".work").string();
-  const std::string models_dir = (fs::path(work_dir) / "models").string();
-  const ObjectSet& set = ObjectSet::Get(o.object_set);
-  for (int id : o.objects) set.Lookup(id);  // an id the set lacks is refused before anything runs
-  set.Export(work_dir, CatalogueOptions(), o.objects);
-  const std::unique_ptr<PoseEstimator> estimator = MakePoseEstimator("ppf", models_dir);
-  const std::map<int, double> diameters = DiametersFromModelsInfo((fs::path(models_dir) / "models_info.json").string());
+// One candidate pick: the estimate of an instance and the grasp planned on it.
+struct Attempt {
+  Pose T_est;
+  GraspPlan plan;
+  double ppf_ms;
+};
 
-  GraspRig rig(o);
-  std::map<int, std::vector<GraspDefinition>> grasps;
-  std::map<int, std::unique_ptr<KdTree3>> model_trees;  // to tell the target's points from the clutter
-  for (int id : o.objects) {
-    grasps[id] = set.procedural() ? GraspDefinitions(rig.world().Model(id)) : GeometricGraspDefinitions(rig.world().Model(id));
-    if (grasps[id].empty()) ThrowError("", "objects", "no grasp of " + set.Lookup(id).name + " fits the 2F-85's 85 mm stroke");
-    model_trees[id] = std::make_unique<KdTree3>(rig.world().Model(id).mesh.vertices);
+// The trials' set-up (the detector, the models the estimator matches and their grasps, the rig and the
+// pipeline on it) and one method per step of a trial.
+class GraspTrialRunner {
+ public:
+  GraspTrialRunner(const GraspTrialsOptions& o, std::unique_ptr<Detector2D> detector)
+      : o_(o),
+        set_(ObjectSet::Get(o.object_set)),
+        detector_(std::move(detector)),
+        work_dir_((fs::path(o.out_dir) / ".work").string()),
+        rig_(o) {
+    // The models the estimator matches (BOP models/ of the listed objects, a work folder removed at the
+    // end) and their grasps.
+    const std::string models_dir = (fs::path(work_dir_) / "models").string();
+    for (int id : o.objects) set_.Lookup(id);  // an id the set lacks is refused before anything runs
+    set_.Export(work_dir_, CatalogueOptions(), o.objects);
+    estimator_ = MakePoseEstimator("ppf", models_dir);
+    const std::map<int, double> diameters = DiametersFromModelsInfo((fs::path(models_dir) / "models_info.json").string());
+    for (int id : o.objects) {
+      grasps_[id] = set_.procedural() ? GraspDefinitions(rig_.world().Model(id)) : GeometricGraspDefinitions(rig_.world().Model(id));
+      if (grasps_[id].empty()) ThrowError("", "objects", "no grasp of " + set_.Lookup(id).name + " fits the 2F-85's 85 mm stroke");
+      model_trees_[id] = std::make_unique<KdTree3>(rig_.world().Model(id).mesh.vertices);
+    }
+    PipelineOptions po;
+    po.move.working_distance_mm = o.working_distance_mm;
+    pipeline_ = std::make_unique<HybridPipeline>(&rig_.robot(), &rig_.top(), &rig_.hand(), estimator_.get(), diameters,
+                                                 rig_.calibration(), po);
   }
-  PipelineOptions po;
-  po.move.working_distance_mm = o.working_distance_mm;
-  HybridPipeline pipeline(&rig.robot(), &rig.top(), &rig.hand(), estimator.get(), diameters, rig.calibration(), po);
-  const int total = static_cast<int>(o.objects.size()) * o.trials;
+  ~GraspTrialRunner() {
+    std::error_code ec;
+    fs::remove_all(work_dir_, ec);
+  }
 
-  std::string csv =
-      "object,trial,seed,pile,located,views,estimated,error,target,t_err_mm,r_err_deg,grasp,tilt_deg,clear_of_obstacles,"
-      "first_contact,neighbours_hit,target_moved_mm,lifted_mm,success,failure\n";
-  std::vector<std::string> images;
-  for (int obj : o.objects) {
-    for (int t = 0; t < o.trials; ++t) {
-      GraspTrialRecord r;
-      r.index = t;
-      r.obj_id = obj;
-      r.seed = TrialSeed(o.seed, 1, obj, t);
-      // The pile: the target's class first, then the other objects in turn.
-      std::vector<int> others;
-      for (int id : o.objects)
-        if (id != obj) others.push_back(id);
-      for (int k = 0; k < o.pile_size; ++k)
-        r.pile.push_back(others.empty() || k % 2 == 0 ? obj : others[(k / 2) % others.size()]);
-      PhysicsWorld physics(PhysicsOptions(), rig.support());
-      PileOptions pile;
-      pile.obj_ids = r.pile;
-      pile.seed = r.seed;
-      std::vector<const TriangleMesh*> meshes;
-      for (int id : r.pile) meshes.push_back(&rig.world().Model(id).mesh);
-      const PileResult settled = DropPile(&physics, pile, meshes);
-      rig.Place(settled.obj_ids, settled.T_base_obj);
+  // Trial t of object obj; `image` (when not null) gets the picture's path relative to out_dir.
+  GraspTrialRecord Run(int obj, int t, std::string* image);
 
-      // Steps 1-3: the top view, the boxes, OoIDH's query list of the target's class.
-      rig.top().SetSeed(TrialSeed(o.seed, 4, obj, t));
-      rig.top().SetLight(RandomizedLight(TrialSeed(o.seed, 6, obj, t)));
-      const RgbdFrame top = rig.top().Capture();
-      std::vector<Detection2D> dets;
-      if (detector) {
-        DetectOptions dopt;
-        dets = detector->Detect(top.rgb, dopt);
-      } else {
-        dets = OracleBoxes(&rig, top, o.min_visible_fraction);
-      }
-      const OoidhResult list = BuildQueryList(dets, {obj});
-      // Step 4: eq. 2 + min-Z for each instance; the picks are tried from the highest down (the top of
-      // the pile first): Steps 5-7 and the grasp plan for each, until one plan misses the clutter seen
-      // from above, at most `max_views` of them. If none does, the first one is tried anyway.
-      std::vector<std::pair<double, TargetLocation>> located;
-      for (const PoseQuery& q : list.queries) {
-        const TargetLocation loc = pipeline.LocateIn(top, BoxQuery{q.u, q.v, std::hypot(q.bbox[2], q.bbox[3])});
-        if (loc.ok) located.emplace_back(-(rig.calibration().T_base_cam_top * loc.A_cam).z(), loc);
-      }
-      std::stable_sort(located.begin(), located.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-      if (list.queries.empty()) r.error = "no " + set.Lookup(obj).name + " in the top view";
-      else if (located.empty()) r.error = "locate: no valid disparity at any instance";
-      r.located = !located.empty();
-      struct Attempt {
-        Pose T_est;
-        GraspPlan plan;
-        double ppf_ms;
-      };
-      std::vector<Attempt> attempts;
-      for (size_t i = 0; i < located.size() && int(i) < o.max_views; ++i) {
-        // Step 5: the one-stage move; Steps 6-7: capture, crop and PPF with the class.
-        const MovePlan move = pipeline.PlanMove(located[i].second);
-        if (!move.ok) {
-          r.error = "move: " + move.error;
-          continue;
-        }
-        rig.robot().Reseed(TrialSeed(o.seed, 5, obj, t * 16 + int(i)));
-        rig.robot().MoveTo(move.T_base_flange);
-        rig.hand().SetSeed(TrialSeed(o.seed, 7, obj, t * 16 + int(i)));
-        rig.hand().SetLight(RandomizedLight(TrialSeed(o.seed, 8, obj, t * 16 + int(i))));
-        const QueryOutcome q = pipeline.Estimate(obj, rig.calibration().T_base_cam_top * located[i].second.A_cam);
-        if (!q.estimated) {
-          r.error = q.error;
-          continue;
-        }
-        const std::vector<Eigen::Vector3d> obstacles = ObservedObstacles(
-            top, rig.calibration().T_base_cam_top, *model_trees.at(obj), q.T_base_obj, rig.support().FloorZ(), 3);
-        const GraspPlan plan = PlanGrasp(grasps[obj], q.T_base_obj, rig.support().FloorZ(), rig.gripper(), GraspPlanOptions(),
-                                         &rig.world().Model(obj).mesh.vertices, &obstacles);
-        attempts.push_back({q.T_base_obj, plan, q.timing.ppf_ms});
-        if (plan.ok && plan.clear_of_obstacles) break;
-      }
-      r.views = static_cast<int>(attempts.size());
-      const Attempt* pick = nullptr;
-      for (const Attempt& at : attempts)
-        if (at.plan.ok && at.plan.clear_of_obstacles) pick = &at;
-      if (!pick)
-        for (const Attempt& at : attempts)
-          if (at.plan.ok && !pick) pick = &at;
-      if (!pick && !attempts.empty()) pick = &attempts.front();
-      r.estimated = pick != nullptr;
-      GraspExecution exec;
-      GraspPlan plan;
-      Pose T_est = Pose::Identity();
-      if (pick) {
-        T_est = pick->T_est;
-        plan = pick->plan;
-        r.ppf_ms = pick->ppf_ms;
-        r.error.clear();
-        // The estimate belongs to the nearest instance of its class (it may be a neighbour of the
-        // instance the move aimed at).
-        double nearest = 1e18;
-        for (int k = 0; k < physics.num_objects(); ++k) {
-          if (physics.ObjectId(k) != obj) continue;
-          const double d = (settled.T_base_obj[k].translation() - T_est.translation()).norm();
-          if (d < nearest) {
-            nearest = d;
-            r.target = k;
-          }
-        }
-        const Pose& T_true = settled.T_base_obj[r.target];
-        r.t_err_mm = (T_true.translation() - T_est.translation()).norm();
-        r.r_err_deg = RotationAngleBetween(T_true.linear(), T_est.linear()) / kDeg;
-        r.clear_of_obstacles = plan.clear_of_obstacles;
-        if (plan.ok) {
-          r.grasp = plan.grasp;
-          r.tilt_deg = plan.tilt_deg;
-          exec = ExecuteGrasp(&physics, r.target, plan, rig.gripper(), ExecuteOptions());
-          r.first_contact = exec.first_contact;
-          r.neighbours_hit = static_cast<int>(exec.neighbours_hit.size());
-          r.target_moved_mm = exec.target_moved_mm;
-          r.lifted_mm = exec.lifted_mm;
-          r.physics_s = exec.simulated_s;
-          r.success = exec.success;
-          r.failure = GraspFailureName(ClassifyFailure(exec, r.t_err_mm, r.r_err_deg, o.pose_tolerance_mm, o.pose_tolerance_deg));
-        } else {
-          r.failure = GraspFailureName(GraspFailure::kUnreachable);
-          r.error = "grasp: " + plan.error;
-        }
-      } else {
-        r.failure = GraspFailureName(GraspFailure::kNotFound);
-      }
+ private:
+  std::vector<Attempt> Look(int obj, int t, const RgbdFrame& top, GraspTrialRecord* r);
+  void Execute(int obj, const PileResult& settled, PhysicsWorld* physics, const Attempt* pick, GraspTrialRecord* r);
+  std::string Draw(int obj, int t, const RgbdFrame& top, const PileResult& settled, const PhysicsWorld& physics,
+                   const Attempt* pick, const GraspTrialRecord& r);
 
-      // The first trials of each object as pictures: the top view with the estimate (red), the truth
-      // (green) and the planned fingers (yellow); beside it the scene after the lift.
-      if (t < o.images) {
-        cv::Mat left = ToMat(top.rgb);
-        const Pose T_top_base = rig.layout().T_base_cam_top.inverse();
-        if (r.estimated) {
-          const TriangleMesh& mesh = rig.world().Model(obj).mesh;
-          DrawModel(&left, mesh, T_top_base * settled.T_base_obj[r.target], top.K, cv::Scalar(60, 200, 60), 40);
-          DrawModel(&left, mesh, T_top_base * T_est, top.K, cv::Scalar(40, 40, 230), 40);
-        }
-        if (plan.ok)
-          for (const GripperBox& b : GripperBoxes(rig.gripper(), plan.opening_mm))
-            if (b.part != "housing") DrawBox(&left, T_top_base * plan.T_base_grip * b.T_grip_box, b.half_mm, top.K, cv::Scalar(0, 220, 255));
-        rig.Sync(physics, plan.ok && r.estimated);
-        const PinholeIntrinsics K = RcVisardColor();
-        const Eigen::Vector3d c = rig.support().disc_center_mm + Eigen::Vector3d(0, 0, 120);
-        RenderOptions ro;
-        ro.light = RandomizedLight(TrialSeed(o.seed, 6, obj, t));
-        const RenderedFrame view = Render(rig.world().scene(), K, LookAt(c + Eigen::Vector3d(-420, -380, 330), c, {0, 0, 1}), ro);
-        rig.HideGripper();
-        cv::Mat right = ToMat(view.rgb);
-        cv::resize(left, left, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
-        cv::resize(right, right, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
-        const std::string label = set.Lookup(obj).name + " trial " + std::to_string(t) + ": " +
-                                  (r.success ? std::string("success") : r.failure);
-        cv::putText(left, label, cv::Point(10, 25), cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(255, 255, 255), 2);
-        cv::Mat both;
-        cv::hconcat(left, right, both);
-        const std::string rel = "images/trial_" + set.Lookup(obj).name + "_" + std::to_string(t) + ".png";
-        std::vector<uchar> png;
-        cv::imencode(".png", both, png);
-        WriteFileAtomic((fs::path(o.out_dir) / rel).string(), std::string(png.begin(), png.end()));
-        images.push_back(rel);
-      }
+  const GraspTrialsOptions& o_;
+  const ObjectSet& set_;
+  std::unique_ptr<Detector2D> detector_;  // null: the oracle boxes
+  const std::string work_dir_;
+  GraspRig rig_;
+  std::unique_ptr<PoseEstimator> estimator_;
+  std::unique_ptr<HybridPipeline> pipeline_;
+  std::map<int, std::vector<GraspDefinition>> grasps_;
+  std::map<int, std::unique_ptr<KdTree3>> model_trees_;  // to tell the target's points from the clutter
+};
 
-      std::string pile_ids;
-      for (int id : r.pile) pile_ids += (pile_ids.empty() ? "" : " ") + std::to_string(id);
-      csv += set.Lookup(obj).name + "," + std::to_string(t) + "," + std::to_string(r.seed) + "," + pile_ids + "," +
-             (r.located ? "1" : "0") + "," + std::to_string(r.views) + "," + (r.estimated ? "1" : "0") + ",\"" + r.error + "\"," + std::to_string(r.target) +
-             "," + Fixed(r.t_err_mm, 2) + "," + Fixed(r.r_err_deg, 2) + "," + r.grasp + "," + Fixed(r.tilt_deg, 1) + "," +
-             (r.clear_of_obstacles ? "1" : "0") + "," + r.first_contact + "," + std::to_string(r.neighbours_hit) + "," + Fixed(r.target_moved_mm, 2) + "," +
-             Fixed(r.lifted_mm, 1) + "," + (r.success ? "1" : "0") + "," + r.failure + "\n";
-      ++summary.total[obj];
-      summary.success[obj] += r.success;
-      summary.trials.push_back(r);
-      if (progress) progress(static_cast<int>(summary.trials.size()), total, r);
+GraspTrialRecord GraspTrialRunner::Run(int obj, int t, std::string* image) {
+  GraspTrialRecord r;
+  r.index = t;
+  r.obj_id = obj;
+  r.seed = TrialSeed(o_.seed, 1, obj, t);
+  // The pile: the target's class first, then the other objects in turn.
+  std::vector<int> others;
+  for (int id : o_.objects)
+    if (id != obj) others.push_back(id);
+  for (int k = 0; k < o_.pile_size; ++k) r.pile.push_back(others.empty() || k % 2 == 0 ? obj : others[(k / 2) % others.size()]);
+  PhysicsWorld physics(PhysicsOptions(), rig_.support());
+  PileOptions pile;
+  pile.obj_ids = r.pile;
+  pile.seed = r.seed;
+  std::vector<const TriangleMesh*> meshes;
+  for (int id : r.pile) meshes.push_back(&rig_.world().Model(id).mesh);
+  const PileResult settled = DropPile(&physics, pile, meshes);
+  rig_.Place(settled.obj_ids, settled.T_base_obj);
+  // Steps 1-2: the top view.
+  rig_.top().SetSeed(TrialSeed(o_.seed, 4, obj, t));
+  rig_.top().SetLight(RandomizedLight(TrialSeed(o_.seed, 6, obj, t)));
+  const RgbdFrame top = rig_.top().Capture();
+  const std::vector<Attempt> attempts = Look(obj, t, top, &r);
+  // The pick: the first clear plan, else the first feasible one, else the first estimate.
+  const Attempt* pick = nullptr;
+  for (const Attempt& at : attempts)
+    if (at.plan.ok && at.plan.clear_of_obstacles) pick = &at;
+  if (!pick)
+    for (const Attempt& at : attempts)
+      if (at.plan.ok && !pick) pick = &at;
+  if (!pick && !attempts.empty()) pick = &attempts.front();
+  r.estimated = pick != nullptr;
+  Execute(obj, settled, &physics, pick, &r);
+  if (image && t < o_.images) *image = Draw(obj, t, top, settled, physics, pick, r);
+  return r;
+}
+
+// Steps 2-7 on the top view: the boxes, OoIDH's query list of the target's class, eq. 2 + min-Z for each
+// instance; the picks are tried from the highest down (the top of the pile first): the move, the capture,
+// PPF and the grasp plan for each, until one plan misses the clutter seen from above, at most `max_views`.
+std::vector<Attempt> GraspTrialRunner::Look(int obj, int t, const RgbdFrame& top, GraspTrialRecord* r) {
+  const std::vector<Detection2D> dets = detector_ ? detector_->Detect(top.rgb, DetectOptions()) : OracleBoxes(&rig_, top, o_.min_visible_fraction);
+  const OoidhResult list = BuildQueryList(dets, {obj});
+  std::vector<std::pair<double, TargetLocation>> located;
+  for (const PoseQuery& q : list.queries) {
+    const TargetLocation loc = pipeline_->LocateIn(top, BoxQuery{q.u, q.v, std::hypot(q.bbox[2], q.bbox[3])});
+    if (loc.ok) located.emplace_back(-(rig_.calibration().T_base_cam_top * loc.A_cam).z(), loc);
+  }
+  std::stable_sort(located.begin(), located.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (list.queries.empty()) r->error = "no " + set_.Lookup(obj).name + " in the top view";
+  else if (located.empty()) r->error = "locate: no valid disparity at any instance";
+  r->located = !located.empty();
+  std::vector<Attempt> attempts;
+  for (size_t i = 0; i < located.size() && int(i) < o_.max_views; ++i) {
+    // Step 5: the one-stage move; Steps 6-7: capture, crop and PPF with the class.
+    const MovePlan move = pipeline_->PlanMove(located[i].second);
+    if (!move.ok) {
+      r->error = "move: " + move.error;
+      continue;
+    }
+    rig_.robot().Reseed(TrialSeed(o_.seed, 5, obj, t * 16 + int(i)));
+    rig_.robot().MoveTo(move.T_base_flange);
+    rig_.hand().SetSeed(TrialSeed(o_.seed, 7, obj, t * 16 + int(i)));
+    rig_.hand().SetLight(RandomizedLight(TrialSeed(o_.seed, 8, obj, t * 16 + int(i))));
+    const QueryOutcome q = pipeline_->Estimate(obj, rig_.calibration().T_base_cam_top * located[i].second.A_cam);
+    if (!q.estimated) {
+      r->error = q.error;
+      continue;
+    }
+    const std::vector<Eigen::Vector3d> obstacles = ObservedObstacles(
+        top, rig_.calibration().T_base_cam_top, *model_trees_.at(obj), q.T_base_obj, rig_.support().FloorZ(), 3);
+    const GraspPlan plan = PlanGrasp(grasps_[obj], q.T_base_obj, rig_.support().FloorZ(), rig_.gripper(), GraspPlanOptions(),
+                                     &rig_.world().Model(obj).mesh.vertices, &obstacles);
+    attempts.push_back({q.T_base_obj, plan, q.timing.ppf_ms});
+    if (plan.ok && plan.clear_of_obstacles) break;
+  }
+  r->views = static_cast<int>(attempts.size());
+  return attempts;
+}
+
+// The pick's grasp on the true pile: the estimate belongs to the nearest instance of its class (it may be
+// a neighbour of the instance the move aimed at), its error against that instance, the 2F-85 closed and
+// lifted, the outcome classified.
+void GraspTrialRunner::Execute(int obj, const PileResult& settled, PhysicsWorld* physics, const Attempt* pick,
+                               GraspTrialRecord* r) {
+  if (!pick) {
+    r->failure = GraspFailureName(GraspFailure::kNotFound);
+    return;
+  }
+  const GraspPlan& plan = pick->plan;
+  r->ppf_ms = pick->ppf_ms;
+  r->error.clear();
+  double nearest = 1e18;
+  for (int k = 0; k < physics->num_objects(); ++k) {
+    if (physics->ObjectId(k) != obj) continue;
+    const double d = (settled.T_base_obj[k].translation() - pick->T_est.translation()).norm();
+    if (d < nearest) {
+      nearest = d;
+      r->target = k;
     }
   }
+  const Pose& T_true = settled.T_base_obj[r->target];
+  r->t_err_mm = (T_true.translation() - pick->T_est.translation()).norm();
+  r->r_err_deg = RotationAngleBetween(T_true.linear(), pick->T_est.linear()) / kDeg;
+  r->clear_of_obstacles = plan.clear_of_obstacles;
+  if (!plan.ok) {
+    r->failure = GraspFailureName(GraspFailure::kUnreachable);
+    r->error = "grasp: " + plan.error;
+    return;
+  }
+  r->grasp = plan.grasp;
+  r->tilt_deg = plan.tilt_deg;
+  const GraspExecution exec = ExecuteGrasp(physics, r->target, plan, rig_.gripper(), ExecuteOptions());
+  r->first_contact = exec.first_contact;
+  r->neighbours_hit = static_cast<int>(exec.neighbours_hit.size());
+  r->target_moved_mm = exec.target_moved_mm;
+  r->lifted_mm = exec.lifted_mm;
+  r->physics_s = exec.simulated_s;
+  r->success = exec.success;
+  r->failure = GraspFailureName(ClassifyFailure(exec, r->t_err_mm, r->r_err_deg, o_.pose_tolerance_mm, o_.pose_tolerance_deg));
+}
 
-  // Table 6 with the paper's rows beside ours, the failure breakdown, the raw trials.
-  const std::string stamp = "Made by `" + (o.command.empty() ? std::string("dlppf grasp") : o.command) + "` · git " +
-                            GitRevision() + " · seed " + std::to_string(o.seed);
+// The trial as a picture: the top view with the estimate (red), the truth (green) and the planned fingers
+// (yellow); beside it the scene after the lift. Returns its path relative to out_dir.
+std::string GraspTrialRunner::Draw(int obj, int t, const RgbdFrame& top, const PileResult& settled,
+                                   const PhysicsWorld& physics, const Attempt* pick, const GraspTrialRecord& r) {
+  const GraspPlan plan = pick ? pick->plan : GraspPlan();
+  cv::Mat left = ToMat(top.rgb);
+  const Pose T_top_base = rig_.layout().T_base_cam_top.inverse();
+  if (r.estimated) {
+    const TriangleMesh& mesh = rig_.world().Model(obj).mesh;
+    DrawModel(&left, mesh, T_top_base * settled.T_base_obj[r.target], top.K, cv::Scalar(60, 200, 60), 40);
+    DrawModel(&left, mesh, T_top_base * pick->T_est, top.K, cv::Scalar(40, 40, 230), 40);
+  }
+  if (plan.ok)
+    for (const GripperBox& b : GripperBoxes(rig_.gripper(), plan.opening_mm))
+      if (b.part != "housing") DrawBox(&left, T_top_base * plan.T_base_grip * b.T_grip_box, b.half_mm, top.K, cv::Scalar(0, 220, 255));
+  rig_.Sync(physics, plan.ok && r.estimated);
+  const PinholeIntrinsics K = RcVisardColor();
+  const Eigen::Vector3d c = rig_.support().disc_center_mm + Eigen::Vector3d(0, 0, 120);
+  RenderOptions ro;
+  ro.light = RandomizedLight(TrialSeed(o_.seed, 6, obj, t));
+  const RenderedFrame view = Render(rig_.world().scene(), K, LookAt(c + Eigen::Vector3d(-420, -380, 330), c, {0, 0, 1}), ro);
+  rig_.HideGripper();
+  cv::Mat right = ToMat(view.rgb);
+  cv::resize(left, left, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
+  cv::resize(right, right, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
+  const std::string label = set_.Lookup(obj).name + " trial " + std::to_string(t) + ": " + (r.success ? std::string("success") : r.failure);
+  cv::putText(left, label, cv::Point(10, 25), cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(255, 255, 255), 2);
+  cv::Mat both;
+  cv::hconcat(left, right, both);
+  const std::string rel = "images/trial_" + set_.Lookup(obj).name + "_" + std::to_string(t) + ".png";
+  std::vector<uchar> png;
+  cv::imencode(".png", both, png);
+  WriteFileAtomic((fs::path(o_.out_dir) / rel).string(), std::string(png.begin(), png.end()));
+  return rel;
+}
+
+// One row of trials.csv.
+std::string TrialCsvRow(const ObjectSet& set, const GraspTrialRecord& r) {
+  std::string pile_ids;
+  for (int id : r.pile) pile_ids += (pile_ids.empty() ? "" : " ") + std::to_string(id);
+  return set.Lookup(r.obj_id).name + "," + std::to_string(r.index) + "," + std::to_string(r.seed) + "," + pile_ids + "," +
+         (r.located ? "1" : "0") + "," + std::to_string(r.views) + "," + (r.estimated ? "1" : "0") + ",\"" + r.error + "\"," +
+         std::to_string(r.target) + "," + Fixed(r.t_err_mm, 2) + "," + Fixed(r.r_err_deg, 2) + "," + r.grasp + "," +
+         Fixed(r.tilt_deg, 1) + "," + (r.clear_of_obstacles ? "1" : "0") + "," + r.first_contact + "," +
+         std::to_string(r.neighbours_hit) + "," + Fixed(r.target_moved_mm, 2) + "," + Fixed(r.lifted_mm, 1) + "," +
+         (r.success ? "1" : "0") + "," + r.failure + "\n";
+}
+
+// Table 6 with the paper's rows beside ours.
+std::string Table6Markdown(const GraspTrialsOptions& o, const ObjectSet& set, const GraspTrialsSummary& summary,
+                           const std::string& stamp) {
   std::string md = "# Table 6: pick-up success rate with a 2-finger gripper (simulated)\n\n" + stamp +
                    "\n\nPiles of " + std::to_string(o.pile_size) + " objects (the target's class and the others in turn) "
                    "dropped into " + (o.bin ? "a bin" : "the turntable") + " by Bullet; boxes: " +
@@ -482,7 +501,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
       paper_total += p->second.total;
       paper_success += p->second.success;
     }
-    const int n = summary.total[obj], s = summary.success[obj];
+    const int n = summary.total.at(obj), s = summary.success.at(obj);
     md += "| " + set.Lookup(obj).display_name + ", ours | " + std::to_string(n) + " | " + std::to_string(s) + " | " +
           std::to_string(n - s) + " | " + Fixed(100.0 * s / n, 2) + " |\n";
     our_total += n;
@@ -493,8 +512,12 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
           std::to_string(paper_total - paper_success) + " | " + Fixed(100.0 * paper_success / paper_total, 2) + " |\n";
   md += "| Average, ours | " + std::to_string(our_total) + " | " + std::to_string(our_success) + " | " +
         std::to_string(our_total - our_success) + " | " + Fixed(100.0 * our_success / our_total, 2) + " |\n";
+  return md;
+}
 
-  // Failures by cause, and how often the open fingers touched a neighbour on the way in.
+// Failures by cause, how often the open fingers touched a neighbour on the way in, and the pictures.
+std::string FailuresMarkdown(const GraspTrialsOptions& o, const ObjectSet& set, const GraspTrialsSummary& summary,
+                             const std::string& stamp, const std::vector<std::string>& images) {
   const std::vector<std::string> causes = {"not_found", "pose_error", "finger_collision", "unreachable", "slipped"};
   std::string fmd = "# Grasp failures by cause\n\n" + stamp +
                     "\n\nCauses, in the order they are assigned: `finger_collision` (the open gripper's first contact on "
@@ -507,6 +530,11 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   fmd += " neighbour touched on approach (all trials) | median t err mm | median r err deg |\n|---|---:|---:|";
   for (size_t i = 0; i < causes.size(); ++i) fmd += "---:|";
   fmd += "---:|---:|---:|\n";
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return std::string("-");
+    std::sort(v.begin(), v.end());
+    return Fixed(v[v.size() / 2], 1);
+  };
   for (int obj : o.objects) {
     std::map<std::string, int> n;
     int touched = 0;
@@ -520,20 +548,18 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
         re.push_back(r.r_err_deg);
       }
     }
-    auto median = [](std::vector<double> v) {
-      if (v.empty()) return std::string("-");
-      std::sort(v.begin(), v.end());
-      return Fixed(v[v.size() / 2], 1);
-    };
-    fmd += "| " + set.Lookup(obj).display_name + " | " + std::to_string(summary.total[obj]) + " | " +
-           std::to_string(summary.total[obj] - summary.success[obj]) + " |";
+    fmd += "| " + set.Lookup(obj).display_name + " | " + std::to_string(summary.total.at(obj)) + " | " +
+           std::to_string(summary.total.at(obj) - summary.success.at(obj)) + " |";
     for (const std::string& c : causes) fmd += " " + std::to_string(n[c]) + " |";
     fmd += " " + std::to_string(touched) + " | " + median(te) + " | " + median(re) + " |\n";
   }
   fmd += "\n## Trials drawn\n\nLeft: the top view with the estimate (red points), the truth (green) and the planned fingers "
          "(yellow). Right: the scene after the lift.\n\n";
   for (const std::string& rel : images) fmd += "![](" + rel + ")\n\n";
+  return fmd;
+}
 
+std::string SummaryJson(const GraspTrialsOptions& o, const ObjectSet& set, const GraspTrialsSummary& summary) {
   Json js;
   js["format"] = "dlppf-grasp-1";
   js["command"] = o.command;
@@ -541,20 +567,59 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   js["pile_size"] = o.pile_size;
   js["bin"] = o.bin;
   js["locate"] = GraspLocateName(o.locate);
+  int total = 0, success = 0;
   for (int obj : o.objects) {
     Json e;
-    e["total"] = summary.total[obj];
-    e["success"] = summary.success[obj];
-    e["rate"] = double(summary.success[obj]) / summary.total[obj];
+    e["total"] = summary.total.at(obj);
+    e["success"] = summary.success.at(obj);
+    e["rate"] = double(summary.success.at(obj)) / summary.total.at(obj);
     js["objects"][set.Lookup(obj).name] = e;
+    total += summary.total.at(obj);
+    success += summary.success.at(obj);
   }
-  js["overall_rate"] = double(our_success) / our_total;
-  WriteFileAtomic((fs::path(o.out_dir) / "table6.md").string(), md);
-  WriteFileAtomic((fs::path(o.out_dir) / "failures.md").string(), fmd);
+  js["overall_rate"] = double(success) / total;
+  return js.dump(2) + "\n";
+}
+
+}  // namespace
+
+GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
+                                  const std::function<void(int, int, const GraspTrialRecord&)>& progress) {
+  if (const std::string e = o.Check(); !e.empty()) ThrowError("", "grasp options", e);
+  const auto t_start = std::chrono::steady_clock::now();
+  // The detector first: a bad model folder is refused before anything is written.
+  std::unique_ptr<Detector2D> detector;
+  if (o.locate == GraspLocate::kDetector) detector = LoadCompactDetector(o.detector_model);
+  MakeDirectories(o.out_dir);
+  MakeDirectories((fs::path(o.out_dir) / "images").string());
+  GraspTrialsSummary summary;
+  const ObjectSet& set = ObjectSet::Get(o.object_set);
+  std::string csv =
+      "object,trial,seed,pile,located,views,estimated,error,target,t_err_mm,r_err_deg,grasp,tilt_deg,clear_of_obstacles,"
+      "first_contact,neighbours_hit,target_moved_mm,lifted_mm,success,failure\n";
+  std::vector<std::string> images;
+  {
+    GraspTrialRunner runner(o, std::move(detector));
+    const int total = static_cast<int>(o.objects.size()) * o.trials;
+    for (int obj : o.objects) {
+      for (int t = 0; t < o.trials; ++t) {
+        std::string image;
+        const GraspTrialRecord r = runner.Run(obj, t, &image);
+        if (!image.empty()) images.push_back(image);
+        csv += TrialCsvRow(set, r);
+        ++summary.total[obj];
+        summary.success[obj] += r.success;
+        summary.trials.push_back(r);
+        if (progress) progress(static_cast<int>(summary.trials.size()), total, r);
+      }
+    }
+  }
+  const std::string stamp = "Made by `" + (o.command.empty() ? std::string("dlppf grasp") : o.command) + "` · git " +
+                            GitRevision() + " · seed " + std::to_string(o.seed);
+  WriteFileAtomic((fs::path(o.out_dir) / "table6.md").string(), Table6Markdown(o, set, summary, stamp));
+  WriteFileAtomic((fs::path(o.out_dir) / "failures.md").string(), FailuresMarkdown(o, set, summary, stamp, images));
   WriteFileAtomic((fs::path(o.out_dir) / "trials.csv").string(), csv);
-  WriteFileAtomic((fs::path(o.out_dir) / "summary.json").string(), js.dump(2) + "\n");
-  std::error_code ec;
-  fs::remove_all(work_dir, ec);
+  WriteFileAtomic((fs::path(o.out_dir) / "summary.json").string(), SummaryJson(o, set, summary));
   summary.files = {"table6.md", "failures.md", "trials.csv", "summary.json"};
   summary.files.insert(summary.files.end(), images.begin(), images.end());
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -573,6 +573,233 @@ SweepSample SampleFromJson(const Json& j) {
   return s;
 }
 
+namespace {
+
+// The configurations a run takes (a detections configuration without its file is skipped, with a note)
+// and what they need: detections files, the detector, the estimators.
+struct ActiveConfigurations {
+  std::vector<const SweepConfiguration*> active;
+  std::map<std::string, std::vector<Detection2D>> detection_files;
+  bool need_detector = false;
+  std::set<std::string> methods;
+};
+
+ActiveConfigurations SelectConfigurations(const SweepConfig& config, const SweepOptions& options,
+                                          std::vector<std::string>* skipped) {
+  ActiveConfigurations a;
+  for (const SweepConfiguration& c : config.configurations) {
+    if (options.quick && !c.in_quick) {
+      skipped->push_back(c.name + ": full protocol only (\"quick\": false)");
+      continue;
+    }
+    if (c.locate == SweepLocate::kDetections) {
+      if (!FileExists(c.detections_file)) {
+        skipped->push_back(c.name + ": no detections file " + c.detections_file);
+        continue;
+      }
+      if (!a.detection_files.count(c.detections_file)) a.detection_files[c.detections_file] = ReadDetections(c.detections_file);
+    }
+    a.need_detector |= c.locate == SweepLocate::kDetector;
+    a.methods.insert(c.estimator);
+    a.active.push_back(&c);
+  }
+  Require(!a.active.empty(), config.path, "configurations", "nothing to run (every configuration was skipped)");
+  if (a.need_detector) {
+    Require(!config.detector_model.empty(), config.path, "detector.model",
+            "configurations locate with the detector: give the compact model folder (--detector)");
+    Require(FileExists((fs::path(config.detector_model) / "compact.onnx").string()), config.detector_model,
+            "detector.model", "no compact.onnx (train it with `bash tools/detector.sh`)");
+  }
+  return a;
+}
+
+// The objects' models (the catalogue, as BOP models/) and an estimator of each method over them.
+struct SweepModels {
+  std::string dir;
+  std::map<std::string, std::unique_ptr<PoseEstimator>> store;
+  std::map<std::string, const PoseEstimator*> estimators;
+  std::map<int, double> diameters;
+};
+
+SweepModels PrepareModels(const SweepConfig& config, const SweepOptions& options, const std::set<std::string>& methods) {
+  SweepModels m;
+  m.dir = (fs::path(options.out_dir) / "models").string();
+  if (!FileExists((fs::path(m.dir) / "models_info.json").string()))
+    ObjectSet::Get(config.object_set).Export(options.out_dir, CatalogueOptions(), config.objects);
+  for (const std::string& method : methods) {
+    m.store[method] = MakePoseEstimator(method, m.dir);
+    m.estimators[method] = m.store[method].get();
+  }
+  m.diameters = DiametersFromModelsInfo((fs::path(m.dir) / "models_info.json").string());
+  return m;
+}
+
+// The samples (object, step, repeat) that at least one active configuration takes, in a fixed order.
+std::vector<SampleKey> SweepSampleKeys(const SweepConfig& config, const std::vector<const SweepConfiguration*>& active,
+                                       bool quick) {
+  const int P = config.MaxRepeats(quick);
+  std::vector<SampleKey> keys;
+  for (int obj : config.objects)
+    for (int step = 0; step < config.steps; ++step)
+      for (int rep = 0; rep < P; ++rep) {
+        const SampleKey k{obj, step, rep};
+        bool any = false;
+        for (const SweepConfiguration* c : active) any |= Applies(*c, k, quick);
+        if (any) keys.push_back(k);
+      }
+  return keys;
+}
+
+// Runs the samples of `pending` on `threads` rigs, each journalled as it completes (progress per
+// configuration, stop_after); returns the number journalled in this run.
+struct SweepRunState {
+  const SweepConfig* config;
+  const SweepOptions* options;
+  const SweepCalibration* cal;
+  const ActiveConfigurations* configs;
+  const SweepModels* models;
+  const std::vector<SampleKey>* keys;
+  std::chrono::steady_clock::time_point t_start;
+};
+
+void RunPendingSamples(const SweepRunState& st, const std::vector<size_t>& pending, Journal* journal,
+                       std::map<size_t, SweepSample>* done, const std::function<void(const SweepProgress&)>& progress) {
+  const SweepConfig& config = *st.config;
+  const SweepOptions& options = *st.options;
+  const std::vector<SampleKey>& keys = *st.keys;
+  const std::vector<const SweepConfiguration*>& active = st.configs->active;
+  const int P_full = config.MaxRepeats(false);
+  // Progress per configuration.
+  std::map<std::string, size_t> total_of, done_of;
+  for (size_t i = 0; i < keys.size(); ++i)
+    for (const SweepConfiguration* c : active)
+      if (Applies(*c, keys[i], options.quick)) {
+        ++total_of[c->name];
+        if (done->count(i)) ++done_of[c->name];
+      }
+  std::map<std::string, double> seconds_of;  // measured this run, per configuration
+  std::map<std::string, size_t> run_of;
+  std::mutex mu;
+  std::atomic<size_t> next{0};
+  std::atomic<bool> stop{false};
+  size_t journalled = 0;
+  std::exception_ptr failure;
+  auto report = [&]() {
+    if (!progress) return;
+    SweepProgress p;
+    p.samples_total = keys.size();
+    p.samples_done = done->size();
+    p.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - st.t_start).count();
+    // A configuration's ETA: its own mean time per sample (this run) x its samples left, over the
+    // threads; the sweep's is the sum (the configurations share the threads).
+    for (const SweepConfiguration* c : active) {
+      SweepProgress::Row row{c->name, done_of[c->name], total_of[c->name], 0.0};
+      if (run_of[c->name] > 0) row.eta_s = seconds_of[c->name] / run_of[c->name] * (row.total - row.done) / options.threads;
+      p.eta_s += row.eta_s;
+      p.rows.push_back(row);
+    }
+    progress(p);
+  };
+  report();
+  auto worker = [&]() {
+    try {
+      SweepRig rig(config, *st.cal, st.models->estimators, st.models->diameters);
+      if (st.configs->need_detector) rig.LoadDetector(config.detector_model);
+      while (!stop) {
+        const size_t n = next++;
+        if (n >= pending.size()) break;
+        const size_t i = pending[n];
+        std::vector<const SweepConfiguration*> cs;
+        for (const SweepConfiguration* c : active)
+          if (Applies(*c, keys[i], options.quick)) cs.push_back(c);
+        std::map<std::string, double> sec;
+        SweepSample s = rig.Process(i, keys[i], cs, st.configs->detection_files, keys[i].step * P_full + keys[i].rep, &sec);
+        const std::string line = SampleToJson(s).dump();
+        std::lock_guard<std::mutex> lock(mu);
+        if (stop) break;
+        journal->Append(line);
+        for (const SweepConfiguration* c : cs) {
+          ++done_of[c->name];
+          ++run_of[c->name];
+          seconds_of[c->name] += sec[c->name];
+        }
+        (*done)[i] = std::move(s);
+        ++journalled;
+        if (options.stop_after > 0 && journalled >= options.stop_after) stop = true;
+        report();
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mu);
+      if (!failure) failure = std::current_exception();
+      stop = true;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < options.threads; ++t) pool.emplace_back(worker);
+  for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+// The GT of each object: its placement calibrated from eye-in-hand views, cached per object in gt/ (with
+// the config hash it belongs to), computed on `threads` rigs where missing.
+std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOptions& options, const SweepCalibration& cal,
+                                        const SweepModels& models) {
+  const std::string gt_dir = (fs::path(options.out_dir) / "gt").string();
+  MakeDirectories(gt_dir);
+  std::map<int, SweepGt> gt;
+  std::vector<int> missing;
+  for (int obj : config.objects) {
+    const std::string path = (fs::path(gt_dir) / ("obj_" + std::to_string(obj) + ".json")).string();
+    if (FileExists(path)) {
+      try {
+        const Json j = Json::parse(ReadFileToString(path));
+        if (j.at("config_hash").get<std::string>() == config.hash) {
+          gt[obj] = {PoseFromJson(j.at("T_table_obj_calibrated"), path, "T_table_obj_calibrated"),
+                     PoseFromJson(j.at("T_table_obj_true"), path, "T_table_obj_true"), j.at("rms_mm").get<double>()};
+          continue;
+        }
+      } catch (const std::exception&) {
+      }
+    }
+    missing.push_back(obj);
+  }
+  std::mutex mu;
+  std::exception_ptr failure;
+  std::atomic<size_t> next_obj{0};
+  auto gt_worker = [&]() {
+    try {
+      SweepRig rig(config, cal, models.estimators, models.diameters);
+      for (size_t n = next_obj++; n < missing.size(); n = next_obj++) {
+        const int obj = missing[n];
+        const std::vector<PlacementView> views = rig.PlacementViews(obj);
+        const PointCloud model = SampleSurfaceUniform(rig.world().Model(obj).mesh, 20000, SweepSeed(config.seed, 9, obj, 0, 0, 0));
+        const Pose nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * rig.world().object_set().Lookup(obj).size_mm.z()});
+        const PlacementResult pl =
+            CalibratePlacement(views, model, nominal, cal.T_flange_cam_hand, cal.T_base_table, cal.encoder_offset_rad);
+        const SweepGt g{pl.T_table_obj, rig.placed()[0].T_placement, pl.stats.rms};
+        const Json j = {{"config_hash", config.hash},
+                        {"T_table_obj_calibrated", PoseToJson(g.T_table_obj_calibrated)},
+                        {"T_table_obj_true", PoseToJson(g.T_table_obj_true)},
+                        {"rms_mm", g.rms_mm},
+                        {"views", views.size()}};
+        WriteFileAtomic((fs::path(gt_dir) / ("obj_" + std::to_string(obj) + ".json")).string(), j.dump(1) + "\n");
+        std::lock_guard<std::mutex> lock(mu);
+        gt[obj] = g;
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mu);
+      if (!failure) failure = std::current_exception();
+    }
+  };
+  std::vector<std::thread> gpool;
+  for (int t = 0; t < std::min<int>(options.threads, static_cast<int>(missing.size())); ++t) gpool.emplace_back(gt_worker);
+  for (std::thread& t : gpool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  return gt;
+}
+
+}  // namespace
+
 SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
                       const std::function<void(const SweepProgress&)>& progress) {
   const auto t_start = std::chrono::steady_clock::now();
@@ -582,62 +809,12 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   MakeDirectories(options.out_dir);
   const RigLayout layout;
   const SweepCalibration cal = LoadCalibration(config, layout);
-
-  // Which configurations run: a detections configuration without its file is skipped, with a note.
-  std::vector<const SweepConfiguration*> active;
-  std::map<std::string, std::vector<Detection2D>> detection_files;
-  bool need_detector = false;
-  std::set<std::string> methods;
-  for (const SweepConfiguration& c : config.configurations) {
-    if (options.quick && !c.in_quick) {
-      summary.skipped.push_back(c.name + ": full protocol only (\"quick\": false)");
-      continue;
-    }
-    if (c.locate == SweepLocate::kDetections) {
-      if (!FileExists(c.detections_file)) {
-        summary.skipped.push_back(c.name + ": no detections file " + c.detections_file);
-        continue;
-      }
-      if (!detection_files.count(c.detections_file)) detection_files[c.detections_file] = ReadDetections(c.detections_file);
-    }
-    need_detector |= c.locate == SweepLocate::kDetector;
-    methods.insert(c.estimator);
-    active.push_back(&c);
-  }
-  Require(!active.empty(), config.path, "configurations", "nothing to run (every configuration was skipped)");
-  if (need_detector) {
-    Require(!config.detector_model.empty(), config.path, "detector.model",
-            "configurations locate with the detector: give the compact model folder (--detector)");
-    Require(FileExists((fs::path(config.detector_model) / "compact.onnx").string()), config.detector_model,
-            "detector.model", "no compact.onnx (train it with `bash tools/detector.sh`)");
-  }
-
-  // The objects' models (the catalogue, as BOP models/) for the estimators and the metrics.
-  std::vector<int> objects = config.objects;
-  const std::string models_dir = (fs::path(options.out_dir) / "models").string();
-  if (!FileExists((fs::path(models_dir) / "models_info.json").string())) ObjectSet::Get(config.object_set).Export(options.out_dir, CatalogueOptions(), objects);
-  std::map<std::string, std::unique_ptr<PoseEstimator>> estimator_store;
-  std::map<std::string, const PoseEstimator*> estimators;
-  for (const std::string& m : methods) {
-    estimator_store[m] = MakePoseEstimator(m, models_dir);
-    estimators[m] = estimator_store[m].get();
-  }
-  const std::map<int, double> diameters = DiametersFromModelsInfo((fs::path(models_dir) / "models_info.json").string());
-
-  // The samples.
-  const int P = config.MaxRepeats(options.quick);
-  const int P_full = config.MaxRepeats(false);
-  std::vector<SampleKey> keys;
-  for (int obj : config.objects)
-    for (int step = 0; step < config.steps; ++step)
-      for (int rep = 0; rep < P; ++rep) {
-        const SampleKey k{obj, step, rep};
-        bool any = false;
-        for (const SweepConfiguration* c : active) any |= Applies(*c, k, options.quick);
-        if (any) keys.push_back(k);
-      }
+  const ActiveConfigurations configs = SelectConfigurations(config, options, &summary.skipped);
+  const SweepModels models = PrepareModels(config, options, configs.methods);
+  const std::vector<SampleKey> keys = SweepSampleKeys(config, configs.active, options.quick);
   summary.samples = keys.size();
 
+  // The journal (this shard's, when sharded): what it holds is done; the rest of this run's samples pend.
   std::map<size_t, SweepSample> done;
   const bool sharded = options.shard_count > 0;
   const std::string header = sharded ? ShardHeader(config, options) : JournalHeader(config, options.quick);
@@ -662,78 +839,7 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   Require(!options.require_complete || pending.empty(), journal_path, "samples",
           std::to_string(pending.size()) + " of " + std::to_string(owned) + " samples are missing (sample " +
               (pending.empty() ? std::string() : std::to_string(pending.front())) + " first): a shard is incomplete");
-
-  // Progress per configuration.
-  std::map<std::string, size_t> total_of, done_of;
-  for (size_t i = 0; i < keys.size(); ++i)
-    for (const SweepConfiguration* c : active)
-      if (Applies(*c, keys[i], options.quick)) {
-        ++total_of[c->name];
-        if (done.count(i)) ++done_of[c->name];
-      }
-  std::map<std::string, double> seconds_of;  // measured this run, per configuration
-  std::map<std::string, size_t> run_of;
-
-  std::mutex mu;
-  std::atomic<size_t> next{0};
-  std::atomic<bool> stop{false};
-  size_t journalled = 0;
-  std::exception_ptr failure;
-  auto report = [&]() {
-    if (!progress) return;
-    SweepProgress p;
-    p.samples_total = keys.size();
-    p.samples_done = done.size();
-    p.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-    // A configuration's ETA: its own mean time per sample (this run) x its samples left, over the
-    // threads; the sweep's is the sum (the configurations share the threads).
-    for (const SweepConfiguration* c : active) {
-      SweepProgress::Row row{c->name, done_of[c->name], total_of[c->name], 0.0};
-      if (run_of[c->name] > 0)
-        row.eta_s = seconds_of[c->name] / run_of[c->name] * (row.total - row.done) / options.threads;
-      p.eta_s += row.eta_s;
-      p.rows.push_back(row);
-    }
-    progress(p);
-  };
-  report();
-  auto worker = [&]() {
-    try {
-      SweepRig rig(config, cal, estimators, diameters);
-      if (need_detector) rig.LoadDetector(config.detector_model);
-      while (!stop) {
-        const size_t n = next++;
-        if (n >= pending.size()) break;
-        const size_t i = pending[n];
-        std::vector<const SweepConfiguration*> cs;
-        for (const SweepConfiguration* c : active)
-          if (Applies(*c, keys[i], options.quick)) cs.push_back(c);
-        std::map<std::string, double> sec;
-        SweepSample s = rig.Process(i, keys[i], cs, detection_files, keys[i].step * P_full + keys[i].rep, &sec);
-        const std::string line = SampleToJson(s).dump();
-        std::lock_guard<std::mutex> lock(mu);
-        if (stop) break;
-        journal.Append(line);
-        for (const SweepConfiguration* c : cs) {
-          ++done_of[c->name];
-          ++run_of[c->name];
-          seconds_of[c->name] += sec[c->name];
-        }
-        done[i] = std::move(s);
-        ++journalled;
-        if (options.stop_after > 0 && journalled >= options.stop_after) stop = true;
-        report();
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(mu);
-      if (!failure) failure = std::current_exception();
-      stop = true;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < options.threads; ++t) pool.emplace_back(worker);
-  for (std::thread& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  RunPendingSamples({&config, &options, &cal, &configs, &models, &keys, t_start}, pending, &journal, &done, progress);
   if (done.size() < owned || sharded) {
     // A shard writes no reports: `dlppf sweep merge` does, once every shard is complete.
     summary.complete = done.size() == owned;
@@ -745,69 +851,16 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   // resumed sweep writes exactly what an uninterrupted one does.
   std::map<size_t, SweepSample> all;
   { Journal reread(journal_path, header, true, &all); }
-
-  // The GT of each object: its placement calibrated from eye-in-hand views (cached per object).
-  const std::string gt_dir = (fs::path(options.out_dir) / "gt").string();
-  MakeDirectories(gt_dir);
-  std::map<int, SweepGt> gt;
-  std::vector<int> missing;
-  for (int obj : config.objects) {
-    const std::string path = (fs::path(gt_dir) / ("obj_" + std::to_string(obj) + ".json")).string();
-    if (FileExists(path)) {
-      try {
-        const Json j = Json::parse(ReadFileToString(path));
-        if (j.at("config_hash").get<std::string>() == config.hash) {
-          gt[obj] = {PoseFromJson(j.at("T_table_obj_calibrated"), "journal", "T_table_obj_calibrated"), PoseFromJson(j.at("T_table_obj_true"), "journal", "T_table_obj_true"), j.at("rms_mm").get<double>()};
-          continue;
-        }
-      } catch (const std::exception&) {
-      }
-    }
-    missing.push_back(obj);
-  }
-  {
-    std::atomic<size_t> next_obj{0};
-    auto gt_worker = [&]() {
-      try {
-        SweepRig rig(config, cal, estimators, diameters);
-        for (size_t n = next_obj++; n < missing.size(); n = next_obj++) {
-          const int obj = missing[n];
-          const std::vector<PlacementView> views = rig.PlacementViews(obj);
-          const PointCloud model = SampleSurfaceUniform(rig.world().Model(obj).mesh, 20000, SweepSeed(config.seed, 9, obj, 0, 0, 0));
-          const Pose nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * rig.world().object_set().Lookup(obj).size_mm.z()});
-          const PlacementResult pl =
-              CalibratePlacement(views, model, nominal, cal.T_flange_cam_hand, cal.T_base_table, cal.encoder_offset_rad);
-          const SweepGt g{pl.T_table_obj, rig.placed()[0].T_placement, pl.stats.rms};
-          const Json j = {{"config_hash", config.hash},
-                          {"T_table_obj_calibrated", PoseToJson(g.T_table_obj_calibrated)},
-                          {"T_table_obj_true", PoseToJson(g.T_table_obj_true)},
-                          {"rms_mm", g.rms_mm},
-                          {"views", views.size()}};
-          WriteFileAtomic((fs::path(gt_dir) / ("obj_" + std::to_string(obj) + ".json")).string(), j.dump(1) + "\n");
-          std::lock_guard<std::mutex> lock(mu);
-          gt[obj] = g;
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!failure) failure = std::current_exception();
-      }
-    };
-    std::vector<std::thread> gpool;
-    for (int t = 0; t < std::min<int>(options.threads, static_cast<int>(missing.size())); ++t) gpool.emplace_back(gt_worker);
-    for (std::thread& t : gpool) t.join();
-    if (failure) std::rethrow_exception(failure);
-  }
-
   SweepReportInput in;
   in.config = &config;
   in.options = &options;
-  in.active = active;
+  in.active = configs.active;
   in.skipped = summary.skipped;
   for (auto& [i, s] : all) in.samples.push_back(std::move(s));
-  in.gt = gt;
+  in.gt = CalibrateSweepGt(config, options, cal, models);
   in.calibration = cal;
-  in.models_dir = models_dir;
-  SweepRig render_rig(config, cal, estimators, diameters);
+  in.models_dir = models.dir;
+  SweepRig render_rig(config, cal, models.estimators, models.diameters);
   in.render_view = [&](const SweepSample& s, const SweepConfiguration& c, PinholeIntrinsics* K, Pose* T_base_cam) {
     return render_rig.RenderView(s, c, K, T_base_cam);
   };

@@ -203,322 +203,379 @@ TurntableDatasetSummary CollectTurntableDataset(const std::string& out_dir, cons
 
 namespace {
 
-TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableProtocolOptions& opt,
-                                    const std::function<void(const ProtocolProgress&)>& progress) {
-  const BopPaths paths(out_dir);
-
-  SimWorld world(opt.layout, opt.mesh_cell_mm, opt.object_set);
-  SimRobot robot(opt.noise, opt.seed);
-  SimTurntable turntable(&world, opt.noise, opt.seed);
-  SimStereoCamera top("top", &world, RcVisardDepth(opt.top_mode), 2, [&]() { return opt.layout.T_base_cam_top; });
-  const Pose T_flange_cam = opt.layout.T_flange_cam_hand;
-  SimStereoCamera hand("hand", &world, D435Depth(opt.hand_mode), 2, [&]() { return robot.TruePose() * T_flange_cam; });
-  // Depths beyond what a 16-bit PNG holds at depth_scale are dropped by the sensors (not written wrong).
-  for (SimStereoCamera* cam : {&top, &hand}) cam->ClampMaxRange(65535.0 * opt.depth_scale);
-  top.SetUseSgbm(opt.sgbm_stereo);
-  hand.SetUseSgbm(opt.sgbm_stereo);
-
-  // Splits: the top view, then one per working distance.
-  std::vector<SplitState> splits(1 + opt.distances_mm.size());
-  splits[0].name = "test_top";
-  splits[0].K = top.RgbIntrinsics();
-  for (size_t i = 0; i < opt.distances_mm.size(); ++i) {
-    splits[i + 1].name = HandSplitName(opt.distances_mm[i]);
-    splits[i + 1].distance_mm = opt.distances_mm[i];
-    splits[i + 1].K = hand.RgbIntrinsics();
-    splits[i + 1].depth_decimation = D435Depth(opt.hand_mode).decimation;
+// The turntable protocol on the simulated rig, written as a BOP dataset into out_dir: one job per method.
+// Per object: place it (and its occluders), then per step, repeat and split capture one image with its GT
+// (CaptureImage); with a calibration, the target's placement is calibrated from its eye-in-hand views and
+// every GT replaced by the calibrated chain's (CalibrateObjectGt); then the object's scenes are written
+// (WriteObjectScenes). rig.json, the cameras and the targets files come last (WriteRig).
+class TurntableCollector {
+ public:
+  TurntableCollector(const std::string& out_dir, const TurntableProtocolOptions& opt,
+                     const std::function<void(const ProtocolProgress&)>& progress)
+      : out_dir_(out_dir),
+        opt_(opt),
+        progress_(progress),
+        paths_(out_dir),
+        world_(opt.layout, opt.mesh_cell_mm, opt.object_set),
+        robot_(opt.noise, opt.seed),
+        turntable_(&world_, opt.noise, opt.seed),
+        top_("top", &world_, RcVisardDepth(opt.top_mode), 2, [this]() { return opt_.layout.T_base_cam_top; }),
+        hand_("hand", &world_, D435Depth(opt.hand_mode), 2,
+              [this]() { return robot_.TruePose() * opt_.layout.T_flange_cam_hand; }) {
+    // Depths beyond what a 16-bit PNG holds at depth_scale are dropped by the sensors (not written wrong).
+    for (SimStereoCamera* cam : {&top_, &hand_}) {
+      cam->ClampMaxRange(65535.0 * opt.depth_scale);
+      cam->SetUseSgbm(opt.sgbm_stereo);
+    }
+    SetUpSplits();
+    calibrated_ = !opt.calibration_dir.empty();
+    if (calibrated_) LoadCalibration();
   }
-  for (size_t i = 0; i < splits.size(); ++i) {
+
+  TurntableDatasetSummary Run();
+
+ private:
+  // Per image of one object: what the calibrated GT chain needs.
+  struct ImageRecord {
+    size_t split;
+    int im_id;
+    Pose T_base_flange_commanded;
+    double reading;
+  };
+  // Per object: its images' records and the views for its placement's calibration.
+  struct ObjectRecords {
+    std::vector<ImageRecord> images;
+    std::vector<PlacementView> placement_views;
+  };
+  // Per split: the true GT, the calibrated chain's error and covariance (calibrated runs only).
+  struct ObjectGt {
+    std::map<size_t, SceneGt> true_gt;
+    std::map<size_t, Json> errors;
+    std::map<size_t, SceneGtCovariance> covariances;
+  };
+
+  void SetUpSplits();
+  void LoadCalibration();
+  void CaptureImage(int obj, const std::vector<SimWorld::PlacedObject>& placed, int step, int rep, size_t si,
+                    double z_top, const Eigen::Vector3d& top_point, ObjectRecords* records);
+  ObjectGt CalibrateObjectGt(int obj, const std::vector<SimWorld::PlacedObject>& placed, const ObjectRecords& records);
+  void WriteObjectScenes(int obj, const ObjectGt& gt);
+  TurntableDatasetSummary WriteRig();
+
+  const std::string out_dir_;
+  const TurntableProtocolOptions& opt_;
+  const std::function<void(const ProtocolProgress&)>& progress_;
+  const BopPaths paths_;
+  SimWorld world_;
+  SimRobot robot_;
+  SimTurntable turntable_;
+  SimStereoCamera top_, hand_;
+  std::vector<SplitState> splits_;  // the top view, then one per working distance
+  // The calibrated rig, when the GT is to come from calibration, with the calibrations' covariances for
+  // each GT pose's (scene_gt_cov.json); the robot's repeatability is the simulator's own (its reported
+  // flange pose is what the chain uses).
+  bool calibrated_ = false;
+  GtChainUncertainty chain_;
+  Json calibration_json_ = Json::object();
+  std::map<std::string, std::pair<TurntableDatasetSummary::GtError, int>> gt_error_;
+  size_t done_ = 0, total_ = 0;
+};
+
+void TurntableCollector::SetUpSplits() {
+  splits_.resize(1 + opt_.distances_mm.size());
+  splits_[0].name = "test_top";
+  splits_[0].K = top_.RgbIntrinsics();
+  for (size_t i = 0; i < opt_.distances_mm.size(); ++i) {
+    splits_[i + 1].name = HandSplitName(opt_.distances_mm[i]);
+    splits_[i + 1].distance_mm = opt_.distances_mm[i];
+    splits_[i + 1].K = hand_.RgbIntrinsics();
+    splits_[i + 1].depth_decimation = D435Depth(opt_.hand_mode).decimation;
+  }
+  for (size_t i = 0; i < splits_.size(); ++i) {
     for (size_t j = 0; j < i; ++j) {
-      if (splits[i].name == splits[j].name) ThrowError("", "distances", "two distances give split " + splits[i].name);
+      if (splits_[i].name == splits_[j].name) ThrowError("", "distances", "two distances give split " + splits_[i].name);
     }
   }
+}
 
-  // The calibrated rig, when the GT is to come from calibration.
-  const bool calibrated = !opt.calibration_dir.empty();
-  Pose cal_T_flange_cam, cal_T_base_table, cal_T_base_cam_top;
-  double cal_offset = 0.0;
-  // The calibrations' covariances, for each GT pose's (scene_gt_cov.json); the robot's repeatability is
-  // the simulator's own (its reported flange pose is what the chain uses).
-  GtChainUncertainty chain;
-  if (calibrated) {
-    const fs::path d(opt.calibration_dir);
-    cal_T_flange_cam = ReadHandEyeCalibration((d / "hand_eye_result.json").string());
-    ReadTurntableCalibration((d / "turntable_result.json").string(), &cal_T_base_table, &cal_offset);
-    cal_T_base_cam_top = ReadTopCameraCalibration((d / "top_camera_result.json").string());
-    chain.T_flange_cam = cal_T_flange_cam;
-    chain.hand_eye_covariance = ReadCalibrationCovariance((d / "hand_eye_result.json").string(), "hand-eye");
-    chain.T_base_table = cal_T_base_table;
-    chain.encoder_offset_rad = cal_offset;
-    chain.turntable_covariance = ReadCalibrationCovariance((d / "turntable_result.json").string(), "turntable");
-    chain.T_base_cam_top = cal_T_base_cam_top;
-    chain.top_camera_covariance = ReadCalibrationCovariance((d / "top_camera_result.json").string(), "top-camera");
-    chain.flange_covariance = RobotRepeatabilityCovariance(opt.noise.robot_rotation_sigma_deg, opt.noise.robot_translation_sigma_mm);
-    if (splits.size() < 2) ThrowError("", "calibration_dir", "the calibrated GT needs an eye-in-hand split (a distance)");
-  }
-  Json calibration_json = Json::object();
+void TurntableCollector::LoadCalibration() {
+  const fs::path d(opt_.calibration_dir);
+  chain_.T_flange_cam = ReadHandEyeCalibration((d / "hand_eye_result.json").string());
+  chain_.hand_eye_covariance = ReadCalibrationCovariance((d / "hand_eye_result.json").string(), "hand-eye");
+  ReadTurntableCalibration((d / "turntable_result.json").string(), &chain_.T_base_table, &chain_.encoder_offset_rad);
+  chain_.turntable_covariance = ReadCalibrationCovariance((d / "turntable_result.json").string(), "turntable");
+  chain_.T_base_cam_top = ReadTopCameraCalibration((d / "top_camera_result.json").string());
+  chain_.top_camera_covariance = ReadCalibrationCovariance((d / "top_camera_result.json").string(), "top-camera");
+  chain_.flange_covariance =
+      RobotRepeatabilityCovariance(opt_.noise.robot_rotation_sigma_deg, opt_.noise.robot_translation_sigma_mm);
+  if (splits_.size() < 2) ThrowError("", "calibration_dir", "the calibrated GT needs an eye-in-hand split (a distance)");
+}
 
+TurntableDatasetSummary TurntableCollector::Run() {
   // Objects used: the targets and, per target, its occluders (other catalogue ids, chosen per seed).
   std::map<int, std::vector<int>> occluders_of;
-  std::set<int> used(opt.objects.begin(), opt.objects.end());
-  for (int obj : opt.objects) {
-    const std::vector<int> others = ProtocolOccluders(opt.seed, obj, opt.occluders, opt.object_set);
+  std::set<int> used(opt_.objects.begin(), opt_.objects.end());
+  for (int obj : opt_.objects) {
+    const std::vector<int> others = ProtocolOccluders(opt_.seed, obj, opt_.occluders, opt_.object_set);
     occluders_of[obj] = others;
     used.insert(others.begin(), others.end());
   }
   CatalogueOptions cat;
-  cat.cell_size_mm = opt.mesh_cell_mm;
-  world.object_set().Export(out_dir, cat, std::vector<int>(used.begin(), used.end()));
-
-  const size_t total = opt.objects.size() * opt.steps * opt.repeats * splits.size();
-  std::map<std::string, std::pair<TurntableDatasetSummary::GtError, int>> summary_gt_error;
-  size_t done = 0;
-
-  for (int obj : opt.objects) {
-    const CatalogueEntry& entry = world.object_set().Lookup(obj);
+  cat.cell_size_mm = opt_.mesh_cell_mm;
+  world_.object_set().Export(out_dir_, cat, std::vector<int>(used.begin(), used.end()));
+  total_ = opt_.objects.size() * opt_.steps * opt_.repeats * splits_.size();
+  for (int obj : opt_.objects) {
+    const CatalogueEntry& entry = world_.object_set().Lookup(obj);
     const std::vector<SimWorld::PlacedObject> placed =
-        PlaceTurntableScene(&world, obj, occluders_of[obj], opt.seed, opt.placement_sigma_mm, opt.placement_sigma_deg);
-    // Per image of this object: what the calibrated GT chain needs, and the placement views.
-    struct ImageRecord {
-      size_t split;
-      int im_id;
-      Pose T_base_flange_commanded;
-      double reading;
-    };
-    std::vector<ImageRecord> image_records;
-    std::vector<PlacementView> placement_views;
-
-    for (int step = 0; step < opt.steps; ++step) {
-      turntable.Reseed(SampleSeed(opt.seed, 3, obj, step, 0, 0));
-      turntable.RotateTo(step * opt.step_deg * M_PI / 180.0);
-      const Pose T_base_target = world.T_base_obj(placed[0]);
+        PlaceTurntableScene(&world_, obj, occluders_of[obj], opt_.seed, opt_.placement_sigma_mm, opt_.placement_sigma_deg);
+    ObjectRecords records;
+    for (int step = 0; step < opt_.steps; ++step) {
+      turntable_.Reseed(SampleSeed(opt_.seed, 3, obj, step, 0, 0));
+      turntable_.RotateTo(step * opt_.step_deg * M_PI / 180.0);
+      const Pose T_base_target = world_.T_base_obj(placed[0]);
       const double z_top = T_base_target.translation().z() + 0.5 * entry.size_mm.z();
       const Eigen::Vector3d top_point(T_base_target.translation().x(), T_base_target.translation().y(), z_top);
-      for (int rep = 0; rep < opt.repeats; ++rep) {
-        const int im_id = step * opt.repeats + rep;
-        for (size_t si = 0; si < splits.size(); ++si) {
-          SplitState& split = splits[si];
-          const uint64_t cam_seed = SampleSeed(opt.seed, 4, obj, step, rep, static_cast<int>(si));
-          SimStereoCamera& cam = si == 0 ? top : hand;
-          Json record = {{"scene_id", obj}, {"im_id", im_id}};
-          if (si > 0) {
-            // The eye-in-hand camera at the working distance, measured to the target's highest point.
-            const double d = opt.distances_mm[si - 1];
-            const Eigen::Vector3d c = opt.layout.T_base_table.translation();
-            const Pose T_base_cam_desired = ProtocolHandView(Eigen::Vector3d(c.x(), c.y(), z_top), top_point, d,
-                                                             opt.far_view_tilt_deg, opt.close_distance_mm);
-            robot.Reseed(SampleSeed(opt.seed, 5, obj, step, rep, static_cast<int>(si)));
-            robot.MoveTo(T_base_cam_desired * T_flange_cam.inverse());
-            record["T_base_flange_commanded"] = PoseToJson(robot.CurrentPose());
-            record["T_base_flange_true"] = PoseToJson(robot.TruePose());
-            record["working_distance_mm"] = d;
-          }
-          cam.SetSeed(cam_seed);
-          LightOptions light;
-          if (opt.randomize_light) {
-            light = RandomizedLight(SampleSeed(opt.seed, 6, obj, step, rep, static_cast<int>(si)));
-          }
-          cam.SetLight(light);
-          const Pose T_base_cam = cam.CurrentPose();
-          const RgbdFrame frame = cam.Capture();
-          const Pose T_cam_base = T_base_cam.inverse();
-          // BOP holds one K per image: depth registered to colour, as librealsense's align gives it.
-          const DepthImage depth_on_rgb = DepthOnColorGrid(frame);
+      for (int rep = 0; rep < opt_.repeats; ++rep) {
+        for (size_t si = 0; si < splits_.size(); ++si) CaptureImage(obj, placed, step, rep, si, z_top, top_point, &records);
+      }
+    }
+    const ObjectGt gt = calibrated_ ? CalibrateObjectGt(obj, placed, records) : ObjectGt();
+    WriteObjectScenes(obj, gt);
+  }
+  return WriteRig();
+}
 
-          WriteRgb(paths.RgbPath(split.name, obj, im_id), frame.rgb);
-          WriteDepthPng(paths.DepthPath(split.name, obj, im_id), depth_on_rgb, opt.depth_scale);
-          SceneAnnotations& scene = split.scenes[obj];
-          SceneCamera sc;
-          sc.cam_K = frame.K.K();
-          sc.depth_scale = opt.depth_scale;
-          sc.cam_R_w2c = T_cam_base.linear();
-          sc.cam_t_w2c = T_cam_base.translation();
-          scene.cameras[im_id] = sc;
-          const PinholeIntrinsics big = BigCanvasIntrinsics(frame.K);
-          std::vector<GtInstance>& gts = scene.gt[im_id];
-          std::vector<GtInfo>& infos = scene.gt_info[im_id];
-          for (const SimWorld::PlacedObject& o : placed) {
-            const Pose T_cam_obj = T_cam_base * world.T_base_obj(o);
-            gts.push_back(GtInstance::FromPose(o.obj_id, T_cam_obj));
-            const ObjectModel& model = world.Model(o.obj_id);
-            const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
-            const DepthImage depth_big = RenderInstanceDepth(world.scene(), o.instance, big, T_base_cam, window);
-            MaskImage mask, mask_visib;
-            infos.push_back(ComputeGtInfo(depth_on_rgb, depth_big, frame.K, opt.gt_delta_mm, &mask, &mask_visib));
-            if (opt.write_masks) {
-              WriteMask(paths.MaskPath(split.name, obj, im_id, o.gt_index), mask);
-              WriteMask(paths.MaskVisibPath(split.name, obj, im_id, o.gt_index), mask_visib);
-            }
-            if (o.gt_index == 0) {
-              // Measured points on the target: depth pixels on the sensor's own grid whose centre falls
-              // in the visible mask.
-              auto& tp = split.target_points[obj];
-              tp.first += MeasuredPointsInMask(frame, mask_visib);
-              tp.second += 1;
-            }
-          }
-          if (calibrated) {
-            image_records.push_back({si, im_id, si > 0 ? robot.CurrentPose() : Pose::Identity(), turntable.Angle()});
-            if (si > 0 && rep == 0) {
-              // The measured points near the turntable, for the placement calibration.
-              placement_views.push_back(PlacementViewOnDisc(frame, robot.CurrentPose(), turntable.Angle(), cal_T_flange_cam,
-                                                            cal_T_base_table, cal_offset, opt.layout.turntable_radius_mm));
-            }
-          }
-          record["T_base_cam_true"] = PoseToJson(T_base_cam);
-          record["turntable_reading_deg"] = turntable.Angle() * 180.0 / M_PI;
-          record["turntable_true_deg"] = world.turntable_angle() * 180.0 / M_PI;
-          Json objs = Json::array();
-          for (const SimWorld::PlacedObject& o : placed) {
-            objs.push_back({{"gt_index", o.gt_index}, {"obj_id", o.obj_id}, {"on_turntable", o.on_turntable},
-                            {"T_base_obj_true", PoseToJson(world.T_base_obj(o))}});
-          }
-          record["objects"] = objs;
-          split.images.push_back(record);
-          if (progress) progress({++done, total});
-        }
-      }
+// One image of split `si`: the camera placed (the eye-in-hand camera at the working distance, measured to
+// the target's highest point), the capture, its BOP files and annotations, and its record in rig.json.
+void TurntableCollector::CaptureImage(int obj, const std::vector<SimWorld::PlacedObject>& placed, int step, int rep,
+                                      size_t si, double z_top, const Eigen::Vector3d& top_point, ObjectRecords* records) {
+  const int im_id = step * opt_.repeats + rep;
+  SplitState& split = splits_[si];
+  SimStereoCamera& cam = si == 0 ? top_ : hand_;
+  Json record = {{"scene_id", obj}, {"im_id", im_id}};
+  if (si > 0) {
+    const double d = opt_.distances_mm[si - 1];
+    const Eigen::Vector3d c = opt_.layout.T_base_table.translation();
+    const Pose T_base_cam_desired = ProtocolHandView(Eigen::Vector3d(c.x(), c.y(), z_top), top_point, d,
+                                                     opt_.far_view_tilt_deg, opt_.close_distance_mm);
+    robot_.Reseed(SampleSeed(opt_.seed, 5, obj, step, rep, static_cast<int>(si)));
+    robot_.MoveTo(T_base_cam_desired * opt_.layout.T_flange_cam_hand.inverse());
+    record["T_base_flange_commanded"] = PoseToJson(robot_.CurrentPose());
+    record["T_base_flange_true"] = PoseToJson(robot_.TruePose());
+    record["working_distance_mm"] = d;
+  }
+  cam.SetSeed(SampleSeed(opt_.seed, 4, obj, step, rep, static_cast<int>(si)));
+  cam.SetLight(opt_.randomize_light ? RandomizedLight(SampleSeed(opt_.seed, 6, obj, step, rep, static_cast<int>(si)))
+                                    : LightOptions());
+  const Pose T_base_cam = cam.CurrentPose();
+  const RgbdFrame frame = cam.Capture();
+  const Pose T_cam_base = T_base_cam.inverse();
+  // BOP holds one K per image: depth registered to colour, as librealsense's align gives it.
+  const DepthImage depth_on_rgb = DepthOnColorGrid(frame);
+  WriteRgb(paths_.RgbPath(split.name, obj, im_id), frame.rgb);
+  WriteDepthPng(paths_.DepthPath(split.name, obj, im_id), depth_on_rgb, opt_.depth_scale);
+  SceneAnnotations& scene = split.scenes[obj];
+  SceneCamera sc;
+  sc.cam_K = frame.K.K();
+  sc.depth_scale = opt_.depth_scale;
+  sc.cam_R_w2c = T_cam_base.linear();
+  sc.cam_t_w2c = T_cam_base.translation();
+  scene.cameras[im_id] = sc;
+  const PinholeIntrinsics big = BigCanvasIntrinsics(frame.K);
+  std::vector<GtInstance>& gts = scene.gt[im_id];
+  std::vector<GtInfo>& infos = scene.gt_info[im_id];
+  for (const SimWorld::PlacedObject& o : placed) {
+    const Pose T_cam_obj = T_cam_base * world_.T_base_obj(o);
+    gts.push_back(GtInstance::FromPose(o.obj_id, T_cam_obj));
+    const ObjectModel& model = world_.Model(o.obj_id);
+    const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
+    const DepthImage depth_big = RenderInstanceDepth(world_.scene(), o.instance, big, T_base_cam, window);
+    MaskImage mask, mask_visib;
+    infos.push_back(ComputeGtInfo(depth_on_rgb, depth_big, frame.K, opt_.gt_delta_mm, &mask, &mask_visib));
+    if (opt_.write_masks) {
+      WriteMask(paths_.MaskPath(split.name, obj, im_id, o.gt_index), mask);
+      WriteMask(paths_.MaskVisibPath(split.name, obj, im_id, o.gt_index), mask_visib);
     }
-    // The calibrated GT: the target's placement from its eye-in-hand views, then every instance's GT
-    // from the calibrated chain (objects other than the target keep their true placement: only the
-    // target is calibrated), the true GT and the error kept beside it.
-    std::map<size_t, SceneGt> true_gt;
-    std::map<size_t, Json> gt_errors;
-    std::map<size_t, SceneGtCovariance> gt_covs;
-    if (calibrated) {
-      const PointCloud model = SampleSurfaceUniform(world.Model(obj).mesh, 20000, SampleSeed(opt.seed, 8, obj, 0, 0, 0));
-      // The placement's prior: upright at the disc's centre (where the person meant to put it).
-      const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
-      const PlacementResult pl =
-          CalibratePlacement(placement_views, model, T_table_target_nominal, cal_T_flange_cam, cal_T_base_table, cal_offset,
-                             20.0, PlacementUpstreamCovariance(chain.hand_eye_covariance, chain.turntable_covariance));
-      GtChainUncertainty target_chain = chain;
-      target_chain.T_table_obj = pl.T_table_obj;
-      target_chain.placement_covariance_measurement = pl.covariance_measurement;
-      target_chain.placement_d_upstream = pl.d_upstream;
-      const PoseError pe = ComparePoses(pl.T_table_obj, placed[0].T_placement);
-      calibration_json[std::to_string(obj)] = {{"T_table_obj_calibrated", PoseToJson(pl.T_table_obj)},
-                                               {"T_table_obj_true", PoseToJson(placed[0].T_placement)},
-                                               {"placement_error_mm", pe.translation_mm},
-                                               {"placement_error_deg", pe.rotation_deg},
-                                               {"placement_rms_mm", pl.stats.rms}};
-      for (const ImageRecord& r : image_records) {
-        SplitState& split = splits[r.split];
-        std::vector<GtInstance>& gts = split.scenes[obj].gt[r.im_id];
-        true_gt[r.split][r.im_id] = gts;
-        Json errs = Json::array();
-        std::vector<GtCovariance> covs;
-        for (size_t k = 0; k < placed.size(); ++k) {
-          const SimWorld::PlacedObject& o = placed[k];
-          const Pose T_base_cam = r.split == 0 ? cal_T_base_cam_top : r.T_base_flange_commanded * cal_T_flange_cam;
-          Pose T_base_obj;
-          if (o.on_turntable) {
-            T_base_obj = TableToBase(cal_T_base_table, r.reading, cal_offset) * (o.gt_index == 0 ? pl.T_table_obj : o.T_placement);
-          } else {
-            T_base_obj = o.T_placement;
-          }
-          const Pose T_cam_obj = T_base_cam.inverse() * T_base_obj;
-          const PoseError e = ComparePoses(T_cam_obj, gts[k].T_cam_obj());
-          errs.push_back({{"te_mm", e.translation_mm}, {"re_deg", e.rotation_deg}});
-          // Only the target's GT is calibrated: the others keep their true placement (no covariance).
-          GtCovariance gc;
-          gc.obj_id = o.obj_id;
-          gc.known = o.gt_index == 0;
-          if (gc.known)
-            gc.cov = r.split == 0 ? TopGtCovariance(target_chain, r.reading)
-                                  : HandGtCovariance(target_chain, r.T_base_flange_commanded, r.reading);
-          covs.push_back(gc);
-          if (o.gt_index == 0) {
-            auto& ge = summary_gt_error[split.name];
-            ge.first.mean_te_mm += e.translation_mm;
-            ge.first.mean_re_deg += e.rotation_deg;
-            ge.first.max_te_mm = std::max(ge.first.max_te_mm, e.translation_mm);
-            ge.first.max_re_deg = std::max(ge.first.max_re_deg, e.rotation_deg);
-            ++ge.second;
-          }
-          gts[k] = GtInstance::FromPose(o.obj_id, T_cam_obj);
-        }
-        gt_errors[r.split][std::to_string(r.im_id)] = errs;
-        gt_covs[r.split][r.im_id] = covs;
-      }
-    }
-    // The object's scene is complete in every split: write its annotations.
-    for (size_t si = 0; si < splits.size(); ++si) {
-      SplitState& split = splits[si];
-      WriteScene(paths, split.name, obj, split.scenes[obj]);
-      if (calibrated) {
-        const fs::path scene_dir = fs::path(paths.SceneGtJson(split.name, obj)).parent_path();
-        WriteSceneGt((scene_dir / "scene_gt_true.json").string(), true_gt[si]);
-        WriteFileAtomic((scene_dir / "scene_gt_error.json").string(), gt_errors[si].dump(1) + "\n");
-        WriteSceneGtCovariance((scene_dir / "scene_gt_cov.json").string(), gt_covs[si]);
-      }
-      const std::vector<TestTarget> t = EnumerateTestTargets(obj, split.scenes[obj].gt, split.scenes[obj].gt_info);
-      split.targets.insert(split.targets.end(), t.begin(), t.end());
-      split.scenes.erase(obj);
+    if (o.gt_index == 0) {
+      // Measured points on the target: depth pixels on the sensor's own grid whose centre falls in the
+      // visible mask.
+      auto& tp = split.target_points[obj];
+      tp.first += MeasuredPointsInMask(frame, mask_visib);
+      tp.second += 1;
     }
   }
+  if (calibrated_) {
+    records->images.push_back({si, im_id, si > 0 ? robot_.CurrentPose() : Pose::Identity(), turntable_.Angle()});
+    if (si > 0 && rep == 0) {
+      // The measured points near the turntable, for the placement calibration.
+      records->placement_views.push_back(PlacementViewOnDisc(frame, robot_.CurrentPose(), turntable_.Angle(),
+                                                             chain_.T_flange_cam, chain_.T_base_table,
+                                                             chain_.encoder_offset_rad, opt_.layout.turntable_radius_mm));
+    }
+  }
+  record["T_base_cam_true"] = PoseToJson(T_base_cam);
+  record["turntable_reading_deg"] = turntable_.Angle() * 180.0 / M_PI;
+  record["turntable_true_deg"] = world_.turntable_angle() * 180.0 / M_PI;
+  Json objs = Json::array();
+  for (const SimWorld::PlacedObject& o : placed) {
+    objs.push_back({{"gt_index", o.gt_index}, {"obj_id", o.obj_id}, {"on_turntable", o.on_turntable},
+                    {"T_base_obj_true", PoseToJson(world_.T_base_obj(o))}});
+  }
+  record["objects"] = objs;
+  split.images.push_back(record);
+  if (progress_) progress_({++done_, total_});
+}
 
+// The calibrated GT: the target's placement from its eye-in-hand views, then every instance's GT from the
+// calibrated chain (objects other than the target keep their true placement: only the target is
+// calibrated), the true GT, the error and the covariance kept beside it.
+TurntableCollector::ObjectGt TurntableCollector::CalibrateObjectGt(int obj, const std::vector<SimWorld::PlacedObject>& placed,
+                                                                   const ObjectRecords& records) {
+  const CatalogueEntry& entry = world_.object_set().Lookup(obj);
+  const PointCloud model = SampleSurfaceUniform(world_.Model(obj).mesh, 20000, SampleSeed(opt_.seed, 8, obj, 0, 0, 0));
+  // The placement's prior: upright at the disc's centre (where the person meant to put it).
+  const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
+  const PlacementResult pl = CalibratePlacement(
+      records.placement_views, model, T_table_target_nominal, chain_.T_flange_cam, chain_.T_base_table,
+      chain_.encoder_offset_rad, 20.0, PlacementUpstreamCovariance(chain_.hand_eye_covariance, chain_.turntable_covariance));
+  GtChainUncertainty target_chain = chain_;
+  target_chain.T_table_obj = pl.T_table_obj;
+  target_chain.placement_covariance_measurement = pl.covariance_measurement;
+  target_chain.placement_d_upstream = pl.d_upstream;
+  const PoseError pe = ComparePoses(pl.T_table_obj, placed[0].T_placement);
+  calibration_json_[std::to_string(obj)] = {{"T_table_obj_calibrated", PoseToJson(pl.T_table_obj)},
+                                            {"T_table_obj_true", PoseToJson(placed[0].T_placement)},
+                                            {"placement_error_mm", pe.translation_mm},
+                                            {"placement_error_deg", pe.rotation_deg},
+                                            {"placement_rms_mm", pl.stats.rms}};
+  ObjectGt out;
+  for (const ImageRecord& r : records.images) {
+    SplitState& split = splits_[r.split];
+    std::vector<GtInstance>& gts = split.scenes[obj].gt[r.im_id];
+    out.true_gt[r.split][r.im_id] = gts;
+    Json errs = Json::array();
+    std::vector<GtCovariance> covs;
+    const Pose T_base_cam = r.split == 0 ? chain_.T_base_cam_top : r.T_base_flange_commanded * chain_.T_flange_cam;
+    for (size_t k = 0; k < placed.size(); ++k) {
+      const SimWorld::PlacedObject& o = placed[k];
+      const Pose T_base_obj =
+          o.on_turntable ? TableToBase(chain_.T_base_table, r.reading, chain_.encoder_offset_rad) *
+                               (o.gt_index == 0 ? pl.T_table_obj : o.T_placement)
+                         : o.T_placement;
+      const Pose T_cam_obj = T_base_cam.inverse() * T_base_obj;
+      const PoseError e = ComparePoses(T_cam_obj, gts[k].T_cam_obj());
+      errs.push_back({{"te_mm", e.translation_mm}, {"re_deg", e.rotation_deg}});
+      // Only the target's GT is calibrated: the others keep their true placement (no covariance).
+      GtCovariance gc;
+      gc.obj_id = o.obj_id;
+      gc.known = o.gt_index == 0;
+      if (gc.known)
+        gc.cov = r.split == 0 ? TopGtCovariance(target_chain, r.reading)
+                              : HandGtCovariance(target_chain, r.T_base_flange_commanded, r.reading);
+      covs.push_back(gc);
+      if (o.gt_index == 0) {
+        auto& ge = gt_error_[split.name];
+        ge.first.mean_te_mm += e.translation_mm;
+        ge.first.mean_re_deg += e.rotation_deg;
+        ge.first.max_te_mm = std::max(ge.first.max_te_mm, e.translation_mm);
+        ge.first.max_re_deg = std::max(ge.first.max_re_deg, e.rotation_deg);
+        ++ge.second;
+      }
+      gts[k] = GtInstance::FromPose(o.obj_id, T_cam_obj);
+    }
+    out.errors[r.split][std::to_string(r.im_id)] = errs;
+    out.covariances[r.split][r.im_id] = covs;
+  }
+  return out;
+}
+
+// The object's scene is complete in every split: its annotations (and, calibrated, the true GT, the error
+// and the covariance beside them) are written and its targets kept.
+void TurntableCollector::WriteObjectScenes(int obj, const ObjectGt& gt) {
+  for (size_t si = 0; si < splits_.size(); ++si) {
+    SplitState& split = splits_[si];
+    WriteScene(paths_, split.name, obj, split.scenes[obj]);
+    if (calibrated_) {
+      const fs::path scene_dir = fs::path(paths_.SceneGtJson(split.name, obj)).parent_path();
+      WriteSceneGt((scene_dir / "scene_gt_true.json").string(), gt.true_gt.at(si));
+      WriteFileAtomic((scene_dir / "scene_gt_error.json").string(), gt.errors.at(si).dump(1) + "\n");
+      WriteSceneGtCovariance((scene_dir / "scene_gt_cov.json").string(), gt.covariances.at(si));
+    }
+    const std::vector<TestTarget> t = EnumerateTestTargets(obj, split.scenes[obj].gt, split.scenes[obj].gt_info);
+    split.targets.insert(split.targets.end(), t.begin(), t.end());
+    split.scenes.erase(obj);
+  }
+}
+
+// rig.json (the layout, the noise, the protocol, the sensors, every image's record, the calibration), the
+// cameras and the targets files of every split.
+TurntableDatasetSummary TurntableCollector::WriteRig() {
   TurntableDatasetSummary summary;
   Json rig = Json::object();
   rig["format"] = "dlppf-rig-1";
   rig["frames"] = "base = robot base (world), z up; T_a_b maps points from b to a; mm; 4x4 row-major";
-  rig["T_base_table"] = PoseToJson(opt.layout.T_base_table);
-  rig["T_base_cam_top"] = PoseToJson(opt.layout.T_base_cam_top);
-  rig["T_flange_cam_hand"] = PoseToJson(opt.layout.T_flange_cam_hand);
-  rig["turntable_radius_mm"] = opt.layout.turntable_radius_mm;
-  rig["noise"] = {{"robot_translation_sigma_mm", opt.noise.robot_translation_sigma_mm},
-                  {"robot_rotation_sigma_deg", opt.noise.robot_rotation_sigma_deg},
-                  {"turntable_offset_deg", opt.noise.turntable_offset_deg},
-                  {"turntable_sigma_deg", opt.noise.turntable_sigma_deg}};
-  rig["placement_noise"] = {{"sigma_mm", opt.placement_sigma_mm}, {"sigma_deg", opt.placement_sigma_deg}};
-  rig["protocol"] = {{"object_set", opt.object_set}, {"objects", opt.objects}, {"steps", opt.steps}, {"step_deg", opt.step_deg},
-                     {"repeats", opt.repeats}, {"distances_mm", opt.distances_mm}, {"occluders", opt.occluders},
-                     {"seed", opt.seed}};
-  rig["sensors"] = {{"top", RcVisardDepth(opt.top_mode).name}, {"hand", D435Depth(opt.hand_mode).name},
-                    {"depth_model", opt.sgbm_stereo ? "ir-pair+sgbm" : "analytic"}};
+  rig["T_base_table"] = PoseToJson(opt_.layout.T_base_table);
+  rig["T_base_cam_top"] = PoseToJson(opt_.layout.T_base_cam_top);
+  rig["T_flange_cam_hand"] = PoseToJson(opt_.layout.T_flange_cam_hand);
+  rig["turntable_radius_mm"] = opt_.layout.turntable_radius_mm;
+  rig["noise"] = {{"robot_translation_sigma_mm", opt_.noise.robot_translation_sigma_mm},
+                  {"robot_rotation_sigma_deg", opt_.noise.robot_rotation_sigma_deg},
+                  {"turntable_offset_deg", opt_.noise.turntable_offset_deg},
+                  {"turntable_sigma_deg", opt_.noise.turntable_sigma_deg}};
+  rig["placement_noise"] = {{"sigma_mm", opt_.placement_sigma_mm}, {"sigma_deg", opt_.placement_sigma_deg}};
+  rig["protocol"] = {{"object_set", opt_.object_set}, {"objects", opt_.objects}, {"steps", opt_.steps},
+                     {"step_deg", opt_.step_deg}, {"repeats", opt_.repeats}, {"distances_mm", opt_.distances_mm},
+                     {"occluders", opt_.occluders}, {"seed", opt_.seed}};
+  rig["sensors"] = {{"top", RcVisardDepth(opt_.top_mode).name}, {"hand", D435Depth(opt_.hand_mode).name},
+                    {"depth_model", opt_.sgbm_stereo ? "ir-pair+sgbm" : "analytic"}};
   Json split_json = Json::object();
   std::vector<std::vector<TestTarget>> all_targets;
-  for (SplitState& split : splits) {
+  for (SplitState& split : splits_) {
     std::sort(split.targets.begin(), split.targets.end(), [](const TestTarget& a, const TestTarget& b) {
       return std::tie(a.scene_id, a.im_id, a.obj_id) < std::tie(b.scene_id, b.im_id, b.obj_id);
     });
-    WriteTestTargets((fs::path(out_dir) / ("test_targets_bop19_" + split.name + ".json")).string(),
-                     split.targets);
+    WriteTestTargets((fs::path(out_dir_) / ("test_targets_bop19_" + split.name + ".json")).string(), split.targets);
     all_targets.push_back(split.targets);
     // The paper's protocol scores the turntable's target only (one instance per image): a second
     // targets file without the occluders, for `dlppf eval --targets`.
     std::vector<TestTarget> turntable;
     for (const TestTarget& t : split.targets)
       if (t.obj_id == t.scene_id) turntable.push_back({t.scene_id, t.im_id, t.obj_id, 1});
-    WriteTestTargets((fs::path(out_dir) / ("test_targets_turntable_" + split.name + ".json")).string(), turntable);
+    WriteTestTargets((fs::path(out_dir_) / ("test_targets_turntable_" + split.name + ".json")).string(), turntable);
     CameraInfo ci;
     ci.intrinsics = split.K;
-    ci.depth_scale = opt.depth_scale;
+    ci.depth_scale = opt_.depth_scale;
     if (split.depth_decimation > 1) ci.depth_decimation = split.depth_decimation;
-    WriteCameraInfo(paths.SplitCameraJson(split.name), ci);
+    WriteCameraInfo(paths_.SplitCameraJson(split.name), ci);
     split_json[split.name] = {{"images", split.images}};
     summary.splits.push_back(split.name);
     for (const auto& [obj, tp] : split.target_points) summary.target_points[split.name][obj] = tp.first / tp.second;
   }
   rig["splits"] = split_json;
-  WriteDefaultTestTargets(out_dir, all_targets);
-  if (calibrated) {
-    rig["calibration"] = {{"dir", opt.calibration_dir},
-                          {"T_flange_cam_hand", PoseToJson(cal_T_flange_cam)},
-                          {"T_base_table", PoseToJson(cal_T_base_table)},
-                          {"encoder_offset_deg", cal_offset * 180.0 / M_PI},
-                          {"T_base_cam_top", PoseToJson(cal_T_base_cam_top)},
-                          {"placements", calibration_json}};
-    for (auto& [name, acc] : summary_gt_error) {
+  WriteDefaultTestTargets(out_dir_, all_targets);
+  if (calibrated_) {
+    rig["calibration"] = {{"dir", opt_.calibration_dir},
+                          {"T_flange_cam_hand", PoseToJson(chain_.T_flange_cam)},
+                          {"T_base_table", PoseToJson(chain_.T_base_table)},
+                          {"encoder_offset_deg", chain_.encoder_offset_rad * 180.0 / M_PI},
+                          {"T_base_cam_top", PoseToJson(chain_.T_base_cam_top)},
+                          {"placements", calibration_json_}};
+    for (auto& [name, acc] : gt_error_) {
       TurntableDatasetSummary::GtError e = acc.first;
       e.mean_te_mm /= std::max(1, acc.second);
       e.mean_re_deg /= std::max(1, acc.second);
       summary.gt_error[name] = e;
     }
   }
-  WriteFileAtomic((fs::path(out_dir) / "rig.json").string(), rig.dump(1) + "\n");
-  summary.samples_per_split = opt.objects.size() * opt.steps * opt.repeats;
+  WriteFileAtomic((fs::path(out_dir_) / "rig.json").string(), rig.dump(1) + "\n");
+  summary.samples_per_split = opt_.objects.size() * opt_.steps * opt_.repeats;
   return summary;
+}
+
+TurntableDatasetSummary CollectInto(const std::string& out_dir, const TurntableProtocolOptions& opt,
+                                    const std::function<void(const ProtocolProgress&)>& progress) {
+  TurntableCollector collector(out_dir, opt, progress);
+  return collector.Run();
 }
 
 }  // namespace
