@@ -125,23 +125,15 @@ std::string EvalOptions::Check() const {
   return "";
 }
 
-EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& split,
-                         const std::vector<PoseEstimate>& results, const EvalOptions& opt) {
-  const std::string problem = opt.Check();
-  if (!problem.empty()) ThrowError("", "EvalOptions", problem);
-  const auto t0 = std::chrono::steady_clock::now();
-  const BopPaths paths(dataset_dir);
-  paths.RequireSplit(split);
-  EvalReport report;
-  report.dataset = dataset_dir;
-  report.split = split;
-  report.vsd_delta_mm = opt.vsd_delta_mm;
-  report.vsd_taus = opt.vsd_taus;
+namespace {
 
-  // Targets.
+// The split's targets: the targets file (opt.targets_file, else the split's own), or every instance of
+// every scene with at least min_visib_fract visible (the scenes read are kept in `scenes`).
+std::vector<TestTarget> LoadTargets(const BopPaths& paths, const std::string& split, const EvalOptions& opt,
+                                    std::map<int, SceneAnnotations>* scenes_out) {
+  std::map<int, SceneAnnotations>& scenes = *scenes_out;
   std::vector<TestTarget> targets;
   const std::string targets_path = opt.targets_file.empty() ? paths.FindTestTargets(split) : opt.targets_file;
-  std::map<int, SceneAnnotations> scenes;
   if (!targets_path.empty()) {
     targets = ReadTestTargets(targets_path);
   } else {
@@ -153,12 +145,15 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
       targets.insert(targets.end(), t.begin(), t.end());
     }
   }
+  return targets;
+}
 
-  // Objects.
+// Each target object's models_info entry, its evaluation model's points and symmetries, and (for VSD) its
+// render scene.
+std::map<int, ObjectData> LoadObjects(const BopPaths& paths, const std::vector<TestTarget>& targets, bool need_vsd) {
   const std::string eval_type = DirectoryExists(paths.ModelsDir("eval")) ? "eval" : "";
   const ModelsInfo models_info = ReadModelsInfo(paths.ModelsInfo());
   std::map<int, ObjectData> objects;
-  const bool need_vsd = Has(opt, "vsd");
   for (const TestTarget& t : targets) {
     if (objects.count(t.obj_id)) continue;
     auto it = models_info.find(t.obj_id);
@@ -179,7 +174,17 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
       o.scene->Commit();
     }
   }
+  return objects;
+}
 
+// The targets with their GT instances (the inst_count most visible valid, as BOP19), their estimates
+// (best first, at most inst_count), intrinsics and depth files; counts into `report`.
+std::vector<Target> BuildTargets(const BopPaths& paths, const std::string& split, const std::vector<TestTarget>& targets,
+                                 const std::vector<PoseEstimate>& results, const EvalOptions& opt,
+                                 std::map<int, SceneAnnotations>* scenes_in, EvalReport* report_out) {
+  std::map<int, SceneAnnotations>& scenes = *scenes_in;
+  EvalReport& report = *report_out;
+  const bool need_vsd = Has(opt, "vsd");
   // Estimates per (scene, image, object), best first.
   std::map<std::tuple<int, int, int>, std::vector<size_t>> ests_of;
   for (size_t i = 0; i < results.size(); ++i) {
@@ -248,8 +253,14 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
     report.num_estimates += t.ests.size();
     jobs.push_back(std::move(t));
   }
+  return jobs;
+}
 
-  // Errors of every (estimate, valid GT) pair, in parallel over targets.
+// The errors of every (estimate, GT instance) pair, in parallel over targets.
+void ComputePairErrors(const std::map<int, ObjectData>& objects, const std::vector<PoseEstimate>& results,
+                       const EvalOptions& opt, std::vector<Target>* jobs_io) {
+  std::vector<Target>& jobs = *jobs_io;
+  const bool need_vsd = Has(opt, "vsd");
   std::atomic<size_t> next{0};
   std::vector<std::string> failures;
   std::mutex failure_mutex;
@@ -299,8 +310,12 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
   for (int k = 0; k < n_threads; ++k) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
   if (!failures.empty()) throw Error(failures.front());
+}
 
-  // Matching and recall per metric and threshold.
+// Matching and recall per metric and threshold (BOP19's greedy matching), and the AR of VSD, MSSD and MSPD.
+void ScoreMetrics(const std::vector<Target>& jobs, const std::map<int, ObjectData>& objects, const EvalOptions& opt,
+                  EvalReport* report_io) {
+  EvalReport& report = *report_io;
   auto score = [&](const std::string& name, const std::vector<double>& shown_ths,
                    const std::vector<std::pair<std::function<std::vector<double>(const PairErrors&, const Target&)>,
                                                std::function<std::vector<double>(const Target&)>>>& combos) {
@@ -365,10 +380,14 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
       if (m.name == "vsd" || m.name == "mssd" || m.name == "mspd") sum += m.recall;
     report.ar = sum / 3.0;
   }
+}
 
-  // Per-estimate errors against the closest (by te) valid GT instance; and every (estimate, GT) pair's
-  // errors as bop_toolkit's eval_calc_errors files hold them (with its shortcuts: ADD, ADI and MSSD are
-  // inf when the bounding spheres do not overlap, VSD 1 when their projections do not).
+// Per-estimate errors against the closest (by te) valid GT instance; and every (estimate, GT) pair's
+// errors as bop_toolkit's eval_calc_errors files hold them (with its shortcuts: ADD, ADI and MSSD are
+// inf when the bounding spheres do not overlap, VSD 1 when their projections do not).
+void CollectSampleErrors(const std::vector<Target>& jobs, const std::map<int, ObjectData>& objects,
+                         const std::vector<PoseEstimate>& results, EvalReport* report_io) {
+  EvalReport& report = *report_io;
   std::vector<int> est_id(results.size());  // position among its (scene, image, object) in file order
   {
     std::map<std::tuple<int, int, int>, int> seen;
@@ -429,6 +448,29 @@ EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& spli
       report.samples.push_back(s);
     }
   }
+}
+
+}  // namespace
+
+EvalReport EvaluatePoses(const std::string& dataset_dir, const std::string& split,
+                         const std::vector<PoseEstimate>& results, const EvalOptions& opt) {
+  const std::string problem = opt.Check();
+  if (!problem.empty()) ThrowError("", "EvalOptions", problem);
+  const auto t0 = std::chrono::steady_clock::now();
+  const BopPaths paths(dataset_dir);
+  paths.RequireSplit(split);
+  EvalReport report;
+  report.dataset = dataset_dir;
+  report.split = split;
+  report.vsd_delta_mm = opt.vsd_delta_mm;
+  report.vsd_taus = opt.vsd_taus;
+  std::map<int, SceneAnnotations> scenes;
+  const std::vector<TestTarget> targets = LoadTargets(paths, split, opt, &scenes);
+  const std::map<int, ObjectData> objects = LoadObjects(paths, targets, Has(opt, "vsd"));
+  std::vector<Target> jobs = BuildTargets(paths, split, targets, results, opt, &scenes, &report);
+  ComputePairErrors(objects, results, opt, &jobs);
+  ScoreMetrics(jobs, objects, opt, &report);
+  CollectSampleErrors(jobs, objects, results, &report);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;
 }
