@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "datasets/bop_dataset.h"
 #include "datasets/model_info.h"
@@ -153,6 +154,15 @@ void ExportCatalogue(const std::string& dir, const CatalogueOptions& options, co
   }
   WriteModelsInfo(paths.ModelsInfo(), info);
   WriteModelsInfo(paths.ModelsInfo("eval"), info_eval);
+  std::vector<std::pair<int, std::string>> names;
+  for (int id : ids) names.emplace_back(id, CatalogueLookup(id).display_name);
+  WriteObjectNames(dir, names);
+}
+
+void WriteObjectNames(const std::string& dir, const std::vector<std::pair<int, std::string>>& names) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& [id, name] : names) list.push_back({{"obj_id", id}, {"name", name}});
+  WriteFileAtomic(dir + "/objects.json", nlohmann::json({{"format", "dlppf-objects-1"}, {"objects", list}}).dump(1) + "\n");
 }
 
 }  // namespace dlppf

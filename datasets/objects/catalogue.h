@@ -75,8 +75,12 @@ struct ObjectModel {
 ObjectModel BuildCatalogueObject(int obj_id, double cell_size_mm = 2.0);
 
 // Writes DIR/models/ and DIR/models_eval/ (obj_XXXXXX.ply as binary little-endian PLY in
-// bop_toolkit's layout, and models_info.json) for the given ids (all nine if empty).
+// bop_toolkit's layout, and models_info.json) for the given ids (all nine if empty), and DIR/objects.json.
 void ExportCatalogue(const std::string& dir, const CatalogueOptions& options, const std::vector<int>& obj_ids = {});
+
+// DIR/objects.json (format dlppf-objects-1): the exported objects' ids and names, which BOP's models
+// folder lacks. ObjectSet reads a folder's names from it; so do the Python client's reports.
+void WriteObjectNames(const std::string& dir, const std::vector<std::pair<int, std::string>>& names);
 
 }  // namespace dlppf
 

@@ -209,6 +209,9 @@ void ObjectSet::Export(const std::string& dir, const CatalogueOptions& options, 
   }
   WriteModelsInfo(to.ModelsInfo(), info);
   WriteModelsInfo(to.ModelsInfo("eval"), info_eval);
+  std::vector<std::pair<int, std::string>> names;
+  for (int id : ids) names.emplace_back(id, Lookup(id).display_name);
+  WriteObjectNames(dir, names);
 }
 
 std::map<int, std::string> DatasetObjectNames(const std::string& dataset_dir, const std::string& names_file) {

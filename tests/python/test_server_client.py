@@ -69,6 +69,15 @@ def test_three_cycles_of_steps_1_to_7_find_every_target(server, detector_model, 
     timing = _rows(out / "timings.csv")
     ok = [r for r in timing if r["status"] == "ok"]
     assert len(ok) >= 3 and all(float(r["ppf_ms"]) > 0 and float(r["detect_ms"]) > 0 for r in ok)
+    # The report against the server's truth names the objects from the server's objects.json (no copy of
+    # the catalogue's names in the client) and counts every target within 5 cm / 5 deg.
+    md = tmp_path / "report.md"
+    p = subprocess.run(["/usr/bin/python3", "-m", "dlppf.client", "report", "--run", str(out), "--truth",
+                        str(serve_dir / "ground_truth.jsonl"), "--out", str(md)], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    names = {o["obj_id"]: o["name"] for o in json.loads((serve_dir / "objects.json").read_text())["objects"]}
+    rows = [l for l in md.read_text().splitlines() if l.startswith("| ") and "100 %" in l]
+    assert sorted(l.split(" | ")[0][2:] for l in rows) == sorted(names[k] for k in (1, 3, 7)), md.read_text()
 
 
 def test_malformed_messages_get_faults_and_the_server_stays_up(server):
@@ -134,7 +143,7 @@ def test_client_bad_options_and_unreachable_server(tmp_path, detector_model):
 
 
 def test_pose_queries_keep_the_confident_detections_per_detector():
-    from dlppf.client.__main__ import ClientError, confident, pose_query_min_score
+    from dlppf.client.session import ClientError, confident, pose_query_min_score
     dets = [{"score": s} for s in (0.95, 0.7, 0.69, 0.3, 0.06)]
     # Mask R-CNN's default, Matterport's 0.7, drops its low-scored alternatives; compact keeps what it gives.
     assert [d["score"] for d in confident(dets, pose_query_min_score("maskrcnn"))] == [0.95, 0.7]

@@ -32,7 +32,7 @@ from torchvision.models.detection.backbone_utils import mobilenet_backbone, resn
 from torchvision.ops import FrozenBatchNorm2d, MultiScaleRoIAlign
 
 from .data import NUM_CLASSES, DataError
-from .runner import detection_record, network_input
+from .preprocess import detection_record, network_input
 
 FORMAT = "dlppf-maskrcnn-1"
 STAGES = [(5, 1.0, True), (12, 1.0, False), (2, 0.1, False), (1, 0.01, False)]  # epochs, lr factor, freeze backbone
