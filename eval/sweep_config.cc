@@ -291,6 +291,62 @@ std::string SweepOptions::Check() const {
   return "";
 }
 
+namespace {
+
+// The working-distance curve: the proposed pipeline's steps with the move to each distance.
+void ExpandCurve(const Reader& root, const SamplingDefaults& sd, SweepConfig* config) {
+  SweepConfig& c = *config;
+  const Reader cu = root.Object("curve");
+  std::set<std::string> keys = {"from_mm", "to_mm", "step_mm", "locate", "crop", "estimator"};
+  keys.insert(kSampling.begin(), kSampling.end());
+  cu.Known(keys);
+  const double from = cu.Number("from_mm", 200, 150, 1500), to = cu.Number("to_mm", 1000, 150, 1500),
+               step = cu.Number("step_mm", 100, 10, 1000);
+  if (to < from) cu.Fail("to_mm", "must not be below from_mm");
+  for (double dist = from; dist <= to + 1e-6; dist += step) {
+    SweepConfiguration k;
+    k.name = "curve_" + std::to_string(static_cast<int>(std::lround(dist)));
+    k.group = "curve";
+    k.view = SweepView::kMove;
+    k.distance_mm = dist;
+    k.locate = cu.Mode("locate", SweepLocate::kDetector, {SweepLocate::kDetector, SweepLocate::kOracle});
+    k.crop = cu.Mode("crop", SweepCrop::kSize, {SweepCrop::kNone, SweepCrop::kSize});
+    k.estimator = cu.String("estimator", "ppf", Methods());
+    ReadSampling(cu, sd, &k);
+    c.configurations.push_back(k);
+  }
+}
+
+// The estimator comparison: each method on the captures of the named configurations.
+void ExpandEstimators(const Reader& root, const SamplingDefaults& sd, SweepConfig* config) {
+  SweepConfig& c = *config;
+  const Reader es = root.Object("estimators");
+  std::set<std::string> keys = {"methods", "on"};
+  keys.insert(kSampling.begin(), kSampling.end());
+  es.Known(keys);
+  if (!es.Has("methods") || !es.At("methods").is_array() || !es.Has("on") || !es.At("on").is_array())
+    es.Fail("", "expected arrays \"methods\" and \"on\"");
+  const std::set<std::string> methods = Methods();
+  const std::vector<SweepConfiguration> bases = c.configurations;
+  for (const Json& on : es.At("on")) {
+    const SweepConfiguration* base = nullptr;
+    for (const SweepConfiguration& b : bases)
+      if (on.is_string() && b.name == on.get<std::string>()) base = &b;
+    if (!base) es.Fail("on", "expected names of configurations, got " + on.dump());
+    for (const Json& m : es.At("methods")) {
+      if (!m.is_string() || !methods.count(m.get<std::string>())) es.Fail("methods", "unknown method " + m.dump());
+      SweepConfiguration k = *base;
+      k.estimator = m.get<std::string>();
+      k.name = "est_" + k.estimator + "@" + base->name;
+      k.group = "estimators";
+      ReadSampling(es, sd, &k);
+      c.configurations.push_back(k);
+    }
+  }
+}
+
+}  // namespace
+
 SweepConfig ParseSweepConfig(const std::string& text, const std::string& name) {
   Json j;
   try {
@@ -362,54 +418,8 @@ SweepConfig ParseSweepConfig(const std::string& text, const std::string& name) {
   for (size_t i = 0; i < cs.size(); ++i)
     c.configurations.push_back(ReadConfiguration(Reader(cs[i], name, "configurations[" + std::to_string(i) + "]"), sd));
 
-  // The working-distance curve: the proposed pipeline's steps with the move to each distance.
-  if (root.Has("curve")) {
-    const Reader cu = root.Object("curve");
-    std::set<std::string> keys = {"from_mm", "to_mm", "step_mm", "locate", "crop", "estimator"};
-    keys.insert(kSampling.begin(), kSampling.end());
-    cu.Known(keys);
-    const double from = cu.Number("from_mm", 200, 150, 1500), to = cu.Number("to_mm", 1000, 150, 1500),
-                 step = cu.Number("step_mm", 100, 10, 1000);
-    if (to < from) cu.Fail("to_mm", "must not be below from_mm");
-    for (double dist = from; dist <= to + 1e-6; dist += step) {
-      SweepConfiguration k;
-      k.name = "curve_" + std::to_string(static_cast<int>(std::lround(dist)));
-      k.group = "curve";
-      k.view = SweepView::kMove;
-      k.distance_mm = dist;
-      k.locate = cu.Mode("locate", SweepLocate::kDetector, {SweepLocate::kDetector, SweepLocate::kOracle});
-      k.crop = cu.Mode("crop", SweepCrop::kSize, {SweepCrop::kNone, SweepCrop::kSize});
-      k.estimator = cu.String("estimator", "ppf", Methods());
-      ReadSampling(cu, sd, &k);
-      c.configurations.push_back(k);
-    }
-  }
-  // The estimator comparison: each method on the captures of the named configurations.
-  if (root.Has("estimators")) {
-    const Reader es = root.Object("estimators");
-    std::set<std::string> keys = {"methods", "on"};
-    keys.insert(kSampling.begin(), kSampling.end());
-    es.Known(keys);
-    if (!es.Has("methods") || !es.At("methods").is_array() || !es.Has("on") || !es.At("on").is_array())
-      es.Fail("", "expected arrays \"methods\" and \"on\"");
-    const std::set<std::string> methods = Methods();
-    const std::vector<SweepConfiguration> bases = c.configurations;
-    for (const Json& on : es.At("on")) {
-      const SweepConfiguration* base = nullptr;
-      for (const SweepConfiguration& b : bases)
-        if (on.is_string() && b.name == on.get<std::string>()) base = &b;
-      if (!base) es.Fail("on", "expected names of configurations, got " + on.dump());
-      for (const Json& m : es.At("methods")) {
-        if (!m.is_string() || !methods.count(m.get<std::string>())) es.Fail("methods", "unknown method " + m.dump());
-        SweepConfiguration k = *base;
-        k.estimator = m.get<std::string>();
-        k.name = "est_" + k.estimator + "@" + base->name;
-        k.group = "estimators";
-        ReadSampling(es, sd, &k);
-        c.configurations.push_back(k);
-      }
-    }
-  }
+  if (root.Has("curve")) ExpandCurve(root, sd, &c);
+  if (root.Has("estimators")) ExpandEstimators(root, sd, &c);
   if (const std::string e = c.Check(); !e.empty()) ThrowError(name, "", e);
   c.hash = SweepConfigHash(c);
   return c;

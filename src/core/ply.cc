@@ -150,10 +150,16 @@ std::string FormatNumber(double v) {
 // Upper bound on list lengths: a polygon of more corners than this is certainly a corrupt file.
 constexpr double kMaxListLength = 1 << 16;
 
-}  // namespace
+struct PlyHeader {
+  PlyFormat format = PlyFormat::kAscii;
+  std::vector<Element> elements;
+  std::string texture_file;
+  size_t body_start = 0;  // offset of the first byte after end_header's line
+};
 
-TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
-  // ---- Header ----
+// The header up to end_header: the format line, the elements and their properties, a TextureFile
+// comment; every malformed line is refused with its number.
+PlyHeader ParsePlyHeader(const std::string& bytes, const std::string& name) {
   size_t pos = 0;
   auto next_line = [&](std::string* line) {
     if (pos >= bytes.size()) return false;
@@ -166,10 +172,8 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
   };
   std::string line;
   if (!next_line(&line) || line != "ply") ThrowError(name, "header", "expected 'ply' magic on line 1");
-  PlyFormat format = PlyFormat::kAscii;
+  PlyHeader h;
   bool have_format = false, have_end = false;
-  std::vector<Element> elements;
-  TriangleMesh mesh;
   int line_no = 1;
   while (next_line(&line)) {
     ++line_no;
@@ -178,14 +182,14 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
     if (w.empty()) continue;
     if (w[0] == "format") {
       Require(w.size() == 3, name, where, "expected 'format <type> 1.0'");
-      if (w[1] == "ascii") format = PlyFormat::kAscii;
-      else if (w[1] == "binary_little_endian") format = PlyFormat::kBinaryLittleEndian;
-      else if (w[1] == "binary_big_endian") format = PlyFormat::kBinaryBigEndian;
+      if (w[1] == "ascii") h.format = PlyFormat::kAscii;
+      else if (w[1] == "binary_little_endian") h.format = PlyFormat::kBinaryLittleEndian;
+      else if (w[1] == "binary_big_endian") h.format = PlyFormat::kBinaryBigEndian;
       else ThrowError(name, where, "unknown format '" + w[1] + "'");
       Require(w[2] == "1.0", name, where, "unsupported PLY version '" + w[2] + "'");
       have_format = true;
     } else if (w[0] == "comment") {
-      if (w.size() >= 3 && w[1] == "TextureFile") mesh.texture_file = w.back();
+      if (w.size() >= 3 && w[1] == "TextureFile") h.texture_file = w.back();
     } else if (w[0] == "obj_info") {
       continue;
     } else if (w[0] == "element") {
@@ -194,9 +198,9 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
       const long long count = std::strtoll(w[2].c_str(), &stop, 10);
       Require(*stop == '\0' && count >= 0, name, where,
               "element count must be a non-negative integer, got '" + w[2] + "'");
-      elements.push_back({w[1], static_cast<size_t>(count), {}});
+      h.elements.push_back({w[1], static_cast<size_t>(count), {}});
     } else if (w[0] == "property") {
-      Require(!elements.empty(), name, where, "property before any element");
+      Require(!h.elements.empty(), name, where, "property before any element");
       Property p;
       if (w.size() >= 2 && w[1] == "list") {
         Require(w.size() == 5, name, where, "expected 'property list <count type> <type> <name>'");
@@ -210,7 +214,7 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
         Require(ParseType(w[1], &p.type), name, where, "unknown type '" + w[1] + "'");
         p.name = w[2];
       }
-      elements.back().props.push_back(p);
+      h.elements.back().props.push_back(p);
     } else if (w[0] == "end_header") {
       have_end = true;
       break;
@@ -220,117 +224,133 @@ TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
   }
   Require(have_end, name, "header", "missing 'end_header'");
   Require(have_format, name, "header", "missing 'format' line");
-
+  h.body_start = pos;
   // Sanity check of counts against the file size before allocating anything.
-  for (const Element& e : elements) {
+  for (const Element& e : h.elements) {
     size_t min_item = 0;
-    for (const Property& p : e.props) min_item += format == PlyFormat::kAscii ? 2 : (p.is_list ? TypeSize(p.count_type) : TypeSize(p.type));
+    for (const Property& p : e.props)
+      min_item += h.format == PlyFormat::kAscii ? 2 : (p.is_list ? TypeSize(p.count_type) : TypeSize(p.type));
     if (min_item > 0 && e.count > (bytes.size() - pos) / min_item + 1) {
       ThrowError(name, "element " + e.name,
                  "declares " + std::to_string(e.count) + " items but the file is too short for them "
                  "(truncated or wrong count)");
     }
   }
+  return h;
+}
 
-  // ---- Body ----
-  BodyReader body(bytes, pos, format, name);
-  bool have_vertices = false;
-  for (const Element& e : elements) {
-    const bool is_vertex = e.name == "vertex";
-    const bool is_face = e.name == "face";
-    int ix = -1, iy = -1, iz = -1, inx = -1, iny = -1, inz = -1, ir = -1, ig = -1, ib = -1, iu = -1, iv = -1, iface = -1;
+// Which of an element's properties hold the vertex attributes and the face's indices (-1: none).
+struct PropertyIndices {
+  int x = -1, y = -1, z = -1, nx = -1, ny = -1, nz = -1, r = -1, g = -1, b = -1, u = -1, v = -1, face = -1;
+};
+
+PropertyIndices IndexProperties(const Element& e) {
+  PropertyIndices ix;
+  for (size_t k = 0; k < e.props.size(); ++k) {
+    const std::string& n = e.props[k].name;
+    const int ik = static_cast<int>(k);
+    if (e.props[k].is_list) {
+      if (e.name == "face" && (n == "vertex_indices" || n == "vertex_index")) ix.face = ik;
+      continue;
+    }
+    if (n == "x") ix.x = ik; else if (n == "y") ix.y = ik; else if (n == "z") ix.z = ik;
+    else if (n == "nx") ix.nx = ik; else if (n == "ny") ix.ny = ik; else if (n == "nz") ix.nz = ik;
+    else if (n == "red" || n == "r") ix.r = ik; else if (n == "green" || n == "g") ix.g = ik;
+    else if (n == "blue" || n == "b") ix.b = ik;
+    else if (n == "texture_u" || n == "s" || n == "u") ix.u = ik;
+    else if (n == "texture_v" || n == "t" || n == "v") ix.v = ik;
+  }
+  return ix;
+}
+
+// One element's items: vertices (positions, normals, colours, texture coordinates) and faces
+// (fan-triangulated polygons) into `mesh`; other elements are read and dropped.
+void ReadElement(BodyReader* body, const Element& e, const std::string& name, bool* have_vertices, TriangleMesh* mesh) {
+  const bool is_vertex = e.name == "vertex";
+  const bool is_face = e.name == "face";
+  const PropertyIndices ix = IndexProperties(e);
+  if (is_vertex) {
+    // A second vertex element would index the first one's attribute arrays with its own property
+    // layout (found by fuzz_ply: normals read through property index -1).
+    Require(!*have_vertices, name, "element vertex", "more than one 'element vertex'");
+    Require(ix.x >= 0 && ix.y >= 0 && ix.z >= 0, name, "element vertex", "missing property x, y or z");
+    *have_vertices = true;
+    mesh->vertices.resize(e.count);
+    if (ix.nx >= 0 && ix.ny >= 0 && ix.nz >= 0) mesh->normals.resize(e.count);
+    if (ix.r >= 0 && ix.g >= 0 && ix.b >= 0) mesh->colors.resize(e.count);
+    if (ix.u >= 0 && ix.v >= 0) mesh->texcoords.resize(e.count);
+  }
+  if (is_face) Require(ix.face >= 0, name, "element face", "missing list property vertex_indices");
+  // An element without properties holds no data: skip it instead of looping over a count that the
+  // size check cannot bound.
+  if (e.props.empty()) return;
+  std::vector<double> vals(e.props.size());
+  std::vector<int> poly;
+  for (size_t i = 0; i < e.count; ++i) {
+    auto item = [&]() { return e.name + " " + std::to_string(i); };
     for (size_t k = 0; k < e.props.size(); ++k) {
-      const std::string& n = e.props[k].name;
-      const int ik = static_cast<int>(k);
-      if (e.props[k].is_list) {
-        if (is_face && (n == "vertex_indices" || n == "vertex_index")) iface = ik;
+      const Property& p = e.props[k];
+      auto where_prop = [&]() { return item() + " property " + p.name; };
+      if (!p.is_list) {
+        vals[k] = body->Read(p.type, where_prop);
         continue;
       }
-      if (n == "x") ix = ik; else if (n == "y") iy = ik; else if (n == "z") iz = ik;
-      else if (n == "nx") inx = ik; else if (n == "ny") iny = ik; else if (n == "nz") inz = ik;
-      else if (n == "red" || n == "r") ir = ik; else if (n == "green" || n == "g") ig = ik;
-      else if (n == "blue" || n == "b") ib = ik;
-      else if (n == "texture_u" || n == "s" || n == "u") iu = ik;
-      else if (n == "texture_v" || n == "t" || n == "v") iv = ik;
-    }
-    if (is_vertex) {
-      // A second vertex element would index the first one's attribute arrays with its own property
-      // layout (found by fuzz_ply: normals read through property index -1).
-      Require(!have_vertices, name, "element vertex", "more than one 'element vertex'");
-      Require(ix >= 0 && iy >= 0 && iz >= 0, name, "element vertex", "missing property x, y or z");
-      have_vertices = true;
-      mesh.vertices.resize(e.count);
-      const bool normals = inx >= 0 && iny >= 0 && inz >= 0;
-      const bool colors = ir >= 0 && ig >= 0 && ib >= 0;
-      const bool tex = iu >= 0 && iv >= 0;
-      if (normals) mesh.normals.resize(e.count);
-      if (colors) mesh.colors.resize(e.count);
-      if (tex) mesh.texcoords.resize(e.count);
-    }
-    if (is_face) Require(iface >= 0, name, "element face", "missing list property vertex_indices");
-    // An element without properties holds no data: skip it instead of looping over a count that the
-    // size check above cannot bound.
-    if (e.props.empty()) continue;
-    std::vector<double> vals(e.props.size());
-    std::vector<int> poly;
-    for (size_t i = 0; i < e.count; ++i) {
-      auto item = [&]() { return e.name + " " + std::to_string(i); };
-      for (size_t k = 0; k < e.props.size(); ++k) {
-        const Property& p = e.props[k];
-        auto where_prop = [&]() { return item() + " property " + p.name; };
-        if (!p.is_list) {
-          vals[k] = body.Read(p.type, where_prop);
-          continue;
+      const double n = body->Read(p.count_type, [&]() { return item() + " list count"; });
+      if (n < 0 || n > kMaxListLength) ThrowError(name, item(), "list length " + FormatNumber(n) + " is invalid");
+      const bool keep = static_cast<int>(k) == ix.face;
+      if (keep) poly.assign(static_cast<size_t>(n), 0);
+      for (size_t j = 0; j < static_cast<size_t>(n); ++j) {
+        const double idx = body->Read(p.type, where_prop);
+        if (!keep) continue;
+        if (!(idx >= 0 && idx < static_cast<double>(mesh->vertices.size()))) {
+          ThrowError(name, item(), "vertex index " + FormatNumber(idx) + " out of range 0.." +
+                                       std::to_string(mesh->vertices.size()) + "-1");
         }
-        const double n = body.Read(p.count_type, [&]() { return item() + " list count"; });
-        if (n < 0 || n > kMaxListLength) {
-          ThrowError(name, item(), "list length " + FormatNumber(n) + " is invalid");
-        }
-        const bool keep = static_cast<int>(k) == iface;
-        if (keep) poly.assign(static_cast<size_t>(n), 0);
-        for (size_t j = 0; j < static_cast<size_t>(n); ++j) {
-          const double idx = body.Read(p.type, where_prop);
-          if (!keep) continue;
-          if (!(idx >= 0 && idx < static_cast<double>(mesh.vertices.size()))) {
-            ThrowError(name, item(), "vertex index " + FormatNumber(idx) +
-                                        " out of range 0.." + std::to_string(mesh.vertices.size()) + "-1");
-          }
-          poly[j] = static_cast<int>(idx);
-        }
-        if (keep) {
-          if (poly.size() < 3) ThrowError(name, item(), "a face needs at least 3 vertices");
-          for (size_t j = 1; j + 1 < poly.size(); ++j) mesh.faces.emplace_back(poly[0], poly[j], poly[j + 1]);
-        }
+        poly[j] = static_cast<int>(idx);
       }
-      if (is_vertex) {
-        Eigen::Vector3f& v = mesh.vertices[i];
-        v = Eigen::Vector3f(vals[ix], vals[iy], vals[iz]);
-        if (!std::isfinite(vals[ix]) || !std::isfinite(vals[iy]) || !std::isfinite(vals[iz]) || !v.allFinite()) {
-          ThrowError(name, item(), "non-finite vertex coordinate");
-        }
-        if (!mesh.normals.empty()) mesh.normals[i] = Eigen::Vector3f(vals[inx], vals[iny], vals[inz]);
-        if (!mesh.colors.empty()) {
-          // Clamped to [0, 255]; NaN reads as 0 (casting NaN is undefined: found by fuzz_ply).
-          auto c8 = [](double c) { return static_cast<uint8_t>(c >= 0.0 ? std::min(c, 255.0) : 0.0); };
-          mesh.colors[i] = {c8(vals[ir]), c8(vals[ig]), c8(vals[ib])};
-        }
-        if (!mesh.texcoords.empty()) mesh.texcoords[i] = Eigen::Vector2f(vals[iu], vals[iv]);
+      if (keep) {
+        if (poly.size() < 3) ThrowError(name, item(), "a face needs at least 3 vertices");
+        for (size_t j = 1; j + 1 < poly.size(); ++j) mesh->faces.emplace_back(poly[0], poly[j], poly[j + 1]);
       }
     }
-    if (is_face && !have_vertices && e.count > 0) {
-      ThrowError(name, "element face", "faces before the vertex element are not supported");
+    if (!is_vertex) continue;
+    Eigen::Vector3f& v = mesh->vertices[i];
+    v = Eigen::Vector3f(vals[ix.x], vals[ix.y], vals[ix.z]);
+    if (!std::isfinite(vals[ix.x]) || !std::isfinite(vals[ix.y]) || !std::isfinite(vals[ix.z]) || !v.allFinite()) {
+      ThrowError(name, item(), "non-finite vertex coordinate");
     }
+    if (!mesh->normals.empty()) mesh->normals[i] = Eigen::Vector3f(vals[ix.nx], vals[ix.ny], vals[ix.nz]);
+    if (!mesh->colors.empty()) {
+      // Clamped to [0, 255]; NaN reads as 0 (casting NaN is undefined: found by fuzz_ply).
+      auto c8 = [](double c) { return static_cast<uint8_t>(c >= 0.0 ? std::min(c, 255.0) : 0.0); };
+      mesh->colors[i] = {c8(vals[ix.r]), c8(vals[ix.g]), c8(vals[ix.b])};
+    }
+    if (!mesh->texcoords.empty()) mesh->texcoords[i] = Eigen::Vector2f(vals[ix.u], vals[ix.v]);
   }
+  if (is_face && !*have_vertices && e.count > 0) {
+    ThrowError(name, "element face", "faces before the vertex element are not supported");
+  }
+}
+
+}  // namespace
+
+TriangleMesh ParsePly(const std::string& bytes, const std::string& name) {
+  const PlyHeader h = ParsePlyHeader(bytes, name);
+  TriangleMesh mesh;
+  mesh.texture_file = h.texture_file;
+  BodyReader body(bytes, h.body_start, h.format, name);
+  bool have_vertices = false;
+  for (const Element& e : h.elements) ReadElement(&body, e, name, &have_vertices, &mesh);
   Require(have_vertices, name, "header", "no 'element vertex'");
-  if (format != PlyFormat::kAscii && body.remaining() > 0) {
-    ThrowError(name, "body", std::to_string(body.remaining()) +
-                                 " bytes after the last element (wrong element count?)");
+  if (h.format != PlyFormat::kAscii && body.remaining() > 0) {
+    ThrowError(name, "body", std::to_string(body.remaining()) + " bytes after the last element (wrong element count?)");
   }
-  if (format == PlyFormat::kAscii && !body.AtEnd()) {
+  if (h.format == PlyFormat::kAscii && !body.AtEnd()) {
     ThrowError(name, "body", "extra data after the last element (wrong element count?)");
   }
   return mesh;
 }
+
 
 TriangleMesh ReadPly(const std::string& path) { return ParsePly(ReadFileToString(path), path); }
 

@@ -118,62 +118,71 @@ class CompactDetector : public Detector2D {
   mutable std::mutex mutex_;
 };
 
-}  // namespace
+// The network's output planes on its h x w grid: C class scores, the centre heatmap, the (x, y) offsets.
+struct CompactOutputs {
+  const float *sem, *center, *offset;
+  int C, h, w;
+  float At(const float* m, int c, int y, int x) const { return m[c * static_cast<size_t>(h) * w + static_cast<size_t>(y) * w + x]; }
+};
 
-std::vector<Detection2D> DecodeCompactOutputs(const float* sem, int C, const float* center, const float* offset, int h,
-                                             int w, int W, int H, const DetectOptions& opt) {
-  const size_t plane = static_cast<size_t>(h) * w;
-  auto at = [&](const float* m, int c, int y, int x) { return m[c * plane + static_cast<size_t>(y) * w + x]; };
-  // Class per pixel.
-  std::vector<int> cls(static_cast<size_t>(h) * w, 0);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
+struct CenterPeak {
+  int x, y;
+  float score;
+};
+
+// Class per pixel (the arg max of the class scores).
+std::vector<int> PixelClasses(const CompactOutputs& o) {
+  std::vector<int> cls(static_cast<size_t>(o.h) * o.w, 0);
+  for (int y = 0; y < o.h; ++y)
+    for (int x = 0; x < o.w; ++x) {
       int best = 0;
-      float bv = at(sem, 0, y, x);
-      for (int c = 1; c < C; ++c)
-        if (at(sem, c, y, x) > bv) bv = at(sem, c, y, x), best = c;
-      cls[static_cast<size_t>(y) * w + x] = best;
+      float bv = o.At(o.sem, 0, y, x);
+      for (int c = 1; c < o.C; ++c)
+        if (o.At(o.sem, c, y, x) > bv) bv = o.At(o.sem, c, y, x), best = c;
+      cls[static_cast<size_t>(y) * o.w + x] = best;
     }
-  // Peaks: maxima of their (2 peak_radius_px + 1)^2 window above the threshold (ties: every tied
-  // pixel is a peak, as in the Python decoder).
-  struct Peak {
-    int x, y;
-    float score;
-  };
-  std::vector<Peak> peaks;
+  return cls;
+}
+
+// Peaks: maxima of their (2 peak_radius_px + 1)^2 window above the threshold (ties: every tied pixel is a
+// peak, as in the Python decoder).
+std::vector<CenterPeak> CenterPeaks(const CompactOutputs& o, const DetectOptions& opt) {
+  std::vector<CenterPeak> peaks;
   const int r = opt.peak_radius_px;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const float v = at(center, 0, y, x);
+  for (int y = 0; y < o.h; ++y)
+    for (int x = 0; x < o.w; ++x) {
+      const float v = o.At(o.center, 0, y, x);
       if (v <= opt.min_score) continue;
       bool is_max = true;
       for (int dy = -r; dy <= r && is_max; ++dy)
         for (int dx = -r; dx <= r; ++dx) {
           const int yy = y + dy, xx = x + dx;
-          if (yy < 0 || xx < 0 || yy >= h || xx >= w) continue;
-          if (at(center, 0, yy, xx) > v) {
+          if (yy < 0 || xx < 0 || yy >= o.h || xx >= o.w) continue;
+          if (o.At(o.center, 0, yy, xx) > v) {
             is_max = false;
             break;
           }
         }
       if (is_max) peaks.push_back({x, y, v});
     }
-  std::vector<Detection2D> out;
-  if (peaks.empty()) return out;
-  // Peaks of one object, joined (union-find; the root is the lowest index).
-  std::vector<int> root(peaks.size());
-  for (size_t k = 0; k < peaks.size(); ++k) root[k] = static_cast<int>(k);
-  auto find = [&](int a) {
-    while (root[a] != a) a = root[a] = root[root[a]];
-    return a;
-  };
-  if (opt.merge_ridge > 0) {
+  return peaks;
+}
+
+// Peaks of one object, joined (union-find; the root is the lowest index): two peaks of one class within
+// merge_max_px whose straight line stays on the class and above merge_ridge of the weaker peak.
+class PeakUnion {
+ public:
+  PeakUnion(const CompactOutputs& o, const std::vector<int>& cls, const std::vector<CenterPeak>& peaks,
+            const DetectOptions& opt)
+      : root_(peaks.size()) {
+    for (size_t k = 0; k < peaks.size(); ++k) root_[k] = static_cast<int>(k);
+    if (opt.merge_ridge <= 0) return;
     for (size_t a = 0; a < peaks.size(); ++a)
       for (size_t b = a + 1; b < peaks.size(); ++b) {
-        const Peak& pa = peaks[a];
-        const Peak& pb = peaks[b];
-        const int ca = cls[static_cast<size_t>(pa.y) * w + pa.x];
-        if (ca == 0 || ca != cls[static_cast<size_t>(pb.y) * w + pb.x]) continue;
+        const CenterPeak& pa = peaks[a];
+        const CenterPeak& pb = peaks[b];
+        const int ca = cls[static_cast<size_t>(pa.y) * o.w + pa.x];
+        if (ca == 0 || ca != cls[static_cast<size_t>(pb.y) * o.w + pb.x]) continue;
         const double d = std::hypot(pa.x - pb.x, pa.y - pb.y);
         if (d > opt.merge_max_px) continue;
         const float floor = static_cast<float>(opt.merge_ridge) * std::min(pa.score, pb.score);
@@ -183,36 +192,61 @@ std::vector<Detection2D> DecodeCompactOutputs(const float* sem, int C, const flo
           const double t = static_cast<double>(i) / (n - 1);
           const int x = static_cast<int>(std::lround(pa.x + (pb.x - pa.x) * t));
           const int y = static_cast<int>(std::lround(pa.y + (pb.y - pa.y) * t));
-          ridge = at(center, 0, y, x) >= floor && cls[static_cast<size_t>(y) * w + x] == ca;
+          ridge = o.At(o.center, 0, y, x) >= floor && cls[static_cast<size_t>(y) * o.w + x] == ca;
         }
         if (ridge) {
-          const int ra = find(static_cast<int>(a)), rb = find(static_cast<int>(b));
-          root[std::max(ra, rb)] = std::min(ra, rb);
+          const int ra = Find(static_cast<int>(a)), rb = Find(static_cast<int>(b));
+          root_[std::max(ra, rb)] = std::min(ra, rb);
         }
       }
   }
+  int Find(int a) {
+    while (root_[a] != a) a = root_[a] = root_[root_[a]];
+    return a;
+  }
+
+ private:
+  std::vector<int> root_;
+};
+
+// Each pixel of a class goes to the instance of the peak its offset votes for, when the vote lands within
+// max_vote_px of it (a stray vote would stretch its instance's box across the image); -1: none.
+std::vector<int> AssignPixels(const CompactOutputs& o, const std::vector<int>& cls, const std::vector<CenterPeak>& peaks,
+                              const DetectOptions& opt, PeakUnion* joined) {
   std::vector<int> owner(cls.size(), -1);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      if (!cls[static_cast<size_t>(y) * w + x]) continue;
-      const float tx = x + at(offset, 0, y, x), ty = y + at(offset, 1, y, x);
+  for (int y = 0; y < o.h; ++y)
+    for (int x = 0; x < o.w; ++x) {
+      if (!cls[static_cast<size_t>(y) * o.w + x]) continue;
+      const float tx = x + o.At(o.offset, 0, y, x), ty = y + o.At(o.offset, 1, y, x);
       int best = 0;
       float bd = 1e30f;
       for (size_t k = 0; k < peaks.size(); ++k) {
         const float d = (tx - peaks[k].x) * (tx - peaks[k].x) + (ty - peaks[k].y) * (ty - peaks[k].y);
         if (d < bd) bd = d, best = static_cast<int>(k);
       }
-      // A pixel whose vote lands far from every peak belongs to none (a stray vote would stretch
-      // its instance's box across the image).
-      if (bd <= opt.max_vote_px * opt.max_vote_px) owner[static_cast<size_t>(y) * w + x] = find(best);
+      if (bd <= opt.max_vote_px * opt.max_vote_px) owner[static_cast<size_t>(y) * o.w + x] = joined->Find(best);
     }
+  return owner;
+}
+
+}  // namespace
+
+std::vector<Detection2D> DecodeCompactOutputs(const float* sem, int C, const float* center, const float* offset, int h,
+                                             int w, int W, int H, const DetectOptions& opt) {
+  const CompactOutputs o{sem, center, offset, C, h, w};
+  const std::vector<int> cls = PixelClasses(o);
+  const std::vector<CenterPeak> peaks = CenterPeaks(o, opt);
+  std::vector<Detection2D> out;
+  if (peaks.empty()) return out;
+  PeakUnion joined(o, cls, peaks, opt);
+  const std::vector<int> owner = AssignPixels(o, cls, peaks, opt, &joined);
   // Masks mapped back to the original image: the output grid is the input (the image resized to
   // width_ x height_) at 1 / stride, so resizing it to the image size maps it back.
   for (size_t k = 0; k < peaks.size(); ++k) {
-    if (find(static_cast<int>(k)) != static_cast<int>(k)) continue;  // part of an earlier peak's instance
+    if (joined.Find(static_cast<int>(k)) != static_cast<int>(k)) continue;  // part of an earlier peak's instance
     float score = 0.0f;  // the instance's best peak
     for (size_t j = 0; j < peaks.size(); ++j)
-      if (find(static_cast<int>(j)) == static_cast<int>(k)) score = std::max(score, peaks[j].score);
+      if (joined.Find(static_cast<int>(j)) == static_cast<int>(k)) score = std::max(score, peaks[j].score);
     cv::Mat m = cv::Mat::zeros(h, w, CV_8UC1);
     std::vector<int> votes(C, 0);
     int n = 0;
@@ -248,6 +282,7 @@ std::vector<Detection2D> DecodeCompactOutputs(const float* sem, int C, const flo
   for (size_t i : order) sorted.push_back(std::move(out[i]));
   return sorted;
 }
+
 
 std::unique_ptr<Detector2D> LoadCompactDetector(const std::string& model_dir) {
   return std::make_unique<CompactDetector>(model_dir);

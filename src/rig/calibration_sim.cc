@@ -102,159 +102,183 @@ void WriteGray(const std::string& path, const std::vector<uint8_t>& gray, int w,
   WriteRgb(path, img);
 }
 
-CalibrationTruth SimulateInto(const std::string& dir, const CalibrationSimOptions& o) {
-  CalibrationTruth truth;
-  truth.t_flange_tip = o.t_flange_tip;
-  truth.p_base_pivot = Eigen::Vector3d(520, 180, 0);
-  truth.T_base_table = o.layout.T_base_table;
-  truth.encoder_offset_rad = o.noise.turntable_offset_deg * M_PI / 180.0;
-  truth.T_flange_cam = o.layout.T_flange_cam_hand;
-  truth.T_base_cam_top = o.layout.T_base_cam_top;
-  std::mt19937_64 rng(o.seed);
-  std::normal_distribution<double> g(0.0, 1.0);
-  auto touch = [&]() {
-    Eigen::Vector3d v;
-    for (int k = 0; k < 3; ++k) v[k] = o.touch_sigma_mm * g(rng);
-    return v;
-  };
+// The random draws of one simulation, in one stream (the measurements' order fixes the draws: a
+// normal_distribution caches every second value, so it travels with its generator).
+struct Draws {
+  explicit Draws(uint64_t seed) : rng(seed) {}
+  std::mt19937_64 rng;
+  std::normal_distribution<double> g{0.0, 1.0};
+  std::uniform_real_distribution<double> u{0.0, 1.0};
+  double G() { return g(rng); }
+  double U() { return u(rng); }
+};
 
-  // Pivot: the tip rests on one point, the flange tilts about random axes.
+// Pivot: the tip rests on one point, the flange tilts about random axes.
+void SimulatePivot(const std::string& dir, const CalibrationSimOptions& o, const CalibrationTruth& truth, Draws* d) {
   std::vector<Pose> pivot;
   for (int i = 0; i < o.pivot_poses; ++i) {
-    const Eigen::Matrix3d R = RandomTilt(&rng, o.pivot_tilt_deg) * kToolDown;
-    const Eigen::Vector3d tip = truth.p_base_pivot + touch();
+    const Eigen::Matrix3d R = RandomTilt(&d->rng, o.pivot_tilt_deg) * kToolDown;
+    Eigen::Vector3d touch;
+    for (int k = 0; k < 3; ++k) touch[k] = o.touch_sigma_mm * d->G();
+    const Eigen::Vector3d tip = truth.p_base_pivot + touch;
     const Pose T_true = MakePose(R, tip - R * o.t_flange_tip);
-    pivot.push_back(T_true * RobotNoise(&rng, o.noise).inverse());  // what the controller reports
+    pivot.push_back(T_true * RobotNoise(&d->rng, o.noise).inverse());  // what the controller reports
   }
   WritePivotMeasurements(dir + "/pivot.json", pivot);
+}
 
-  // Turntable: the tip touches each mark at every step.
+// Turntable: the tip touches each mark at every step.
+void SimulateTurntableTouches(const std::string& dir, const CalibrationSimOptions& o, const CalibrationTruth& truth, Draws* d) {
   TurntableMeasurements tm;
   tm.marks_table = o.marks_table;
   for (int k = 0; k < o.turntable_steps; ++k) {
     const double reading = 2 * M_PI * k / o.turntable_steps;
-    const double angle = reading + truth.encoder_offset_rad + o.noise.turntable_sigma_deg * M_PI / 180.0 * g(rng);
+    const double angle = reading + truth.encoder_offset_rad + o.noise.turntable_sigma_deg * M_PI / 180.0 * d->G();
     for (size_t j = 0; j < o.marks_table.size(); ++j) {
-      const Eigen::Vector3d p = TableToBase(truth.T_base_table, angle, 0.0) * o.marks_table[j] + touch();
-      const Eigen::Matrix3d R = RandomTilt(&rng, 10.0) * kToolDown;
+      Eigen::Vector3d touch;
+      for (int c = 0; c < 3; ++c) touch[c] = o.touch_sigma_mm * d->G();
+      const Eigen::Vector3d p = TableToBase(truth.T_base_table, angle, 0.0) * o.marks_table[j] + touch;
+      const Eigen::Matrix3d R = RandomTilt(&d->rng, 10.0) * kToolDown;
       const Pose T_true = MakePose(R, p - R * o.t_flange_tip);
-      tm.touches.push_back({static_cast<int>(j), reading, T_true * RobotNoise(&rng, o.noise).inverse()});
+      tm.touches.push_back({static_cast<int>(j), reading, T_true * RobotNoise(&d->rng, o.noise).inverse()});
     }
   }
   WriteTurntableMeasurements(dir + "/turntable.json", tm);
+}
 
-  // The board image and its board-mm -> image-px map (fitted to the corners detected in it).
+// The board image and its board-mm -> image-px map (fitted to the corners detected in it).
+struct BoardImage {
+  std::vector<uint8_t> pixels;
+  int width = 0, height = 0;
+  Eigen::Matrix<double, 2, 3> A;  // board mm (x, y, 1) -> image px
+  Eigen::Vector3d centre;         // the board's centre, board frame
+};
+
+BoardImage DrawBoard(const CharucoBoardSpec& board) {
   const double ppm = 8.0;
-  int bw = 0, bh = 0;
-  const std::vector<uint8_t> board_img = DrawCharucoBoard(o.board, ppm, &bw, &bh);
+  BoardImage b;
+  b.pixels = DrawCharucoBoard(board, ppm, &b.width, &b.height);
   PinholeIntrinsics none;
   none.fx = 0;
-  const ChessboardCorners drawn = DetectCharucoCorners(o.board, board_img, bw, bh, none);
-  if (static_cast<int>(drawn.ids.size()) != o.board.NumCorners()) ThrowError("", "board", "OpenCV does not find every corner of the drawn board");
+  const ChessboardCorners drawn = DetectCharucoCorners(board, b.pixels, b.width, b.height, none);
+  if (static_cast<int>(drawn.ids.size()) != board.NumCorners()) ThrowError("", "board", "OpenCV does not find every corner of the drawn board");
   // OpenCV draws the squares on whole pixels (a one-square margin): board point X (mm) lies at pixel
   // margin + X ppm - 1/2 (pixel centres at integers), with y possibly running upwards. Which way is
   // decided by the corners detected in the drawn image (the detector itself is not used for the map:
   // on a perfectly sharp drawing its corners sit half a pixel off, and that bias would carry over).
-  const double margin = std::lround(o.board.square_mm * ppm);
+  const double margin = std::lround(board.square_mm * ppm);
   Eigen::Matrix<double, 2, 3> A;
   A << ppm, 0, margin - 0.5, 0, ppm, margin - 0.5;
   Eigen::Matrix<double, 2, 3> A_flip;
-  A_flip << ppm, 0, margin - 0.5, 0, -ppm, bh - margin - 0.5;
+  A_flip << ppm, 0, margin - 0.5, 0, -ppm, b.height - margin - 0.5;
   double err = 0, err_flip = 0;
   for (size_t i = 0; i < drawn.ids.size(); ++i) {
-    const Eigen::Vector3d c = o.board.Corner(drawn.ids[i]);
+    const Eigen::Vector3d c = board.Corner(drawn.ids[i]);
     err += (A * Eigen::Vector3d(c.x(), c.y(), 1) - drawn.pixels[i]).norm();
     err_flip += (A_flip * Eigen::Vector3d(c.x(), c.y(), 1) - drawn.pixels[i]).norm();
   }
-  if (err_flip < err) A = A_flip;
+  b.A = err_flip < err ? A_flip : A;
   if (std::min(err, err_flip) / drawn.ids.size() > 2.0) ThrowError("", "board", "the drawn board does not match OpenCV's layout");
-  const Eigen::Vector3d board_centre(0.5 * o.board.squares_x * o.board.square_mm, 0.5 * o.board.squares_y * o.board.square_mm, 0);
+  b.centre = Eigen::Vector3d(0.5 * board.squares_x * board.square_mm, 0.5 * board.squares_y * board.square_mm, 0);
+  return b;
+}
 
-  // Hand-eye: the eye-in-hand camera (D435 colour, 640 x 480) looks at the board on the table.
+// One rendered board view written as DIR/<folder>/<index>.png; returns its name relative to DIR.
+std::string WriteBoardView(const std::string& dir, const char* folder, int index, const BoardImage& b,
+                           const PinholeIntrinsics& K, const Pose& T_cam_board, double brightness,
+                           const CalibrationSimOptions& o, uint64_t noise_seed) {
+  const std::vector<uint8_t> img =
+      RenderBoardView(b.pixels, b.width, b.height, b.A, K, T_cam_board, brightness, o.image_noise_sigma, noise_seed);
+  char name[64];
+  std::snprintf(name, sizeof(name), "%s/%06d.png", folder, index);
+  WriteGray(dir + "/" + name, img, K.width, K.height);
+  return name;
+}
+
+// Hand-eye: the eye-in-hand camera (D435 colour, 640 x 480) looks at the board on the table.
+BoardMeasurements SimulateHandEye(const std::string& dir, const CalibrationSimOptions& o, const CalibrationTruth& truth,
+                                  const BoardImage& b, Draws* d) {
   const PinholeIntrinsics K_hand = D435Depth(D435Mode::k320x240).RegisteredRgb(2);
   BoardMeasurements he;
   he.camera = "hand";
   he.board = o.board;
   he.K = K_hand;
   fs::create_directories(dir + "/hand_eye");
-  std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int i = 0; i < o.hand_eye_views; ++i) {
-    const Eigen::Vector3d target = o.T_base_board * board_centre + Eigen::Vector3d(40 * (u(rng) - 0.5), 40 * (u(rng) - 0.5), 0);
-    const double elevation = (50 + 40 * u(rng)) * M_PI / 180.0, azimuth = 2 * M_PI * u(rng), dist = 320 + 120 * u(rng);
+    const Eigen::Vector3d target = o.T_base_board * b.centre + Eigen::Vector3d(40 * (d->U() - 0.5), 40 * (d->U() - 0.5), 0);
+    const double elevation = (50 + 40 * d->U()) * M_PI / 180.0, azimuth = 2 * M_PI * d->U(), dist = 320 + 120 * d->U();
     const Eigen::Vector3d eye = target + dist * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
                                                                   std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
-    const Pose T_base_cam = LookAt(eye, target, Eigen::Vector3d(std::cos(azimuth + 2.0 * (u(rng) - 0.5)), std::sin(azimuth), 0).normalized());
+    const Pose T_base_cam = LookAt(eye, target, Eigen::Vector3d(std::cos(azimuth + 2.0 * (d->U() - 0.5)), std::sin(azimuth), 0).normalized());
     const Pose commanded = T_base_cam * truth.T_flange_cam.inverse();
-    const Pose T_cam_board = (commanded * RobotNoise(&rng, o.noise) * truth.T_flange_cam).inverse() * o.T_base_board;
-    const std::vector<uint8_t> img =
-        RenderBoardView(board_img, bw, bh, A, K_hand, T_cam_board, 0.8 + 0.3 * u(rng), o.image_noise_sigma, o.seed * 1000 + i);
-    char name[64];
-    std::snprintf(name, sizeof(name), "hand_eye/%06d.png", i);
-    WriteGray(dir + "/" + name, img, K_hand.width, K_hand.height);
+    const Pose T_cam_board = (commanded * RobotNoise(&d->rng, o.noise) * truth.T_flange_cam).inverse() * o.T_base_board;
+    const std::string name = WriteBoardView(dir, "hand_eye", i, b, K_hand, T_cam_board, 0.8 + 0.3 * d->U(), o, o.seed * 1000 + i);
     he.views.push_back({commanded, name, std::nullopt, std::nullopt});
   }
   WriteBoardMeasurements(dir + "/hand_eye.json", he);
+  return he;
+}
 
-  // Top camera: the robot presents the board on its flange to the rc_visard (1280 x 960 colour).
+// Top camera: the robot presents the board on its flange to the rc_visard (1280 x 960 colour).
+BoardMeasurements SimulateTopCamera(const std::string& dir, const CalibrationSimOptions& o, const CalibrationTruth& truth,
+                                    const BoardImage& b, const BoardMeasurements& hand_eye, Draws* d) {
   const PinholeIntrinsics K_top = RcVisardColor();
-  BoardMeasurements top = he;
+  BoardMeasurements top = hand_eye;
   top.camera = "top";
   top.K = K_top;
   top.views.clear();
   fs::create_directories(dir + "/top_camera");
   const Eigen::Vector3d table_c = truth.T_base_table.translation();
   for (int i = 0; i < o.top_camera_views; ++i) {
-    const Eigen::Vector3d c = table_c + Eigen::Vector3d(200 * (u(rng) - 0.5), 200 * (u(rng) - 0.5), 150 + 300 * u(rng));
+    const Eigen::Vector3d c = table_c + Eigen::Vector3d(200 * (d->U() - 0.5), 200 * (d->U() - 0.5), 150 + 300 * d->U());
     // The board faces the camera above it (board z down), tilted and turned at random.
-    const Eigen::Matrix3d R = RandomTilt(&rng, 25.0) * kToolDown *
-                              Eigen::AngleAxisd(2 * M_PI * u(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    const Pose T_base_board = MakePose(R, c - R * board_centre);
+    const Eigen::Matrix3d R = RandomTilt(&d->rng, 25.0) * kToolDown *
+                              Eigen::AngleAxisd(2 * M_PI * d->U(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Pose T_base_board = MakePose(R, c - R * b.centre);
     const Pose commanded = T_base_board * o.T_flange_board.inverse();
-    const Pose T_cam_board = truth.T_base_cam_top.inverse() * commanded * RobotNoise(&rng, o.noise) * o.T_flange_board;
-    const std::vector<uint8_t> img =
-        RenderBoardView(board_img, bw, bh, A, K_top, T_cam_board, 0.8 + 0.3 * u(rng), o.image_noise_sigma, o.seed * 2000 + i);
-    char name[64];
-    std::snprintf(name, sizeof(name), "top_camera/%06d.png", i);
-    WriteGray(dir + "/" + name, img, K_top.width, K_top.height);
+    const Pose T_cam_board = truth.T_base_cam_top.inverse() * commanded * RobotNoise(&d->rng, o.noise) * o.T_flange_board;
+    const std::string name = WriteBoardView(dir, "top_camera", i, b, K_top, T_cam_board, 0.8 + 0.3 * d->U(), o, o.seed * 2000 + i);
     top.views.push_back({commanded, name, std::nullopt, std::nullopt});
   }
   WriteBoardMeasurements(dir + "/top_camera.json", top);
+  return top;
+}
 
-  // The turntable again, without touches: the board lies on the disc (printed side up) and the top
-  // camera sees it at every step.
+// The turntable again, without touches: the board lies on the disc (printed side up) and the top camera
+// sees it at every step.
+void SimulateTurntableBoard(const std::string& dir, const CalibrationSimOptions& o, const CalibrationTruth& truth,
+                            const BoardImage& b, const BoardMeasurements& top, Draws* d) {
   BoardMeasurements tb = top;
   tb.views.clear();
   fs::create_directories(dir + "/turntable_board");
   const Eigen::Matrix3d R_tb = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
                                Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const Pose T_table_board = MakePose(R_tb, Eigen::Vector3d(12, -8, 0) - R_tb * board_centre);
+  const Pose T_table_board = MakePose(R_tb, Eigen::Vector3d(12, -8, 0) - R_tb * b.centre);
   for (int k = 0; k < o.turntable_steps; ++k) {
     const double reading = 2 * M_PI * k / o.turntable_steps;
-    const double angle = reading + truth.encoder_offset_rad + o.noise.turntable_sigma_deg * M_PI / 180.0 * g(rng);
+    const double angle = reading + truth.encoder_offset_rad + o.noise.turntable_sigma_deg * M_PI / 180.0 * d->G();
     const Pose T_cam_board = truth.T_base_cam_top.inverse() * TableToBase(truth.T_base_table, angle, 0.0) * T_table_board;
-    const std::vector<uint8_t> img =
-        RenderBoardView(board_img, bw, bh, A, K_top, T_cam_board, 0.8 + 0.3 * u(rng), o.image_noise_sigma, o.seed * 5000 + k);
-    char name[64];
-    std::snprintf(name, sizeof(name), "turntable_board/%06d.png", k);
-    WriteGray(dir + "/" + name, img, K_top.width, K_top.height);
     BoardMeasurements::View v;
-    v.image = name;
+    v.image = WriteBoardView(dir, "turntable_board", k, b, top.K, T_cam_board, 0.8 + 0.3 * d->U(), o, o.seed * 5000 + k);
     v.reading_rad = reading;
     tb.views.push_back(v);
   }
   WriteBoardMeasurements(dir + "/turntable_board.json", tb);
+}
 
-  // Placement: the object stands near the disc's centre, turned a little; the eye-in-hand D435 sees
-  // it obliquely at every step.
+// Placement: the object stands near the disc's centre, turned a little; the eye-in-hand D435 sees it
+// obliquely at every step. Sets truth->T_table_obj.
+void SimulatePlacement(const std::string& dir, const CalibrationSimOptions& o, CalibrationTruth* truth, Draws* d) {
   SimWorld world(o.layout, 2.0);
   SimRobot robot(o.noise, o.seed + 11);
   SimTurntable turntable(&world, o.noise, o.seed + 12);
-  SimStereoCamera hand("hand", &world, D435Depth(D435Mode::k320x240), 2, [&]() { return robot.TruePose() * truth.T_flange_cam; });
+  const Pose T_flange_cam = truth->T_flange_cam;
+  SimStereoCamera hand("hand", &world, D435Depth(D435Mode::k320x240), 2, [&]() { return robot.TruePose() * T_flange_cam; });
   const ObjectModel& obj = world.Model(o.placement_object);
   const Pose nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * obj.entry.size_mm.z()});
-  truth.T_table_obj = nominal * MakePose(Eigen::AngleAxisd(o.placement_sigma_deg * M_PI / 180.0 * g(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix(),
-                                         Eigen::Vector3d(o.placement_sigma_mm * g(rng), o.placement_sigma_mm * g(rng), 0));
-  world.AddObject(o.placement_object, truth.T_table_obj, true, 0);
+  truth->T_table_obj = nominal * MakePose(Eigen::AngleAxisd(o.placement_sigma_deg * M_PI / 180.0 * d->G(), Eigen::Vector3d::UnitZ()).toRotationMatrix(),
+                                          Eigen::Vector3d(o.placement_sigma_mm * d->G(), o.placement_sigma_mm * d->G(), 0));
+  world.AddObject(o.placement_object, truth->T_table_obj, true, 0);
   fs::create_directories(dir + "/placement");
   fs::create_directories(dir + "/models");
   char model_name[64];
@@ -263,6 +287,7 @@ CalibrationTruth SimulateInto(const std::string& dir, const CalibrationSimOption
   PlacementMeasurements pm;
   pm.model = model_name;
   pm.T_table_obj_nominal = nominal;
+  const Eigen::Vector3d table_c = truth->T_base_table.translation();
   for (int k = 0; k < o.placement_views; ++k) {
     const double reading = 2 * M_PI * k / o.placement_views;
     turntable.RotateTo(reading);
@@ -270,13 +295,13 @@ CalibrationTruth SimulateInto(const std::string& dir, const CalibrationSimOption
     const Eigen::Vector3d target = table_c + Eigen::Vector3d(0, 0, 0.5 * obj.entry.size_mm.z());
     const Pose T_base_cam = LookAt(target + 380.0 * Eigen::Vector3d(-std::sin(tilt), 0, std::cos(tilt)), target, {1, 0, 0});
     robot.Reseed(o.seed * 3000 + k);
-    robot.MoveTo(T_base_cam * truth.T_flange_cam.inverse());
+    robot.MoveTo(T_base_cam * T_flange_cam.inverse());
     hand.SetSeed(o.seed * 4000 + k);
     const RgbdFrame f = hand.Capture();
     // The clouds as a lab should make them: without librealsense's quarter-pixel decimation shift.
     const PointCloud cloud = DepthToPointCloud(f.depth, UnshiftedDepthIntrinsics(f), /*organized=*/false);
     // Only what is near the turntable (a lab crops its clouds the same way, with its nominal poses).
-    const Pose T_base_cam_cmd = robot.CurrentPose() * truth.T_flange_cam;
+    const Pose T_base_cam_cmd = robot.CurrentPose() * T_flange_cam;
     TriangleMesh points;
     for (const Eigen::Vector3f& p : cloud.points) {
       const Eigen::Vector3d b = T_base_cam_cmd * p.cast<double>();
@@ -288,6 +313,24 @@ CalibrationTruth SimulateInto(const std::string& dir, const CalibrationSimOption
     pm.views.push_back({robot.CurrentPose(), turntable.Angle(), name});
   }
   WritePlacementMeasurements(dir + "/placement.json", pm);
+}
+
+CalibrationTruth SimulateInto(const std::string& dir, const CalibrationSimOptions& o) {
+  CalibrationTruth truth;
+  truth.t_flange_tip = o.t_flange_tip;
+  truth.p_base_pivot = Eigen::Vector3d(520, 180, 0);
+  truth.T_base_table = o.layout.T_base_table;
+  truth.encoder_offset_rad = o.noise.turntable_offset_deg * M_PI / 180.0;
+  truth.T_flange_cam = o.layout.T_flange_cam_hand;
+  truth.T_base_cam_top = o.layout.T_base_cam_top;
+  Draws d(o.seed);
+  SimulatePivot(dir, o, truth, &d);
+  SimulateTurntableTouches(dir, o, truth, &d);
+  const BoardImage board = DrawBoard(o.board);
+  const BoardMeasurements hand_eye = SimulateHandEye(dir, o, truth, board, &d);
+  const BoardMeasurements top = SimulateTopCamera(dir, o, truth, board, hand_eye, &d);
+  SimulateTurntableBoard(dir, o, truth, board, top, &d);
+  SimulatePlacement(dir, o, &truth, &d);
   WriteCalibrationTruth(dir + "/truth.json", truth);
   return truth;
 }
