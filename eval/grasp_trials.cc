@@ -94,9 +94,8 @@ class GraspRig {
       gripper_instances_.push_back(world_.scene().AddInstance(mesh, Pose::Identity(), -1));
       world_.scene().SetInstanceEnabled(gripper_instances_.back(), false);
     }
-    calibration_.T_base_cam_top = layout_.T_base_cam_top;
-    calibration_.T_flange_cam_hand = layout_.T_flange_cam_hand;
-    calibration_.support_z_mm = support_.FloorZ();
+    calibration_ = NominalCalibration(layout_);
+    calibration_.support_z_mm = support_.FloorZ();  // the piles lie on the floor, not on a turntable
   }
 
   SimWorld& world() { return world_; }
@@ -366,7 +365,7 @@ std::vector<Attempt> GraspTrialRunner::Look(int obj, int t, const RgbdFrame& top
   std::vector<Attempt> attempts;
   for (size_t i = 0; i < located.size() && int(i) < o_.max_views; ++i) {
     // Step 5: the one-stage move; Steps 6-7: capture, crop and PPF with the class.
-    const MovePlan move = pipeline_->PlanMove(located[i].second);
+    const MovePlan move = pipeline_->PlanMove(located[i].second, obj);
     if (!move.ok) {
       r->error = "move: " + move.error;
       continue;

@@ -57,6 +57,10 @@ struct SweepConfiguration {
   std::string group;    // main, ablation, curve, estimators, detectors (where the reports put it)
   SweepView view = SweepView::kFar;
   double distance_mm = 1000.0;
+  // "distance_mm": "auto" (move views): the paper's future work #1, the move to the target class's
+  // ActiveWorkingDistance (src/pipeline/working_distance.h, its default options on the hand camera's
+  // depth mode) instead of one preset distance; distance_mm is then unused.
+  bool auto_distance = false;
   SweepLocate locate = SweepLocate::kNone;
   std::string detections_file;  // kDetections; an empty or missing file skips the configuration
   SweepCrop crop = SweepCrop::kNone;

@@ -173,7 +173,13 @@ SweepConfiguration ReadConfiguration(const Reader& r, const SamplingDefaults& d)
   c.name = r.String("name", "");
   c.group = r.String("group", "main", {"main", "ablation", "curve", "estimators"});
   c.view = r.Mode("view", SweepView::kFar);
-  c.distance_mm = r.Number("distance_mm", 1000.0, 150.0, 1500.0);
+  c.auto_distance = r.Has("distance_mm") && r.At("distance_mm").is_string();
+  if (c.auto_distance) {
+    if (r.String("distance_mm", "") != "auto") r.Fail("distance_mm", "expected a number in [150, 1500] or \"auto\"");
+    c.distance_mm = 0.0;
+  } else {
+    c.distance_mm = r.Number("distance_mm", 1000.0, 150.0, 1500.0);
+  }
   c.locate = r.Mode("locate", SweepLocate::kNone);
   c.detections_file = r.String("detections_file", "");
   c.crop = r.Mode("crop", SweepCrop::kNone);
@@ -210,9 +216,10 @@ std::string CanonicalJson(const SweepConfig& c) {
   j["detector"] = {c.detector_model, c.detector_min_score};
   Json cs = Json::array();
   for (const SweepConfiguration& s : c.configurations) {
-    cs.push_back({s.name, s.group, ModeName(s.view), s.distance_mm, ModeName(s.locate), s.detections_file, ModeName(s.crop),
-                  s.estimator, s.repeats,
-                  s.step_stride, s.quick_repeats, s.quick_step_stride, s.in_quick});
+    // An auto distance is written as the string (numbers keep the hashes of the configs before it).
+    const Json distance = s.auto_distance ? Json("auto") : Json(s.distance_mm);
+    cs.push_back({s.name, s.group, ModeName(s.view), distance, ModeName(s.locate), s.detections_file, ModeName(s.crop),
+                  s.estimator, s.repeats, s.step_stride, s.quick_repeats, s.quick_step_stride, s.in_quick});
   }
   j["configurations"] = cs;
   return j.dump();
@@ -237,7 +244,8 @@ std::string SweepConfiguration::Check() const {
   if (crop == SweepCrop::kSize && locate == SweepLocate::kNone) return "crop size needs a located target";
   if (locate == SweepLocate::kDetections && detections_file.empty()) return "locate detections needs detections_file";
   if (!Methods().count(estimator)) return "estimator: unknown method '" + estimator + "'";
-  if (!(distance_mm >= 150 && distance_mm <= 1500)) return "distance_mm must be in [150, 1500]";
+  if (auto_distance && view != SweepView::kMove) return "distance_mm \"auto\" is for move views (the far views have no target class yet)";
+  if (!auto_distance && !(distance_mm >= 150 && distance_mm <= 1500)) return "distance_mm must be in [150, 1500]";
   if (repeats < 1 || step_stride < 1 || quick_repeats < 1 || quick_step_stride < 1) return "repeats and strides must be >= 1";
   if (quick_repeats > repeats) return "quick_repeats must not exceed repeats";
   return "";
@@ -245,7 +253,10 @@ std::string SweepConfiguration::Check() const {
 
 std::string SweepConfiguration::Signature() const {
   char b[64];
-  std::snprintf(b, sizeof(b), "%.3f", distance_mm);
+  if (auto_distance)
+    std::snprintf(b, sizeof(b), "auto");
+  else
+    std::snprintf(b, sizeof(b), "%.3f", distance_mm);
   return std::string(ModeName(view)) + "|" + b + "|" + ModeName(locate) + "|" + detections_file + "|" + ModeName(crop) +
          "|" + estimator;
 }

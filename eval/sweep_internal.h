@@ -3,15 +3,16 @@
 #define DLPPF_EVAL_SWEEP_INTERNAL_H_
 
 #include <array>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "calibration/rig_calibration.h"
 #include "eval/sweep.h"
-#include <functional>
-
+#include "src/pipeline/working_distance.h"
 #include "src/core/camera.h"
 #include "src/core/image.h"
 #include "src/core/pose.h"
@@ -62,18 +63,12 @@ struct SweepGt {
   double rms_mm = 0.0;
 };
 
-// The calibrated rig the sweep runs with.
-struct SweepCalibration {
-  Pose T_base_cam_top = Pose::Identity();
-  Pose T_flange_cam_hand = Pose::Identity();
-  Pose T_base_table = Pose::Identity();
-  double encoder_offset_rad = 0.0;
-  std::string source;  // "nominal" or the folder
-};
-
 // Seeds of the sweep: one per (what, sample, camera/view), independent of the order of the work.
 uint64_t SweepSeed(uint64_t seed, int what, int obj, int step, int rep, uint64_t key);
 uint64_t ViewKey(const SweepConfiguration& c);  // equal for configurations that put the camera alike
+// A configuration's "distance_mm": "auto": the default ActiveDistanceOptions on the hand camera's depth
+// mode (its output grid and min-Z).
+ActiveDistanceOptions AutoDistanceOptions(const SweepConfig& config);
 
 // Writes every report of a finished sweep from its samples (sweep_report.cc).
 struct SweepReportInput {
@@ -83,7 +78,7 @@ struct SweepReportInput {
   std::vector<std::string> skipped;
   std::vector<SweepSample> samples;               // by index
   std::map<int, SweepGt> gt;                      // per object
-  SweepCalibration calibration;
+  RigCalibration calibration;
   std::string models_dir;
   // Re-renders the eye-in-hand colour image a configuration saw on a sample (for failure overlays).
   std::function<RgbImage(const SweepSample&, const SweepConfiguration&, PinholeIntrinsics* K, Pose* T_base_cam)> render_view;

@@ -22,6 +22,7 @@
 #include "src/core/provenance.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
+#include "src/pipeline/working_distance.h"
 
 namespace dlppf {
 
@@ -215,6 +216,16 @@ class Writer {
   }
   bool Has(const std::string& config) const { return scored_.count(config) > 0; }
   size_t Count(const std::string& config) const { return Has(config) ? scored_.at(config).size() : 0; }
+  // The working distance (mm) the active distance chooses per object and the mean over objects: the
+  // `"distance_mm": "auto"` configurations' moves (computed from models_info's diameters, as the pipeline
+  // does).
+  std::vector<double> AutoDistances() const {
+    const ActiveDistanceOptions o = AutoDistanceOptions(*in_.config);
+    std::vector<double> out;
+    for (int obj : in_.config->objects) out.push_back(ActiveWorkingDistance(diameter_.at(obj), o).distance_mm);
+    out.push_back(Mean(out));
+    return out;
+  }
 
   std::string Header() const {
     std::string h = "| |";
@@ -286,9 +297,15 @@ class Writer {
         if (Has(rows[i].ours) && m == 0)
           md += OursLine(rows[i].ours, PerObject(rows[i].ours, &Scored::p5s), 1, "mod symmetry");
       }
+      // Beyond the paper (its future work #1): the move to a distance chosen from the class's size.
+      if (Has("proposed_auto")) {
+        if (m == 0) md += OursLine("proposed_auto", AutoDistances(), 0, "working distance mm");
+        md += OursLine("proposed_auto", PerObject("proposed_auto", m == 0 ? &Scored::p5 : &Scored::padd));
+        if (m == 0) md += OursLine("proposed_auto", PerObject("proposed_auto", &Scored::p5s), 1, "mod symmetry");
+      }
     }
     md += "\n## Against the simulator's true GT (what calibration hides)\n\n" + Header();
-    for (const char* c : {"vidal_1000", "vidal_850", "proposed_200"}) {
+    for (const char* c : {"vidal_1000", "vidal_850", "proposed_200", "proposed_auto"}) {
       if (!Has(c)) continue;
       md += OursLine(c, PerObject(c, &Scored::p5_true), 1, "5cm5deg true");
       md += OursLine(c, PerObject(c, &Scored::padd_true), 1, "ADD true");
@@ -315,7 +332,7 @@ class Writer {
   void WriteTable4() {
     std::string md = "# Table 4: pose estimation accuracy at 0.2 m, 3cm3deg (%)\n\n" + stamp_ + "\n\n" + Header();
     md += PaperLine(kTable4);
-    for (const char* c : {"proposed_200", "oracle_200", "vidal_850", "vidal_1000"})
+    for (const char* c : {"proposed_200", "oracle_200", "vidal_850", "vidal_1000", "proposed_auto"})
       if (Has(c)) md += OursLine(c, PerObject(c, &Scored::p3));
     if (Has("proposed_200")) md += OursLine("proposed_200", PerObject("proposed_200", &Scored::p3s), 1, "mod symmetry");
     if (Has("proposed_200")) md += OursLine("proposed_200", PerObject("proposed_200", &Scored::p3_true), 1, "true GT");
@@ -340,6 +357,10 @@ class Writer {
       md += OursLine("proposed_200", MsPerObject("proposed_200", &SweepResult::mapping_ms), 2, "mapping (eq. 2)");
       md += OursLine("proposed_200", MsPerObject("proposed_200", &SweepResult::removal_ms), 1, "cloud removal");
       md += OursLine("proposed_200", MsPerObject("proposed_200", &SweepResult::total_ms), 0, "total");
+    }
+    if (Has("proposed_auto")) {
+      md += OursLine("proposed_auto", MsPerObject("proposed_auto", &SweepResult::ppf_ms), 0, "PPF");
+      md += OursLine("proposed_auto", MsPerObject("proposed_auto", &SweepResult::total_ms), 0, "total");
     }
     if (!vidal.empty() && !prop.empty()) {
       std::vector<double> imp;
@@ -652,7 +673,8 @@ class Writer {
       const CurveRow r = Curve(c->name);
       cs[c->name] = {{"group", c->group},
                      {"view", c->view},
-                     {"distance_mm", c->distance_mm},
+                     // auto: the distance per object and their mean
+                     {"distance_mm", c->auto_distance ? arr(AutoDistances()) : Json(c->distance_mm)},
                      {"locate", c->locate},
                      {"crop", c->crop},
                      {"estimator", c->estimator},

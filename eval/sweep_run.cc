@@ -15,7 +15,6 @@
 #include <thread>
 
 #include "calibration/calibration.h"
-#include "calibration/io.h"
 #include "datasets/bop.h"
 #include "datasets/bop_dataset.h"
 #include "datasets/bop_images.h"
@@ -64,21 +63,11 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-SweepCalibration LoadCalibration(const SweepConfig& config, const RigLayout& layout) {
-  SweepCalibration c;
-  c.source = config.calibration;
-  if (config.calibration == "nominal") {
-    c.T_base_cam_top = layout.T_base_cam_top;
-    c.T_flange_cam_hand = layout.T_flange_cam_hand;
-    c.T_base_table = layout.T_base_table;
-    return c;
-  }
-  const fs::path d(config.calibration);
-  Require(fs::is_directory(d), config.calibration, "calibration", "not a folder of `dlppf calibrate all` results");
-  c.T_base_cam_top = ReadTopCameraCalibration((d / "top_camera_result.json").string());
-  c.T_flange_cam_hand = ReadHandEyeCalibration((d / "hand_eye_result.json").string());
-  ReadTurntableCalibration((d / "turntable_result.json").string(), &c.T_base_table, &c.encoder_offset_rad);
-  return c;
+// The calibrated rig the sweep runs with: the layout's own ("nominal") or a `dlppf calibrate all` folder
+// (all three parts: the GT chain needs the turntable).
+RigCalibration LoadCalibration(const SweepConfig& config, const RigLayout& layout) {
+  if (config.calibration == "nominal") return NominalCalibration(layout);
+  return RigCalibration::Load(config.calibration, RigCalibration::kAll);
 }
 
 // The sample's index layout: objects x steps x repeats (the largest repeat count of any configuration).
@@ -96,7 +85,7 @@ bool Applies(const SweepConfiguration& c, const SampleKey& k, bool quick) {
 // seeds per sample so that the work can be split any way.
 class SweepRig {
  public:
-  SweepRig(const SweepConfig& config, const SweepCalibration& cal, const std::map<std::string, const PoseEstimator*>& estimators,
+  SweepRig(const SweepConfig& config, const RigCalibration& cal, const std::map<std::string, const PoseEstimator*>& estimators,
            const std::map<int, double>& diameters)
       : config_(config),
         cal_(cal),
@@ -187,7 +176,7 @@ class SweepRig {
   SweepResult RunConfiguration(const SweepConfiguration& c, const SampleKey& k, const RgbdFrame* top, SweepSample* s);
 
   const SweepConfig& config_;
-  SweepCalibration cal_;
+  RigCalibration cal_;
   std::map<std::string, const PoseEstimator*> estimators_;
   std::map<int, double> diameters_;
   RigLayout layout_;
@@ -294,15 +283,14 @@ SweepSample SweepRig::Process(size_t index, const SampleKey& k, const std::vecto
 SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const SampleKey& k, const RgbdFrame* top, SweepSample* s) {
   SweepResult r;
   PipelineOptions po;
-  po.move.working_distance_mm = c.distance_mm;
+  if (c.auto_distance)
+    po.active_distance = AutoDistanceOptions(config_);
+  else
+    po.move.working_distance_mm = c.distance_mm;
   po.remove_outside = c.crop == SweepCrop::kSize;
   po.remove_support_planes = c.crop == SweepCrop::kPlanes;
-  RigCalibration rc;
-  rc.T_base_cam_top = cal_.T_base_cam_top;
-  rc.T_flange_cam_hand = cal_.T_flange_cam_hand;
-  rc.support_z_mm = cal_.T_base_table.translation().z();
   // The pipeline's cameras are this rig's; captures are seeded here before each step that takes one.
-  HybridPipeline pipeline(&robot_, &top_, &hand_, estimators_.at(c.estimator), diameters_, rc, po);
+  HybridPipeline pipeline(&robot_, &top_, &hand_, estimators_.at(c.estimator), diameters_, cal_, po);
   StepTiming timing;
   TargetLocation loc;
   if (c.locate != SweepLocate::kNone) {
@@ -347,7 +335,7 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
   if (c.view == SweepView::kFar) {
     T_base_flange = FarViewFlange(k.obj, c.distance_mm);
   } else {
-    const MovePlan plan = pipeline.PlanMove(loc);
+    const MovePlan plan = pipeline.PlanMove(loc, k.obj);
     if (!plan.ok) {
       r.error = "move: " + plan.error;
       return r;
@@ -486,9 +474,17 @@ uint64_t SweepSeed(uint64_t seed, int what, int obj, int step, int rep, uint64_t
   return h;
 }
 
+ActiveDistanceOptions AutoDistanceOptions(const SweepConfig& config) {
+  const StereoDepthModel hand = D435Depth(config.hand_mode);
+  ActiveDistanceOptions o;
+  o.view = {hand.OutputIntrinsics(), hand.MinZ()};
+  return o;
+}
+
 uint64_t ViewKey(const SweepConfiguration& c) {
   uint64_t h = 0;
-  const std::string s = ModeName(c.view) + ("|" + std::to_string(std::lround(c.distance_mm * 10)) + "|") +
+  const std::string distance = c.auto_distance ? std::string("auto") : std::to_string(std::lround(c.distance_mm * 10));
+  const std::string s = ModeName(c.view) + ("|" + distance + "|") +
                         (c.view == SweepView::kFar ? std::string("-") : ModeName(c.locate) + ("|" + c.detections_file));
   for (unsigned char ch : s) h = MixSeed(h, ch);
   return h;
@@ -655,7 +651,7 @@ std::vector<SampleKey> SweepSampleKeys(const SweepConfig& config, const std::vec
 struct SweepRunState {
   const SweepConfig* config;
   const SweepOptions* options;
-  const SweepCalibration* cal;
+  const RigCalibration* cal;
   const ActiveConfigurations* configs;
   const SweepModels* models;
   const std::vector<SampleKey>* keys;
@@ -742,7 +738,7 @@ void RunPendingSamples(const SweepRunState& st, const std::vector<size_t>& pendi
 
 // The GT of each object: its placement calibrated from eye-in-hand views, cached per object in gt/ (with
 // the config hash it belongs to), computed on `threads` rigs where missing.
-std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOptions& options, const SweepCalibration& cal,
+std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOptions& options, const RigCalibration& cal,
                                         const SweepModels& models) {
   const std::string gt_dir = (fs::path(options.out_dir) / "gt").string();
   MakeDirectories(gt_dir);
@@ -808,7 +804,7 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   SweepSummary summary;
   MakeDirectories(options.out_dir);
   const RigLayout layout;
-  const SweepCalibration cal = LoadCalibration(config, layout);
+  const RigCalibration cal = LoadCalibration(config, layout);
   const ActiveConfigurations configs = SelectConfigurations(config, options, &summary.skipped);
   const SweepModels models = PrepareModels(config, options, configs.methods);
   const std::vector<SampleKey> keys = SweepSampleKeys(config, configs.active, options.quick);
@@ -874,7 +870,7 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
 size_t ExportSweepTopViews(const SweepConfig& config, bool quick, const std::string& out_dir) {
   if (const std::string e = config.Check(); !e.empty()) ThrowError(config.path, "", e);
   const RigLayout layout;
-  const SweepCalibration cal = LoadCalibration(config, layout);
+  const RigCalibration cal = LoadCalibration(config, layout);
   const int P = config.MaxRepeats(quick), P_full = config.MaxRepeats(false);
   const fs::path work = out_dir + ".partial";
   std::error_code ec;

@@ -66,10 +66,7 @@ struct ServiceHarness {
     top = std::make_unique<ReplayOnceCamera>(&rig->top_camera());
     hand = std::make_unique<ReplayOnceCamera>(&rig->hand_camera());
     estimator = MakePoseEstimator("ppf", dir + "/models");
-    RigCalibration cal;
-    cal.T_base_cam_top = ro.layout.T_base_cam_top;
-    cal.T_flange_cam_hand = ro.layout.T_flange_cam_hand;
-    cal.support_z_mm = ro.layout.T_base_table.translation().z();
+    RigCalibration cal = NominalCalibration(ro.layout);
     pipeline = std::make_unique<HybridPipeline>(
         &rig->robot(), top.get(), hand.get(), estimator.get(),
         DiametersFromModelsInfo(dir + "/models/models_info.json"), cal, PipelineOptions());

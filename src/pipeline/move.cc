@@ -29,6 +29,7 @@ MovePlan PlanOneStageMove(const Eigen::Vector3d& A_cam_top, const Pose& T_base_c
     return plan;
   }
   plan.A_base = T_base_cam_top * A_cam_top;
+  plan.working_distance_mm = options.working_distance_mm;
   const Eigen::Vector3d eye = plan.A_base + Eigen::Vector3d(0, 0, options.working_distance_mm);
   Eigen::Vector3d up = options.image_up_base;
   up.z() = 0.0;

@@ -34,6 +34,7 @@ struct MovePlan {
   Eigen::Vector3d A_base = Eigen::Vector3d::Zero();  // the target's highest point, base frame
   Pose T_base_cam_hand = Pose::Identity();           // where the eye-in-hand camera is to be
   Pose T_base_flange = Pose::Identity();             // the commanded flange pose
+  double working_distance_mm = 0.0;                  // camera to A_base
 };
 
 // A_cam_top: the location of Step 4 (top camera frame, mm). T_base_cam_top: the calibrated top camera;

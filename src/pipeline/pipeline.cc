@@ -1,9 +1,7 @@
 #include "src/pipeline/pipeline.h"
 
 #include <chrono>
-#include <filesystem>
 
-#include "calibration/io.h"
 #include "datasets/bop.h"
 #include "src/core/error.h"
 #include "src/core/normals.h"
@@ -18,23 +16,6 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-RigCalibration RigCalibration::Load(const std::string& dir) {
-  namespace fs = std::filesystem;
-  RigCalibration c;
-  const fs::path d(dir);
-  Require(fs::is_directory(d), dir, "", "not a calibration folder (the output of `dlppf calibrate all`)");
-  c.T_base_cam_top = ReadTopCameraCalibration((d / "top_camera_result.json").string());
-  c.T_flange_cam_hand = ReadHandEyeCalibration((d / "hand_eye_result.json").string());
-  const fs::path tt = d / "turntable_result.json";
-  if (fs::exists(tt)) {
-    Pose T_base_table;
-    double offset = 0.0;
-    ReadTurntableCalibration(tt.string(), &T_base_table, &offset);
-    c.support_z_mm = T_base_table.translation().z();  // the table frame's origin is on the disc's top face
-  }
-  return c;
-}
-
 std::string PipelineOptions::Check() const {
   if (std::string e = mapping.Check(); !e.empty()) return "mapping: " + e;
   if (std::string e = move.Check(); !e.empty()) return "move: " + e;
@@ -43,6 +24,8 @@ std::string PipelineOptions::Check() const {
   if (std::string e = normals.Check(); !e.empty()) return "normals: " + e;
   if (std::string e = planes.Check(); !e.empty()) return "planes: " + e;
   if (remove_support_planes && remove_outside) return "remove_support_planes is for the whole capture (remove_outside false)";
+  if (active_distance)
+    if (std::string e = active_distance->Check(); !e.empty()) return "active_distance: " + e;
   return "";
 }
 
@@ -99,13 +82,29 @@ TargetLocation HybridPipeline::LocateIn(const RgbdFrame& top, const BoxQuery& qu
   return loc;
 }
 
-MovePlan HybridPipeline::PlanMove(const TargetLocation& location) const {
+double HybridPipeline::WorkingDistanceFor(int obj_id) const {
+  if (!options_.active_distance) return options_.move.working_distance_mm;
+  const auto it = diameters_.find(obj_id);
+  if (it == diameters_.end())
+    ThrowError("", "class_id", "the working distance is chosen from the class's size (active distance): unknown class id " +
+                                   std::to_string(obj_id));
+  return ActiveWorkingDistance(it->second, *options_.active_distance).distance_mm;
+}
+
+MovePlan HybridPipeline::PlanMove(const TargetLocation& location, int obj_id) const {
+  MovePlan p;
   if (!location.ok) {
-    MovePlan p;
     p.error = "no target location: " + location.error;
     return p;
   }
-  return PlanOneStageMove(location.A_cam, calibration_.T_base_cam_top, calibration_.T_flange_cam_hand, options_.move);
+  MoveOptions move = options_.move;
+  try {
+    move.working_distance_mm = WorkingDistanceFor(obj_id);
+  } catch (const Error& e) {
+    p.error = e.what();
+    return p;
+  }
+  return PlanOneStageMove(location.A_cam, calibration_.T_base_cam_top, calibration_.T_flange_cam_hand, move);
 }
 
 void HybridPipeline::Move(const MovePlan& plan, StepTiming* timing) {
@@ -193,7 +192,7 @@ CycleOutcome HybridPipeline::RunCycle(const DetectionSource& detections) {
     if (!loc.ok) {
       q.error = "locate: " + loc.error;
     } else {
-      const MovePlan plan = PlanMove(loc);
+      const MovePlan plan = PlanMove(loc, pq.obj_id);
       if (!plan.ok) {
         q.error = "move: " + plan.error;
         q.move = plan;

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration/rig_calibration.h"
 #include "datasets/results.h"
 #include "src/detect/detector.h"
 #include "src/detect/ooidh.h"
@@ -22,20 +23,11 @@
 #include "src/pipeline/cloud_removal.h"
 #include "src/pipeline/mapping.h"
 #include "src/pipeline/move.h"
+#include "src/pipeline/working_distance.h"
 #include "src/ppf/estimator.h"
 #include "src/rig/interfaces.h"
 
 namespace dlppf {
-
-// The calibrated rig the pipeline works with (never the simulator's truth).
-struct RigCalibration {
-  Pose T_base_cam_top = Pose::Identity();     // top camera in the robot base
-  Pose T_flange_cam_hand = Pose::Identity();  // hand-eye
-  std::optional<double> support_z_mm;         // the turntable's top face, base frame
-  // Reads the results of `dlppf calibrate all` in `dir`: top_camera_result.json and hand_eye_result.json
-  // (required) and turntable_result.json (optional: the support height).
-  static RigCalibration Load(const std::string& dir);
-};
 
 struct PipelineOptions {
   MappingOptions mapping;
@@ -56,6 +48,9 @@ struct PipelineOptions {
   // step (SamplingScaledPcaNormals), for the crop's points only.
   OrganizedPcaNormalOptions normals = SamplingScaledPcaNormals();
   std::vector<int> query_classes;  // OoIDH: the classes to query (empty: every detected class)
+  // Set: Step 5 moves to the target class's ActiveWorkingDistance (the paper's future work #1) instead
+  // of move.working_distance_mm; PlanMove then needs the class.
+  std::optional<ActiveDistanceOptions> active_distance;
   std::string Check() const;
 };
 
@@ -106,8 +101,12 @@ class HybridPipeline {
   TargetLocation Locate(const BoxQuery& query, StepTiming* timing = nullptr) const;
   // Step 4 on a given top-view capture (a server keeps one per client session).
   TargetLocation LocateIn(const RgbdFrame& top, const BoxQuery& query, StepTiming* timing = nullptr) const;
-  // Step 5: the one-stage move plan (not executed).
-  MovePlan PlanMove(const TargetLocation& location) const;
+  // Step 5: the one-stage move plan (not executed), at the preset working distance or, with
+  // options.active_distance, at the distance chosen for class obj_id (required then).
+  MovePlan PlanMove(const TargetLocation& location, int obj_id = 0) const;
+  // The working distance Step 5 uses for class obj_id (the preset one without active_distance); throws
+  // for an unknown class when the distance depends on it.
+  double WorkingDistanceFor(int obj_id) const;
   // Step 5: executes a plan on the robot.
   void Move(const MovePlan& plan, StepTiming* timing = nullptr);
   // Steps 6-7 after the move: capture, cloud removal around A_base, PPF for obj_id, pose in base. A mask

@@ -15,6 +15,7 @@
 #include "datasets/visibility.h"
 #include "calibration/calibration.h"
 #include "calibration/io.h"
+#include "calibration/rig_calibration.h"
 #include "src/core/mesh.h"
 #include "src/core/error.h"
 #include "src/core/pose_json.h"
@@ -299,15 +300,8 @@ void TurntableCollector::SetUpSplits() {
 }
 
 void TurntableCollector::LoadCalibration() {
-  const fs::path d(opt_.calibration_dir);
-  chain_.T_flange_cam = ReadHandEyeCalibration((d / "hand_eye_result.json").string());
-  chain_.hand_eye_covariance = ReadCalibrationCovariance((d / "hand_eye_result.json").string(), "hand-eye");
-  ReadTurntableCalibration((d / "turntable_result.json").string(), &chain_.T_base_table, &chain_.encoder_offset_rad);
-  chain_.turntable_covariance = ReadCalibrationCovariance((d / "turntable_result.json").string(), "turntable");
-  chain_.T_base_cam_top = ReadTopCameraCalibration((d / "top_camera_result.json").string());
-  chain_.top_camera_covariance = ReadCalibrationCovariance((d / "top_camera_result.json").string(), "top-camera");
-  chain_.flange_covariance =
-      RobotRepeatabilityCovariance(opt_.noise.robot_rotation_sigma_deg, opt_.noise.robot_translation_sigma_mm);
+  chain_ = RigCalibration::Load(opt_.calibration_dir, RigCalibration::kAll)
+               .Chain(RobotRepeatabilityCovariance(opt_.noise.robot_rotation_sigma_deg, opt_.noise.robot_translation_sigma_mm));
   if (splits_.size() < 2) ThrowError("", "calibration_dir", "the calibrated GT needs an eye-in-hand split (a distance)");
 }
 

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "calibration/io.h"
+#include "calibration/rig_calibration.h"
 #include "datasets/bop.h"
 #include "datasets/bop_dataset.h"
 #include "datasets/bop_images.h"
@@ -127,17 +128,10 @@ LoadedRecording Load(const RecordingDatasetOptions& o, bool read_top_camera) {
       ThrowError(L.captures, w, "an eye-in-hand frame needs T_base_flange and distance_mm");
     L.has_top = L.has_top || f.camera == "top";
   }
-  const fs::path cal(o.calibration_dir);
-  GtChainUncertainty& c = L.chain;
-  c.T_flange_cam = ReadHandEyeCalibration((cal / "hand_eye_result.json").string());
-  c.hand_eye_covariance = ReadCalibrationCovariance((cal / "hand_eye_result.json").string(), "hand-eye");
-  ReadTurntableCalibration((cal / "turntable_result.json").string(), &c.T_base_table, &c.encoder_offset_rad);
-  c.turntable_covariance = ReadCalibrationCovariance((cal / "turntable_result.json").string(), "turntable");
-  if (L.has_top && read_top_camera) {
-    c.T_base_cam_top = ReadTopCameraCalibration((cal / "top_camera_result.json").string());
-    c.top_camera_covariance = ReadCalibrationCovariance((cal / "top_camera_result.json").string(), "top-camera");
-  }
-  c.flange_covariance = RobotRepeatabilityCovariance(o.robot_sigma_deg, o.robot_sigma_mm);
+  // The top camera's result is needed only where there are top views to give GT.
+  const unsigned parts =
+      RigCalibration::kHandEye | RigCalibration::kTurntable | (L.has_top && read_top_camera ? RigCalibration::kTopCamera : 0u);
+  L.chain = RigCalibration::Load(o.calibration_dir, parts).Chain(RobotRepeatabilityCovariance(o.robot_sigma_deg, o.robot_sigma_mm));
   // models_dir is the folder of models_info.json and the PLYs, as --models is everywhere.
   const std::string info_path = (fs::path(o.models_dir) / "models_info.json").string();
   L.infos = ReadModelsInfo(info_path);

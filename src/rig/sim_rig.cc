@@ -19,6 +19,16 @@ std::string RigLayout::Check() const {
   return "";
 }
 
+RigCalibration NominalCalibration(const RigLayout& layout) {
+  RigCalibration c;
+  c.T_base_cam_top = layout.T_base_cam_top;
+  c.T_flange_cam_hand = layout.T_flange_cam_hand;
+  c.T_base_table = layout.T_base_table;
+  c.support_z_mm = layout.T_base_table.translation().z();
+  c.source = "nominal";
+  return c;
+}
+
 std::string SimNoiseOptions::Check() const {
   if (!(robot_translation_sigma_mm >= 0 && robot_rotation_sigma_deg >= 0 && turntable_sigma_deg >= 0))
     return "noise sigmas must be non-negative";

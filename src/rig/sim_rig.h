@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration/rig_calibration.h"
 #include "datasets/objects/catalogue.h"
 #include "datasets/objects/object_set.h"
 #include "src/rig/interfaces.h"
@@ -43,6 +44,10 @@ struct RigLayout {
   double table_checker_mm = 60.0;
   std::string Check() const;
 };
+
+// The layout's own geometry as the rig's calibration ("nominal": no calibration error; the support
+// plane on the disc's top face).
+RigCalibration NominalCalibration(const RigLayout& layout);
 
 struct SimNoiseOptions {
   double robot_translation_sigma_mm = 0.02;  // repeatability, per axis

@@ -336,13 +336,19 @@ struct PipelineService::Impl {
       Fault("locate: the box centre (" + std::to_string(q.u) + ", " + std::to_string(q.v) + ") lies outside the " +
                 std::to_string(session.top.rgb.width) + "x" + std::to_string(session.top.rgb.height) + " image",
             xmlrpc_c::fault::CODE_INDEX);
+    // The class is optional unless the working distance depends on it (the server's --distance auto).
+    const int class_id = Has(p, "class_id") ? Integer(p, "class_id", "locate") : 0;
+    if (pipeline->options().active_distance && !pipeline->KnowsClass(class_id))
+      Fault("locate: the working distance is chosen from the class's size (--distance auto): send a known class_id, got " +
+                std::to_string(class_id),
+            xmlrpc_c::fault::CODE_REQUEST_REFUSED);
     // A malformed request is refused as such; the lease is checked once the request is sound.
     BeginCall(id, &session, "locate");
     CallScope scope{this, id};
     StepTiming timing;
     const TargetLocation loc = pipeline->LocateIn(session.top, q, &timing);
     if (!loc.ok) Fault("locate: " + loc.error, xmlrpc_c::fault::CODE_REQUEST_REFUSED);
-    const MovePlan plan = pipeline->PlanMove(loc);
+    const MovePlan plan = pipeline->PlanMove(loc, class_id);
     session.location = loc;
     session.plan = plan;
     if (plan.ok) session.state = State::kLocated;
@@ -356,7 +362,7 @@ struct PipelineService::Impl {
              {"reason", xmlrpc_c::value_string(plan.error)},
              {"T_base_flange", Pose16(plan.T_base_flange)},
              {"T_base_cam_hand", Pose16(plan.T_base_cam_hand)},
-             {"working_distance_mm", xmlrpc_c::value_double(pipeline->options().move.working_distance_mm)},
+             {"working_distance_mm", xmlrpc_c::value_double(plan.working_distance_mm)},
              {"mapping_ms", xmlrpc_c::value_double(timing.mapping_ms)}};
     return xmlrpc_c::value_struct(r);
   }
@@ -487,7 +493,8 @@ struct PipelineService::Impl {
              {"lease_holder", xmlrpc_c::value_string(holder)},
              {"lease_waiting", xmlrpc_c::value_int(waiting)},
              {"uptime_s", xmlrpc_c::value_double(up)},
-             {"working_distance_mm", xmlrpc_c::value_double(pipeline->options().move.working_distance_mm)}};
+             {"working_distance_mm", xmlrpc_c::value_double(pipeline->options().move.working_distance_mm)},
+             {"active_distance", xmlrpc_c::value_boolean(pipeline->options().active_distance.has_value())}};
     return xmlrpc_c::value_struct(r);
   }
 

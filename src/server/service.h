@@ -2,7 +2,10 @@
 // methods over the hybrid pipeline. Client messages are odd, server replies even:
 //
 //   capture  {msg_id: 1, session?, inline_image?}      -> {msg_id: 2, session, capture, image_path, ...}
-//   locate   {msg_id: 3, session, u, v, diameter_px}   -> {msg_id: 4, A_cam_top, A_base, T_base_flange, ...}
+//   locate   {msg_id: 3, session, u, v, diameter_px, class_id?}
+//                                                      -> {msg_id: 4, A_cam_top, A_base, T_base_flange,
+//                                                          working_distance_mm, ...}
+//            (class_id is required by a server with --distance auto: the move's distance is the class's)
 //   move_robot {session, T_base_flange (16, row-major)} -> {arrived, T_base_flange (reported)}
 //   estimate {msg_id: 5, session, class_id, keep_lease?} -> {msg_id: 6, found, t_mm, R, euler_zyx_deg, ...}
 //   release {session}                                  -> {released}  (ends the session's rig lease)

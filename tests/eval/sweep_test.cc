@@ -46,6 +46,7 @@ std::string SmokeConfig(bool with_far = true) {
          far + R"(
     {"name": "proposed_200", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"},
     {"name": "move_200_nocrop", "group": "ablation", "view": "move", "distance_mm": 200, "locate": "oracle"},
+    {"name": "proposed_auto", "view": "move", "distance_mm": "auto", "locate": "oracle", "crop": "size"},
     {"name": "maskrcnn_200", "view": "move", "distance_mm": 200, "locate": "detections",
      "detections_file": "/nonexistent/detections.json", "crop": "size"}
   ],
@@ -126,11 +127,30 @@ TEST(SweepConfigTest, ErrorsNameTheKey) {
   EXPECT_EQ(st, HandStereo::kSgbm);
 }
 
+TEST(SweepConfigTest, AutoDistanceIsForMoveViewsOnly) {
+  const std::string head = R"({"format": "dlppf-sweep-1", "configurations": [)";
+  const SweepConfig c = ParseSweepConfig(
+      head + R"({"name": "a", "view": "move", "distance_mm": "auto", "locate": "oracle", "crop": "size"},
+                 {"name": "b", "view": "move", "distance_mm": 200, "locate": "oracle", "crop": "size"}]})",
+      "auto.json");
+  ASSERT_EQ(c.configurations.size(), 2u);
+  EXPECT_TRUE(c.configurations[0].auto_distance);
+  EXPECT_FALSE(c.configurations[1].auto_distance);
+  EXPECT_NE(c.configurations[0].Signature(), c.configurations[1].Signature());
+  EXPECT_NE(c.configurations[0].Signature().find("|auto|"), std::string::npos);
+  EXPECT_NE(ErrorOf(head + R"({"name": "a", "view": "far", "distance_mm": "auto"}]})").find("for move views"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(head + R"({"name": "a", "view": "move", "distance_mm": "near", "locate": "oracle"}]})")
+                .find("configurations[0].distance_mm: expected a number in [150, 1500] or \"auto\""),
+            std::string::npos)
+      << ErrorOf(head + R"({"name": "a", "view": "move", "distance_mm": "near", "locate": "oracle"}]})");
+}
+
 TEST(SweepConfigTest, PaperConfigExpandsCurveAndEstimators) {
   const SweepConfig c = ReadSweepConfig(std::string(DLPPF_SOURCE_DIR) + "/eval/configs/paper.json");
   std::map<std::string, const SweepConfiguration*> by_name;
   for (const SweepConfiguration& k : c.configurations) by_name[k.name] = &k;
-  for (const char* n : {"vidal_1000", "vidal_850", "proposed_200", "proposed_200_maskrcnn", "crop_1000", "move_200_nocrop",
+  for (const char* n : {"vidal_1000", "vidal_850", "proposed_200", "proposed_auto", "proposed_200_maskrcnn", "crop_1000", "move_200_nocrop",
                         "oracle_200", "curve_200", "curve_1000", "est_pcl-ppf@proposed_200", "est_opencv-ppf@crop_1000"})
     EXPECT_TRUE(by_name.count(n)) << n;
   // The baseline: the whole-scene PPF settings, with the support planes kept; the ablation removes them.
@@ -142,6 +162,8 @@ TEST(SweepConfigTest, PaperConfigExpandsCurveAndEstimators) {
   EXPECT_EQ(by_name["proposed_200"]->repeats, 25);  // the paper's 9 x 12 x 25 = 2700 samples
   EXPECT_EQ(c.objects.size() * c.steps * by_name["proposed_200"]->repeats, 2700u);
   EXPECT_EQ(by_name["curve_500"]->view, SweepView::kMove);
+  EXPECT_TRUE(by_name["proposed_auto"]->auto_distance);
+  EXPECT_EQ(by_name["proposed_auto"]->locate, SweepLocate::kDetector);
   EXPECT_EQ(by_name["curve_200"]->Signature(), by_name["proposed_200"]->Signature());  // computed once
   EXPECT_FALSE(by_name["est_pcl-ppf@proposed_200"]->in_quick);
   EXPECT_EQ(c.hash.size(), 16u);
@@ -255,6 +277,14 @@ TEST(SweepTest, SmokeSweepWritesEveryReport) {
         EXPECT_TRUE(v.get<double>() >= 0 && v.get<double>() <= 100) << name;
       }
   }
+  // The active distance: the duck (104.8 mm) fills 80 % of the D435's vertical field closer than its
+  // min-Z, so the move stops at min-Z + 25 mm; the tables give the distance per object beside the scores.
+  const nlohmann::json& a = j.at("configurations").at("proposed_auto");
+  EXPECT_EQ(a.at("samples").get<int>(), 2);
+  EXPECT_NEAR(a.at("distance_mm").at(0).get<double>(), 446.8 * 50 / 126 + 25, 0.05);  // f = 424 / tan(43.5 deg)
+  EXPECT_DOUBLE_EQ(a.at("pass_add_pct").at(1).get<double>(), 100.0);
+  EXPECT_NE(t3.find("ours: `proposed_auto` working distance mm (n=2) | 202 |"), std::string::npos) << t3;
+  EXPECT_NE(ReadFileToString(dir + "/table5.md").find("ours: `proposed_auto` PPF"), std::string::npos);
   // The crop keeps far fewer points than the whole capture.
   EXPECT_LT(p.at("points_median").get<double>(), j.at("configurations").at("move_200_nocrop").at("points_median").get<double>() / 4);
   // One CSV row per sample, after the stamp and the header.

@@ -51,10 +51,7 @@ TEST_F(PipelineTest, OneCycleFindsTheTargetOnTheTurntable) {
   o.seed = 5;
   SimulatedRig rig(o);
   const std::unique_ptr<PoseEstimator> ppf = MakePoseEstimator("ppf", dir_ + "/models");
-  RigCalibration cal;  // the true rig as the calibration (the calibration's own error is tested elsewhere)
-  cal.T_base_cam_top = o.layout.T_base_cam_top;
-  cal.T_flange_cam_hand = o.layout.T_flange_cam_hand;
-  cal.support_z_mm = o.layout.T_base_table.translation().z();
+  RigCalibration cal = NominalCalibration(o.layout);  // the true rig as the calibration (the calibration's own error is tested elsewhere)
   HybridPipeline pipeline(&rig.robot(), &rig.top_camera(), &rig.hand_camera(), ppf.get(),
                           DiametersFromModelsInfo(dir_ + "/models/models_info.json"), cal, PipelineOptions());
   for (const auto& [obj, angle] : std::vector<std::pair<int, double>>{{3, 30.0}, {7, 200.0}}) {
@@ -95,10 +92,7 @@ TEST_F(PipelineTest, RecordedRigWithoutDisparityRunsTheSameSteps) {
   rig.SetTurntableScene(3, 0, 40.0);
   const Pose truth = rig.TrueT_base_obj(0);
   const Detection2D det = OracleDetection(rig, 3, truth);
-  RigCalibration cal;
-  cal.T_base_cam_top = o.layout.T_base_cam_top;
-  cal.T_flange_cam_hand = o.layout.T_flange_cam_hand;
-  cal.support_z_mm = o.layout.T_base_table.translation().z();
+  RigCalibration cal = NominalCalibration(o.layout);
   const std::unique_ptr<PoseEstimator> ppf = MakePoseEstimator("ppf", dir_ + "/models");
   const auto diameters = DiametersFromModelsInfo(dir_ + "/models/models_info.json");
   HybridPipeline sim(&rig.robot(), &rig.top_camera(), &rig.hand_camera(), ppf.get(), diameters, cal, PipelineOptions());
@@ -187,6 +181,41 @@ TEST_F(PipelineTest, StepsRefuseToRunOutOfOrder) {
   EXPECT_FALSE(pipeline.PlanMove(loc).ok);
   EXPECT_THROW(pipeline.Move(pipeline.PlanMove(loc)), Error);
   EXPECT_THROW(RigCalibration::Load(testing::TempDir() + "/no_such_calibration"), Error);
+}
+
+TEST_F(PipelineTest, ActiveDistanceMovesToTheClasssDistance) {
+  // Step 5 with the paper's future work #1: a small class ends at min-Z + margin, a large one farther up;
+  // without a known class the plan is refused (the preset distance is not silently used).
+  SimRigOptions o;
+  SimulatedRig rig(o);
+  const std::unique_ptr<PoseEstimator> ppf = MakePoseEstimator("ppf", dir_ + "/models");
+  PipelineOptions po;
+  po.active_distance = ActiveDistanceOptions();
+  ASSERT_EQ(po.Check(), "");
+  HybridPipeline pipeline(&rig.robot(), &rig.top_camera(), &rig.hand_camera(), ppf.get(), {{3, 104.81}, {9, 288.38}},
+                          NominalCalibration(o.layout), po);
+  TargetLocation loc;
+  loc.ok = true;
+  loc.A_cam = o.layout.T_base_cam_top.inverse() * Eigen::Vector3d(600, 0, 120);
+  const MovePlan duck = pipeline.PlanMove(loc, 3);
+  ASSERT_TRUE(duck.ok) << duck.error;
+  EXPECT_NEAR(duck.working_distance_mm, 447.0 * 50 / 126 + 25, 1e-6);  // min-Z bound
+  EXPECT_NEAR((duck.T_base_cam_hand.translation() - duck.A_base).norm(), duck.working_distance_mm, 1e-6);
+  const MovePlan phone = pipeline.PlanMove(loc, 9);
+  ASSERT_TRUE(phone.ok) << phone.error;
+  EXPECT_NEAR(phone.working_distance_mm, 288.38 * 0.93125 / 0.8, 1e-6);  // 80 % of the vertical field
+  EXPECT_NEAR(phone.T_base_cam_hand.translation().z() - phone.A_base.z(), phone.working_distance_mm, 1e-6);
+  const MovePlan unknown = pipeline.PlanMove(loc);
+  EXPECT_FALSE(unknown.ok);
+  EXPECT_NE(unknown.error.find("unknown class"), std::string::npos) << unknown.error;
+  EXPECT_THROW(pipeline.WorkingDistanceFor(5), Error);
+  // Without it the preset distance, whatever the class.
+  HybridPipeline preset(&rig.robot(), &rig.top_camera(), &rig.hand_camera(), ppf.get(), {{3, 104.81}},
+                        NominalCalibration(o.layout), PipelineOptions());
+  EXPECT_DOUBLE_EQ(preset.PlanMove(loc, 3).working_distance_mm, 200.0);
+  EXPECT_DOUBLE_EQ(preset.WorkingDistanceFor(5), 200.0);
+  po.active_distance->fill_fraction = 0.0;
+  EXPECT_NE(po.Check().find("active_distance"), std::string::npos);
 }
 
 }  // namespace

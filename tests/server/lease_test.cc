@@ -84,10 +84,7 @@ class LeaseTest : public testing::Test {
     ro.seed = 5;
     rig_ = std::make_unique<SimulatedRig>(ro);
     estimator_ = MakePoseEstimator("ppf", dir_ + "/models");
-    RigCalibration cal;
-    cal.T_base_cam_top = ro.layout.T_base_cam_top;
-    cal.T_flange_cam_hand = ro.layout.T_flange_cam_hand;
-    cal.support_z_mm = ro.layout.T_base_table.translation().z();
+    RigCalibration cal = NominalCalibration(ro.layout);
     diameters_ = DiametersFromModelsInfo(dir_ + "/models/models_info.json");
     pipeline_ =
         std::make_unique<HybridPipeline>(&rig_->robot(), &rig_->top_camera(), &rig_->hand_camera(),

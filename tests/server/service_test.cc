@@ -69,10 +69,7 @@ class ServiceTest : public testing::Test {
     ro.seed = 3;
     rig_ = std::make_unique<SimulatedRig>(ro);
     estimator_ = MakePoseEstimator("ppf", dir_ + "/models");
-    RigCalibration cal;
-    cal.T_base_cam_top = ro.layout.T_base_cam_top;
-    cal.T_flange_cam_hand = ro.layout.T_flange_cam_hand;
-    cal.support_z_mm = ro.layout.T_base_table.translation().z();
+    RigCalibration cal = NominalCalibration(ro.layout);
     pipeline_ = std::make_unique<HybridPipeline>(&rig_->robot(), &rig_->top_camera(), &rig_->hand_camera(), estimator_.get(),
                                                  DiametersFromModelsInfo(dir_ + "/models/models_info.json"), cal,
                                                  PipelineOptions());
@@ -138,6 +135,41 @@ TEST_F(ServiceTest, StepsOneToSevenFindTheDuck) {
   const std::string status = service_->HandleXml("<?xml version=\"1.0\"?><methodCall><methodName>status</methodName></methodCall>");
   EXPECT_EQ(Member(status, "captures"), "1");
   EXPECT_EQ(Member(status, "estimates"), "1");
+}
+
+TEST_F(ServiceTest, AutoDistanceNeedsTheClassAtLocate) {
+  // `dlppf serve --distance auto`: Msg 3 must name the class (the working distance is the class's), an
+  // unknown one is a fault, and Msg 4 reports the distance the move plan used.
+  PipelineOptions po;
+  po.active_distance = ActiveDistanceOptions();
+  SimRigOptions ro;
+  HybridPipeline pipeline(&rig_->robot(), &rig_->top_camera(), &rig_->hand_camera(), estimator_.get(),
+                          DiametersFromModelsInfo(dir_ + "/models/models_info.json"), NominalCalibration(ro.layout), po);
+  ServiceOptions so;
+  so.out_dir = dir_ + "/out_auto";
+  PipelineService service(&pipeline, server_rig_.get(), so);
+  const std::string r2 = service.HandleXml(Call("capture", Int("msg_id", 1)));
+  ASSERT_FALSE(IsFault(r2)) << r2;
+  const std::string session = Member(r2, "session");
+  const Eigen::Vector2d c = RcVisardColor().Project(ro.layout.T_base_cam_top.inverse() * rig_->TrueT_base_obj(0).translation());
+  const std::string box = Int("msg_id", 3) + Str("session", session) + Dbl("u", c.x()) + Dbl("v", c.y()) + Dbl("diameter_px", 180);
+  const std::string none = service.HandleXml(Call("locate", box));
+  EXPECT_TRUE(IsFault(none));
+  EXPECT_NE(none.find("send a known class_id"), std::string::npos) << none;
+  EXPECT_TRUE(IsFault(service.HandleXml(Call("locate", box + Int("class_id", 8)))));
+  const std::string r4 = service.HandleXml(Call("locate", box + Int("class_id", 3)));
+  ASSERT_FALSE(IsFault(r4)) << r4;
+  EXPECT_EQ(Member(r4, "reachable"), "1");
+  const double expected = ActiveWorkingDistance(DiametersFromModelsInfo(dir_ + "/models/models_info.json").at(3),
+                                                ActiveDistanceOptions())
+                              .distance_mm;
+  EXPECT_NEAR(std::stod(Member(r4, "working_distance_mm")), expected, 1e-3);
+  const std::vector<double> A = Numbers(r4, "A_base"), T = Numbers(r4, "T_base_cam_hand");
+  ASSERT_EQ(A.size(), 3u);
+  ASSERT_EQ(T.size(), 16u);
+  EXPECT_NEAR(T[11] - A[2], expected, 1e-3);
+  const std::string status = service.HandleXml("<?xml version=\"1.0\"?><methodCall><methodName>status</methodName></methodCall>");
+  EXPECT_EQ(Member(status, "active_distance"), "1");
 }
 
 TEST_F(ServiceTest, MalformedRequestsGetFaultsAndTheServiceStaysUp) {

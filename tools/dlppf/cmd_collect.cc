@@ -8,12 +8,13 @@
 #include <string>
 #include <vector>
 
-#include "calibration/io.h"
+#include "calibration/rig_calibration.h"
 #include "datasets/bop.h"
 #include "datasets/objects/catalogue.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/rig/collect.h"
+#include "src/rig/sim_rig.h"
 #include "src/rig/sim_session.h"
 #include "src/server/remote_rig.h"
 #include "tools/dlppf/args.h"
@@ -102,15 +103,11 @@ int RunCollect(const std::vector<std::string>& argv) {
   }
   // Where the views aim, and the hand-eye they are planned with.
   const std::string cal = a.String("calibration", "nominal");
-  RigLayout layout;
-  co.T_base_table = layout.T_base_table;
-  co.T_flange_cam_hand = layout.T_flange_cam_hand;
-  if (cal != "nominal") {
-    if (!DirectoryExists(cal)) ThrowError(cal, "--calibration", "not a directory (or 'nominal')");
-    double offset = 0.0;
-    ReadTurntableCalibration((fs::path(cal) / "turntable_result.json").string(), &co.T_base_table, &offset);
-    co.T_flange_cam_hand = ReadHandEyeCalibration((fs::path(cal) / "hand_eye_result.json").string());
-  }
+  if (cal != "nominal" && !DirectoryExists(cal)) ThrowError(cal, "--calibration", "not a directory (or 'nominal')");
+  const RigCalibration rc = cal == "nominal" ? NominalCalibration(RigLayout())
+                                             : RigCalibration::Load(cal, RigCalibration::kHandEye | RigCalibration::kTurntable);
+  co.T_base_table = rc.T_base_table;
+  co.T_flange_cam_hand = rc.T_flange_cam_hand;
   if (const std::string e = co.Check(); !e.empty()) ThrowError("", "--objects/--steps/--repeats/--distances", e);
 
   CollectRig rig;

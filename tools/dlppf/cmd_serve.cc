@@ -21,6 +21,7 @@
 #include "src/server/remote_rig.h"
 #include "src/server/rigs.h"
 #include "src/server/service.h"
+#include "src/sim/sensors.h"
 #include "tools/dlppf/args.h"
 #include "tools/dlppf/commands.h"
 #include "tools/dlppf/server_args.h"
@@ -33,7 +34,7 @@ namespace fs = std::filesystem;
 constexpr const char* kHelp =
     "usage: dlppf serve --out DIR [--port 8765] [--bind 127.0.0.1] [--rig sim|recorded|remote]\n"
     "                   [--calibration DIR] [--models DIR] [--method ppf|ppf-scene|opencv-ppf|pcl-ppf]\n"
-    "                   [--distance MM] [--objects 1,2,...] [--occluders N] [--step-deg D] [--seed S]\n"
+    "                   [--distance MM|auto] [--objects 1,2,...] [--occluders N] [--step-deg D] [--seed S]\n"
     "                   [--recording DIR] [--rig-url URL] [--rig-token-file FILE] [--port-file FILE]\n"
     "                   [--max-request-bytes N] [--threads N]\n"
     "                   [--max-conn-per-address N] [--header-timeout S] [--token-file FILE]\n"
@@ -51,7 +52,9 @@ constexpr const char* kHelp =
     "  its cameras \"top\" and \"hand\"; it needs --calibration.\n"
     "--calibration: the output of `dlppf calibrate all` (top camera, hand-eye, turntable); without it the\n"
     "  simulated rig's nominal geometry. --models: a BOP models folder (default: the catalogue exported to\n"
-    "  DIR/models). --distance: the working distance of the one-stage move (default 200 mm).\n"
+    "  DIR/models). --distance: the working distance of the one-stage move (default 200 mm); auto: chosen\n"
+    "  per target from its class's diameter (80 % of the D435's vertical field of view, within [min-Z +\n"
+    "  25 mm, 1 m]; the paper's future work), which locate then needs as class_id.\n"
     "--threads: connections served at once (default 32), one request per connection; beyond it, and beyond\n"
     "  --max-conn-per-address (default 16) from one client address, a connection gets 503 at once.\n"
     "--header-timeout: seconds for the request line and headers (default 5); the body must then arrive at\n"
@@ -95,7 +98,12 @@ int RunServe(const std::vector<std::string>& argv) {
   svc.allow_remote_shutdown = !a.Flag("no-remote-shutdown");
   if (const std::string e = svc.Check(); !e.empty()) ThrowError("", "--lease-timeout/--lease-wait", e);
   PipelineOptions po;
-  po.move.working_distance_mm = a.Double("distance", 200.0);
+  // "auto": the paper's future work #1, the move to the located class's ActiveWorkingDistance; the
+  // default depth view is the D435 at the paper's 320x240.
+  if (a.String("distance", "") == "auto")
+    po.active_distance = ActiveDistanceOptions();
+  else
+    po.move.working_distance_mm = a.Double("distance", 200.0);
   if (const std::string e = po.Check(); !e.empty()) ThrowError("", "--distance", e);
   const double seed = a.Double("seed", 1);
   if (seed < 0 || seed != std::floor(seed)) ThrowError("", "--seed", "expected a non-negative integer");
@@ -148,9 +156,11 @@ int RunServe(const std::vector<std::string>& argv) {
     top = &sim->top_camera();
     hand = &sim->hand_camera();
     server_rig = MakeSimServerRig(sim.get(), sc);
-    cal.T_base_cam_top = ro.layout.T_base_cam_top;
-    cal.T_flange_cam_hand = ro.layout.T_flange_cam_hand;
-    cal.support_z_mm = ro.layout.T_base_table.translation().z();
+    cal = NominalCalibration(ro.layout);
+    if (po.active_distance) {  // the simulated hand camera's own mode
+      const StereoDepthModel hand_model = D435Depth(ro.hand_mode);
+      po.active_distance->view = {hand_model.OutputIntrinsics(), hand_model.MinZ()};
+    }
   } else if (rig_kind == "remote") {
     remote = std::make_unique<RemoteRig>(remote_options);
     robot = &remote->robot();
@@ -181,8 +191,10 @@ int RunServe(const std::vector<std::string>& argv) {
   mallopt(M_MMAP_THRESHOLD, 1 << 20);
 #endif
   ServeXmlRpc(&service, so, [&](int p) {
-    std::printf("dlppf serve: listening on http://%s:%d/RPC2 (rig %s, %s, working distance %.0f mm%s)\n", so.bind.c_str(), p,
-                rig_kind.c_str(), method.c_str(), po.move.working_distance_mm, so.token.empty() ? "" : ", token required");
+    const std::string distance =
+        po.active_distance ? std::string("auto") : std::to_string(std::lround(po.move.working_distance_mm)) + " mm";
+    std::printf("dlppf serve: listening on http://%s:%d/RPC2 (rig %s, %s, working distance %s%s)\n", so.bind.c_str(), p,
+                rig_kind.c_str(), method.c_str(), distance.c_str(), so.token.empty() ? "" : ", token required");
     std::fflush(stdout);
     if (!port_file.empty()) WriteFileAtomic(port_file, std::to_string(p) + "\n");
   });

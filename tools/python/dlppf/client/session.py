@@ -140,13 +140,16 @@ def _run_queries(proxy, log, session, m2, queries, rtt_capture, det_s, t_cycle, 
         row = {"capture": m2["capture"], "query": q["query_id"], "obj_id": q["obj_id"], "score_2d": round(q["score"], 4),
                "detect_ms": round(1000 * det_s, 3), "capture_top_rtt_ms": round(rtt_capture, 3)}
         try:
+            # class_id: a server with --distance auto chooses the working distance from the class's size.
             m4, rtt3 = _call(proxy, log, "locate", {"msg_id": 3, "session": session, "u": float(q["u"]),
-                                                     "v": float(q["v"]), "diameter_px": float(q["diameter_px"])})
+                                                     "v": float(q["v"]), "diameter_px": float(q["diameter_px"]),
+                                                     "class_id": int(q["obj_id"])})
         except ClientError as e:
             row.update(status="locate failed", reason=str(e))
             timings.append(row)
             continue
-        row.update(mapping_ms=round(m4["mapping_ms"], 3), locate_rtt_ms=round(rtt3, 3))
+        row.update(mapping_ms=round(m4["mapping_ms"], 3), locate_rtt_ms=round(rtt3, 3),
+                   working_distance_mm=round(m4["working_distance_mm"], 1))
         if not m4["reachable"]:
             row.update(status="unreachable", reason=m4["reason"])
             timings.append(row)
@@ -192,8 +195,8 @@ def _write_results(path, results):
 
 
 TIMING_FIELDS = ["capture", "query", "obj_id", "score_2d", "status", "detect_ms", "capture_top_rtt_ms", "mapping_ms",
-                 "locate_rtt_ms", "move_ms", "move_rtt_ms", "capture_ms", "removal_ms", "ppf_ms", "estimate_rtt_ms",
-                 "total_ms", "reason"]
+                 "working_distance_mm", "locate_rtt_ms", "move_ms", "move_rtt_ms", "capture_ms", "removal_ms", "ppf_ms",
+                 "estimate_rtt_ms", "total_ms", "reason"]
 
 
 def _write_timings(path, rows):
