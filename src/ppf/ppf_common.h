@@ -41,8 +41,13 @@ inline bool IsFilteredPair(const Eigen::Vector4f& f, float short_distance, float
 }
 
 // The rotation taking n to +x (the "g" frame of Drost: reference point at the origin, normal along x).
+// FromTwoVectors' quaternion is normalised again: in float, for n close to -x (1 + cos small but above
+// Eigen's 1e-5 switch to its SVD branch) w = sqrt(2 (1 + cos)) / 2 loses most of its digits and the
+// quaternion is off unit length (R^T R off I by up to 0.036 in PpfTest.AlignToXIsARotationForEveryNormal);
+// the candidate poses built from it were not rotations (a glue bottle's far view: 2e-3), and every
+// reader of rigid transforms refused them.
 inline Eigen::Matrix3f AlignToX(const Eigen::Vector3f& n) {
-  return Eigen::Quaternionf::FromTwoVectors(n, Eigen::Vector3f::UnitX()).toRotationMatrix();
+  return Eigen::Quaternionf::FromTwoVectors(n, Eigen::Vector3f::UnitX()).normalized().toRotationMatrix();
 }
 
 // Angle of p2 about the x axis in the reference point's g frame: atan2(z, y) of R (p2 - p1).

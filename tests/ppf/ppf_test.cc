@@ -11,6 +11,7 @@
 #include "datasets/objects/catalogue.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
+#include "src/ppf/ppf_common.h"
 
 namespace dlppf {
 namespace {
@@ -30,6 +31,22 @@ double SymmetricRotationErrorDeg(const ObjectModel& obj, const Pose& est, const 
     best = std::min(best, RotationAngleBetween(est.linear(), gt.linear() * S.topLeftCorner<3, 3>()));
   }
   return best * 180 / M_PI;
+}
+
+TEST(PpfTest, AlignToXIsARotationForEveryNormal) {
+  // Normals nearly opposite to +x are where float's FromTwoVectors loses its quaternion's unit length;
+  // every candidate pose is built from these frames, so they must be rotations.
+  std::mt19937 rng(5);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  double worst = 0.0;
+  for (int i = 0; i < 20000; ++i) {
+    const float spread = std::pow(10.0f, -1.0f - 4.0f * (i % 100) / 100.0f);  // 0.1 .. 1e-5 rad off -x
+    const Eigen::Vector3f n = (Eigen::Vector3f(-1, spread * g(rng), spread * g(rng))).normalized();
+    const Eigen::Matrix3f R = ppf_internal::AlignToX(n);
+    worst = std::max(worst, static_cast<double>((R.transpose() * R - Eigen::Matrix3f::Identity()).cwiseAbs().maxCoeff()));
+    EXPECT_GT((R * n).x(), 0.999f) << n.transpose();
+  }
+  EXPECT_LT(worst, 1e-5);
 }
 
 TEST(PpfTest, ModelFileRoundTripAndCorruption) {
