@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "calibration/rig_calibration.h"
+#include "datasets/results.h"
 #include "eval/sweep.h"
 #include "src/pipeline/working_distance.h"
 #include "src/core/camera.h"
@@ -34,20 +35,16 @@ struct SweepResult {
   double detect_ms = 0, mapping_ms = 0, capture_ms = 0, removal_ms = 0, ppf_ms = 0, total_ms = 0;
 };
 
-struct SweepBox {
-  int obj_id = 0;
-  double score = 1.0;
-  std::array<double, 4> bbox{0, 0, 0, 0};  // [x, y, w, h], top-view colour pixels
-};
-
 struct SweepSample {
   size_t index = 0;
   int obj = 0, step = 0, rep = 0;
   double reading_rad = 0.0;               // turntable encoder
   Pose T_base_obj_true = Pose::Identity();
   bool has_top = false;
-  std::vector<SweepBox> gt_boxes;         // visible boxes of the placed objects (target first)
-  std::map<std::string, std::vector<SweepBox>> detections;  // per detector: compact, detections file name
+  // The boxes ([x, y, w, h], top-view colour pixels; category_id, score; no masks, no ids) of the placed
+  // objects (target first; score 0: not visible, no GT box) and per detector (compact, a detections file).
+  std::vector<Detection2D> gt_boxes;
+  std::map<std::string, std::vector<Detection2D>> detections;
   std::map<std::string, double> detect_ms;                  // per detector, for this image
   std::map<std::string, SweepResult> results;               // per configuration name
 };

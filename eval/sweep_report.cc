@@ -512,22 +512,22 @@ class Writer {
         if (it == s.detections.end()) continue;
         ++images;
         ms.push_back(s.detect_ms.at(det));
-        std::vector<const SweepBox*> g;
-        for (const SweepBox& b : s.gt_boxes)
+        std::vector<const Detection2D*> g;
+        for (const Detection2D& b : s.gt_boxes)
           if (b.score > 0) {
             g.push_back(&b);
-            ++gt_count[b.obj_id];
+            ++gt_count[b.category_id];
             ++gts;
           }
-        std::vector<const SweepBox*> d;
-        for (const SweepBox& b : it->second) d.push_back(&b);
-        std::stable_sort(d.begin(), d.end(), [](const SweepBox* a, const SweepBox* b) { return a->score > b->score; });
+        std::vector<const Detection2D*> d;
+        for (const Detection2D& b : it->second) d.push_back(&b);
+        std::stable_sort(d.begin(), d.end(), [](const Detection2D* a, const Detection2D* b) { return a->score > b->score; });
         std::vector<bool> used(g.size(), false);
-        for (const SweepBox* x : d) {
+        for (const Detection2D* x : d) {
           int best = -1;
           double best_iou = 0.5;
           for (size_t k = 0; k < g.size(); ++k) {
-            if (used[k] || g[k]->obj_id != x->obj_id) continue;
+            if (used[k] || g[k]->category_id != x->category_id) continue;
             const double iou = IoU(x->bbox, g[k]->bbox);
             if (iou >= best_iou) {
               best_iou = iou;
@@ -535,22 +535,22 @@ class Writer {
             }
           }
           if (best >= 0) used[best] = true;
-          by_class[x->obj_id].push_back({x->score, best >= 0});
+          by_class[x->category_id].push_back({x->score, best >= 0});
         }
         for (size_t k = 0; k < g.size(); ++k) {
           found += used[k];
           double best_iou = 0.5;
           int cls = -1;
-          for (const SweepBox* x : d) {
+          for (const Detection2D* x : d) {
             const double iou = IoU(x->bbox, g[k]->bbox);
             if (iou >= best_iou) {
               best_iou = iou;
-              cls = x->obj_id;
+              cls = x->category_id;
             }
           }
           if (cls >= 0) {
             ++overlapped;
-            right_class += cls == g[k]->obj_id;
+            right_class += cls == g[k]->category_id;
           }
         }
       }

@@ -42,21 +42,30 @@ using Json = nlohmann::json;
 
 namespace {
 
-Json BoxesJ(const std::vector<SweepBox>& boxes) {
+Json BoxesJ(const std::vector<Detection2D>& boxes) {
   Json a = Json::array();
-  for (const SweepBox& b : boxes) a.push_back({b.obj_id, b.score, b.bbox[0], b.bbox[1], b.bbox[2], b.bbox[3]});
+  for (const Detection2D& b : boxes) a.push_back({b.category_id, b.score, b.bbox[0], b.bbox[1], b.bbox[2], b.bbox[3]});
   return a;
 }
-std::vector<SweepBox> BoxesFromJ(const Json& a) {
-  std::vector<SweepBox> out;
+std::vector<Detection2D> BoxesFromJ(const Json& a) {
+  std::vector<Detection2D> out;
   for (const Json& e : a) {
-    SweepBox b;
-    b.obj_id = e.at(0).get<int>();
+    Detection2D b;
+    b.category_id = e.at(0).get<int>();
     b.score = e.at(1).get<double>();
     for (int k = 0; k < 4; ++k) b.bbox[k] = e.at(2 + k).get<double>();
     out.push_back(b);
   }
   return out;
+}
+
+// A detection as the journal keeps it: class, score and box (no mask, no image ids, no time).
+Detection2D BoxOf(const Detection2D& d) {
+  Detection2D b;
+  b.category_id = d.category_id;
+  b.score = d.score;
+  b.bbox = d.bbox;
+  return b;
 }
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
@@ -164,7 +173,7 @@ class SweepRig {
                       std::map<std::string, double>* seconds);
 
   // The top view of sample k (its seeds), with the placed objects' GT boxes, poses and GT info.
-  RgbdFrame CaptureTop(const SampleKey& k, std::vector<SweepBox>* gt_boxes, std::vector<GtInstance>* gts = nullptr,
+  RgbdFrame CaptureTop(const SampleKey& k, std::vector<Detection2D>* gt_boxes, std::vector<GtInstance>* gts = nullptr,
                        std::vector<GtInfo>* infos = nullptr);
   // The eye-in-hand views of the per-object GT calibration (rep 0 of every step, far and close).
   std::vector<PlacementView> PlacementViews(int obj);
@@ -189,7 +198,7 @@ class SweepRig {
   int obj_ = -1, step_ = -1;
 };
 
-RgbdFrame SweepRig::CaptureTop(const SampleKey& k, std::vector<SweepBox>* gt_boxes, std::vector<GtInstance>* gts,
+RgbdFrame SweepRig::CaptureTop(const SampleKey& k, std::vector<Detection2D>* gt_boxes, std::vector<GtInstance>* gts,
                                 std::vector<GtInfo>* infos) {
   SetScene(k.obj, k.step);
   top_.SetSeed(SweepSeed(config_.seed, 4, k.obj, k.step, k.rep, 0));
@@ -205,12 +214,14 @@ RgbdFrame SweepRig::CaptureTop(const SampleKey& k, std::vector<SweepBox>* gt_box
     const DepthImage depth_big = RenderInstanceDepth(world_.scene(), o.instance, big, layout_.T_base_cam_top, window, 1);
     MaskImage mask, mask_visib;
     const GtInfo info = ComputeGtInfo(DepthOnColorGrid(top), depth_big, top.K, 15.0, &mask, &mask_visib);
-    SweepBox b;
-    b.obj_id = o.obj_id;
-    if (info.px_count_visib > 0)
+    Detection2D b;
+    b.category_id = o.obj_id;
+    if (info.px_count_visib > 0) {
+      b.score = 1.0;
       b.bbox = {double(info.bbox_visib[0]), double(info.bbox_visib[1]), double(info.bbox_visib[2]), double(info.bbox_visib[3])};
-    else
+    } else {
       b.score = 0.0;  // not visible: no GT box
+    }
     if (gt_boxes) gt_boxes->push_back(b);
     if (gts) gts->push_back(GtInstance::FromPose(o.obj_id, T_cam_obj));
     if (infos) infos->push_back(info);
@@ -245,15 +256,15 @@ SweepSample SweepRig::Process(size_t index, const SampleKey& k, const std::vecto
       const auto t0 = std::chrono::steady_clock::now();
       const std::vector<Detection2D> dets = detector_->Detect(top.rgb, opt);
       s.detect_ms["compact"] = MsSince(t0);
-      std::vector<SweepBox>& out = s.detections["compact"];
-      for (const Detection2D& d : dets) out.push_back({d.category_id, d.score, d.bbox});
+      std::vector<Detection2D>& out = s.detections["compact"];
+      for (const Detection2D& d : dets) out.push_back(BoxOf(d));
     }
     for (const auto& [file, dets] : detection_files) {
-      std::vector<SweepBox>& out = s.detections[file];
+      std::vector<Detection2D>& out = s.detections[file];
       double ms = 0.0;
       for (const Detection2D& d : dets) {
         if (d.scene_id != k.obj || d.image_id != im_id) continue;
-        out.push_back({d.category_id, d.score, d.bbox});
+        out.push_back(BoxOf(d));
         if (d.time > 0) ms = 1000.0 * d.time;
       }
       s.detect_ms[file] = ms;
@@ -296,24 +307,11 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
   if (c.locate != SweepLocate::kNone) {
     std::vector<Detection2D> dets;
     if (c.locate == SweepLocate::kOracle) {
-      const SweepBox& g = s->gt_boxes.at(0);
-      if (g.score > 0) {
-        Detection2D d;
-        d.category_id = g.obj_id;
-        d.score = 1.0;
-        d.bbox = g.bbox;
-        dets.push_back(d);
-      }
+      if (s->gt_boxes.at(0).score > 0) dets.push_back(s->gt_boxes.at(0));
     } else {
       const std::string source = c.locate == SweepLocate::kDetector ? "compact" : c.detections_file;
       r.detect_ms = s->detect_ms[source];
-      for (const SweepBox& b : s->detections[source]) {
-        Detection2D d;
-        d.category_id = b.obj_id;
-        d.score = b.score;
-        d.bbox = b.bbox;
-        dets.push_back(d);
-      }
+      dets = s->detections[source];
     }
     // OoIDH with the target's class: its best-scored instance is the query.
     const OoidhResult list = BuildQueryList(dets, {k.obj});
