@@ -118,7 +118,8 @@ def test_malformed_messages_get_faults_and_the_server_stays_up(server):
 
 def test_serve_rejects_bad_options(dlppf, tmp_path):
     for args, word in [(["--port", "-1"], "--port"), (["--port", "70000"], "--port"), (["--bind", "300.1.1.1"], "bind"),
-                       (["--objects", "0,3"], "objects"), (["--distance", "nan"], "distance"), (["--rig", "robot"], "--rig"),
+                       (["--objects", "0,3"], "objects"), (["--distance", "nan"], "distance"), (["--distance", "near"], "distance"),
+                       (["--rig", "robot"], "--rig"),
                        (["--calibration", str(tmp_path / "none")], "--calibration")]:
         p = dlppf("serve", "--out", tmp_path / "o", *args, check=False)
         assert p.returncode == 2, (args, p.stderr)
