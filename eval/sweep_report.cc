@@ -412,6 +412,17 @@ class Writer {
                     r.located, r.p5, r.p3, r.add, r.ppf, r.total, r.points);
       table += b;
     }
+    // The active working distance beside the curve: one distance per class, at their mean.
+    for (const SweepConfiguration* c : in_.active) {
+      if (!c->auto_distance || table.empty()) continue;
+      const CurveRow r = Curve(c->name);
+      const std::vector<double> d = AutoDistances();
+      const auto [lo, hi] = std::minmax_element(d.begin(), d.end() - 1);
+      char b[320];
+      std::snprintf(b, sizeof(b), "| `%s`: per class, %.0f-%.0f (mean %.0f) | %zu | %.1f | %.1f | %.1f | %.1f | %.0f | %.0f | %.0f |\n",
+                    c->name.c_str(), *lo, *hi, d.back(), Count(c->name), r.located, r.p5, r.p3, r.add, r.ppf, r.total, r.points);
+      table += b;
+    }
     if (!table.empty()) {
       md += "\n## Working distance (the proposed pipeline, the move to each distance; distance_curve.png)\n\n";
       md += "| distance mm | samples | located % | 5cm5deg | 3cm3deg | ADD | PPF ms (median) | total ms (median) | points (median) |\n"

@@ -285,6 +285,8 @@ TEST(SweepTest, SmokeSweepWritesEveryReport) {
   EXPECT_DOUBLE_EQ(a.at("pass_add_pct").at(1).get<double>(), 100.0);
   EXPECT_NE(t3.find("ours: `proposed_auto` working distance mm (n=2) | 202 |"), std::string::npos) << t3;
   EXPECT_NE(ReadFileToString(dir + "/table5.md").find("ours: `proposed_auto` PPF"), std::string::npos);
+  EXPECT_NE(ReadFileToString(dir + "/ablations.md").find("| `proposed_auto`: per class, 202-202 (mean 202) | 2 |"),
+            std::string::npos);
   // The crop keeps far fewer points than the whole capture.
   EXPECT_LT(p.at("points_median").get<double>(), j.at("configurations").at("move_200_nocrop").at("points_median").get<double>() / 4);
   // One CSV row per sample, after the stamp and the header.

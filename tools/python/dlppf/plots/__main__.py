@@ -3,7 +3,8 @@
 
 figure20.png is the paper's Figure 20: the per-axis translation (X, Y, Z, mm) and rotation (RX, RY, RZ,
 deg) errors, in the object frame, of the samples of the proposed pipeline that pass 3cm3deg, per object.
-distance_curve.png: 5cm5deg, 3cm3deg and ADD recall and the median PPF time against the working distance.
+distance_curve.png: 5cm5deg, 3cm3deg and ADD recall and the median PPF time against the working distance, with
+the configurations of an active working distance ("distance_mm": "auto") at their mean distance.
 """
 import argparse
 import csv
@@ -85,8 +86,21 @@ def distance_curve(directory):
     ax.set_ylabel("recall (%)")
     ax.set_ylim(0, 102)
     ax.grid(alpha=0.3)
+    # The active working distance ("distance_mm": "auto"): one distance per class; drawn at their mean.
+    auto = []
+    summary = os.path.join(directory, "summary.json")
+    if os.path.isfile(summary):
+        with open(summary) as f:
+            confs = json.load(f).get("configurations", {})
+        auto = [(n, c) for n, c in sorted(confs.items()) if isinstance(c.get("distance_mm"), list) and c["distance_mm"]]
+    for name, c in auto:
+        x = c["distance_mm"][-1] / 1000.0
+        ax.plot([x], [c["pass_5cm5deg_pct"][-1]], "*", markersize=13, color="tab:red",
+                label=f"{name}: 5cm5deg at a per-class distance (mean {x:.2f} m)")
     ax2 = ax.twinx()
     ax2.plot(d, [float(r["ppf_ms_median"]) for r in rows], "k--", label="PPF ms (median)")
+    for name, c in auto:
+        ax2.plot([c["distance_mm"][-1] / 1000.0], [c["ppf_ms_median"]], "kx", markersize=9, label=f"{name}: PPF ms (median)")
     ax2.set_ylabel("PPF time, median (ms)")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
