@@ -241,6 +241,7 @@ std::string GraspTrialsOptions::Check() const {
       if (id > 9) return "locate detector: the compact detector knows Table 1's nine objects, not " + std::to_string(id);
   }
   if (!(working_distance_mm >= 150 && working_distance_mm <= 1500)) return "working_distance_mm must be in [150, 1500]";
+  if (!(force_limit_n >= 0 && force_limit_n <= 10000)) return "force_limit_n must be in [0, 10000] (0: none)";
   if (!(min_visible_fraction >= 0 && min_visible_fraction <= 1)) return "min_visible_fraction must be in [0, 1]";
   if (!(pose_tolerance_mm > 0 && pose_tolerance_deg > 0)) return "pose tolerances must be positive";
   if (images < 0) return "images must be >= 0";
@@ -422,8 +423,13 @@ void GraspTrialRunner::Execute(int obj, const PileResult& settled, PhysicsWorld*
   }
   r->grasp = plan.grasp;
   r->tilt_deg = plan.tilt_deg;
-  const GraspExecution exec = ExecuteGrasp(physics, r->target, plan, rig_.gripper(), ExecuteOptions());
+  ExecuteOptions eo;
+  eo.force_limit_n = o_.force_limit_n;
+  const GraspExecution exec = ExecuteGrasp(physics, r->target, plan, rig_.gripper(), eo);
   r->first_contact = exec.first_contact;
+  r->max_force_n = exec.max_force_n;
+  r->force_stopped = exec.force_stopped;
+  r->neighbours_pushed_mm = exec.neighbours_pushed_mm;
   r->neighbours_hit = static_cast<int>(exec.neighbours_hit.size());
   r->target_moved_mm = exec.target_moved_mm;
   r->lifted_mm = exec.lifted_mm;
@@ -477,6 +483,7 @@ std::string TrialCsvRow(const ObjectSet& set, const GraspTrialRecord& r) {
          std::to_string(r.target) + "," + Fixed(r.t_err_mm, 2) + "," + Fixed(r.r_err_deg, 2) + "," + r.grasp + "," +
          Fixed(r.tilt_deg, 1) + "," + (r.clear_of_obstacles ? "1" : "0") + "," + r.first_contact + "," +
          std::to_string(r.neighbours_hit) + "," + Fixed(r.target_moved_mm, 2) + "," + Fixed(r.lifted_mm, 1) + "," +
+         Fixed(r.max_force_n, 0) + "," + (r.force_stopped ? "1" : "0") + "," + Fixed(r.neighbours_pushed_mm, 1) + "," +
          (r.success ? "1" : "0") + "," + r.failure + "\n";
 }
 
@@ -488,7 +495,10 @@ std::string Table6Markdown(const GraspTrialsOptions& o, const ObjectSet& set, co
                    "dropped into " + (o.bin ? "a bin" : "the turntable") + " by Bullet; boxes: " +
                    (o.locate == GraspLocate::kOracle ? "each object's visible box in the top view (a perfect detector)" : "the compact detector") +
                    "; one-stage move to " + Fixed(o.working_distance_mm, 0) + " mm; PPF with the class; a Robotiq 2F-85 "
-                   "model closes on the true pile and lifts 150 mm.\n\n"
+                   "model closes on the true pile and lifts 150 mm; " +
+                   (o.force_limit_n > 0 ? "the arm stops when the gripper pushes on anything harder than " + Fixed(o.force_limit_n, 0) + " N"
+                                        : std::string("no force limit on the arm (dlppf grasp --force-limit)")) +
+                   ".\n\n"
                    "| | Total trials | Success | Fail | Success rate (%) |\n|---|---:|---:|---:|---:|\n";
   int paper_total = 0, paper_success = 0, our_total = 0, our_success = 0;
   for (int obj : o.objects) {
@@ -517,18 +527,22 @@ std::string Table6Markdown(const GraspTrialsOptions& o, const ObjectSet& set, co
 // Failures by cause, how often the open fingers touched a neighbour on the way in, and the pictures.
 std::string FailuresMarkdown(const GraspTrialsOptions& o, const ObjectSet& set, const GraspTrialsSummary& summary,
                              const std::string& stamp, const std::vector<std::string>& images) {
-  const std::vector<std::string> causes = {"not_found", "pose_error", "finger_collision", "unreachable", "slipped"};
+  const std::vector<std::string> causes = {"not_found", "force_stop", "pose_error", "finger_collision", "unreachable",
+                                           "slipped"};
   std::string fmd = "# Grasp failures by cause\n\n" + stamp +
-                    "\n\nCauses, in the order they are assigned: `finger_collision` (the open gripper's first contact on "
+                    "\n\nCauses, in the order they are assigned: `force_stop` (the gripper pushed on something harder "
+                    "than the arm's force limit, " + (o.force_limit_n > 0 ? Fixed(o.force_limit_n, 0) + " N" : std::string("off in this run")) +
+                    ", and the arm stopped), `finger_collision` (the open gripper's first contact on "
                     "its way in was a neighbour), `pose_error` (the estimate is off by more than " +
                     Fixed(o.pose_tolerance_mm, 0) + " mm or " + Fixed(o.pose_tolerance_deg, 0) +
                     " deg, or the fingers came down on the target), `unreachable` (no grasp within the wrist's tilt "
                     "limit clears the object and the support, or the fingers hit the bin), `slipped` (none of these, "
                     "yet the object fell). `not_found`: the vision steps gave no pose.\n\n| object | trials | failures |";
   for (const std::string& c : causes) fmd += " " + c + " |";
-  fmd += " neighbour touched on approach (all trials) | median t err mm | median r err deg |\n|---|---:|---:|";
+  fmd += " neighbour touched on approach (all trials) | neighbours pushed mm (median / max) | max force N (median) |"
+         " median t err mm | median r err deg |\n|---|---:|---:|";
   for (size_t i = 0; i < causes.size(); ++i) fmd += "---:|";
-  fmd += "---:|---:|---:|\n";
+  fmd += "---:|---:|---:|---:|---:|\n";
   auto median = [](std::vector<double> v) {
     if (v.empty()) return std::string("-");
     std::sort(v.begin(), v.end());
@@ -537,11 +551,15 @@ std::string FailuresMarkdown(const GraspTrialsOptions& o, const ObjectSet& set, 
   for (int obj : o.objects) {
     std::map<std::string, int> n;
     int touched = 0;
-    std::vector<double> te, re;
+    std::vector<double> te, re, pushed, force;
     for (const GraspTrialRecord& r : summary.trials) {
       if (r.obj_id != obj) continue;
       if (!r.success) ++n[r.failure];
       touched += r.first_contact == "neighbour";
+      if (!r.grasp.empty()) {  // the trials that moved the arm
+        pushed.push_back(r.neighbours_pushed_mm);
+        force.push_back(r.max_force_n);
+      }
       if (r.estimated) {
         te.push_back(r.t_err_mm);
         re.push_back(r.r_err_deg);
@@ -550,7 +568,9 @@ std::string FailuresMarkdown(const GraspTrialsOptions& o, const ObjectSet& set, 
     fmd += "| " + set.Lookup(obj).display_name + " | " + std::to_string(summary.total.at(obj)) + " | " +
            std::to_string(summary.total.at(obj) - summary.success.at(obj)) + " |";
     for (const std::string& c : causes) fmd += " " + std::to_string(n[c]) + " |";
-    fmd += " " + std::to_string(touched) + " | " + median(te) + " | " + median(re) + " |\n";
+    const std::string max_pushed = pushed.empty() ? "-" : Fixed(*std::max_element(pushed.begin(), pushed.end()), 1);
+    fmd += " " + std::to_string(touched) + " | " + median(pushed) + " / " + max_pushed + " | " + median(force) + " | " +
+           median(te) + " | " + median(re) + " |\n";
   }
   fmd += "\n## Trials drawn\n\nLeft: the top view with the estimate (red points), the truth (green) and the planned fingers "
          "(yellow). Right: the scene after the lift.\n\n";
@@ -566,6 +586,7 @@ std::string SummaryJson(const GraspTrialsOptions& o, const ObjectSet& set, const
   js["pile_size"] = o.pile_size;
   js["bin"] = o.bin;
   js["locate"] = GraspLocateName(o.locate);
+  js["force_limit_n"] = o.force_limit_n;
   int total = 0, success = 0;
   for (int obj : o.objects) {
     Json e;
@@ -595,7 +616,7 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   const ObjectSet& set = ObjectSet::Get(o.object_set);
   std::string csv =
       "object,trial,seed,pile,located,views,estimated,error,target,t_err_mm,r_err_deg,grasp,tilt_deg,clear_of_obstacles,"
-      "first_contact,neighbours_hit,target_moved_mm,lifted_mm,success,failure\n";
+      "first_contact,neighbours_hit,target_moved_mm,lifted_mm,max_force_n,force_stopped,neighbours_pushed_mm,success,failure\n";
   std::vector<std::string> images;
   {
     GraspTrialRunner runner(o, std::move(detector));

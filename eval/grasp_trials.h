@@ -35,6 +35,11 @@ struct GraspTrialsOptions {
   double working_distance_mm = 200.0;  // the one-stage move (Section 3.3, Step 5)
   double min_visible_fraction = 0.5;   // candidates for the pick: at least this much of them in view
   int max_views = 3;                   // instances looked at (move + PPF + plan) before giving up on a clear grasp
+  // The arm's force limit (ExecuteOptions::force_limit_n; kArmForceLimitN = 150 N is a UR5e-class arm's
+  // default). Not on by default yet: at 150 N, 4 of the quick run's 5 banana approaches stop on the bin,
+  // their fingertips pressing its floor at 209-333 N in a world of rigid bodies (no compliance in the pads,
+  // the fingers or the arm), where the trials without a limit lift the banana; 0: none.
+  double force_limit_n = 0.0;
   double pose_tolerance_mm = 10.0;     // a failure with a larger pose error is a pose error
   double pose_tolerance_deg = 15.0;
   uint64_t seed = 1;
@@ -60,6 +65,9 @@ struct GraspTrialRecord {
   std::string first_contact = "none";
   int neighbours_hit = 0;
   double target_moved_mm = 0, lifted_mm = 0;
+  double max_force_n = 0;          // the gripper's largest contact force (approach and lift)
+  bool force_stopped = false;      // the force limit stopped the arm
+  double neighbours_pushed_mm = 0; // the largest displacement of another object of the pile
   bool success = false;
   std::string failure = "none";  // GraspFailureName
   double ppf_ms = 0, physics_s = 0;

@@ -13,6 +13,7 @@ std::string ExecuteOptions::Check() const {
   if (!(close_s > 0 && hold_s >= 0)) return "close_s must be positive, hold_s >= 0";
   if (!(lift_mm > 0)) return "lift_mm must be positive";
   if (!(held_fraction > 0 && held_fraction <= 1)) return "held_fraction must be in (0, 1]";
+  if (!(force_limit_n >= 0 && force_limit_n <= 10000)) return "force_limit_n must be in [0, 10000] (0: none)";
   return "";
 }
 
@@ -24,6 +25,7 @@ const char* GraspFailureName(GraspFailure f) {
     case GraspFailure::kFingerCollision: return "finger_collision";
     case GraspFailure::kUnreachable: return "unreachable";
     case GraspFailure::kSlipped: return "slipped";
+    case GraspFailure::kForceStop: return "force_stop";
   }
   return "?";
 }
@@ -53,31 +55,56 @@ GraspExecution ExecuteGrasp(PhysicsWorld* world, int target, const GraspPlan& pl
     }
   }
   std::sort(e.neighbours_hit.begin(), e.neighbours_hit.end());
-  // Carry it out: whatever the fingers hit on the way is pushed (Bullet resolves the contacts).
-  const Eigen::Vector3d start = world->ObjectPose(target).translation();
+  // Carry it out: whatever the fingers hit on the way is pushed (Bullet resolves the contacts), up to the
+  // arm's force limit.
+  std::vector<Eigen::Vector3d> before;
+  for (int o = 0; o < world->num_objects(); ++o) before.push_back(world->ObjectPose(o).translation());
+  auto pushed = [&] {
+    double d = 0.0;
+    for (int o = 0; o < world->num_objects(); ++o)
+      if (o != target) d = std::max(d, (world->ObjectPose(o).translation() - before[o]).norm());
+    return d;
+  };
   world->AddGripper(gripper, plan.T_base_pregrasp, plan.opening_mm);
   world->Step(0.1);  // the fingers settle on their limits
   const double t_approach = length / options.approach_speed_mm_s;
-  world->MoveGripper(plan.T_base_grip, t_approach);
-  e.target_moved_mm = (world->ObjectPose(target).translation() - start).norm();
+  const PhysicsWorld::Motion approach = world->MoveGripper(plan.T_base_grip, t_approach, options.force_limit_n);
+  e.max_force_n = approach.max_force_n;
+  e.target_moved_mm = (world->ObjectPose(target).translation() - before[target]).norm();
+  if (approach.stopped) {
+    e.force_stopped = true;
+    e.stopped_in = "approach";
+    world->Step(options.hold_s);  // what was pushed comes to rest
+    e.simulated_s = 0.1 + approach.done * t_approach + options.hold_s;
+    e.neighbours_pushed_mm = pushed();
+    return e;
+  }
   world->CloseGripper(options.close_s);
   e.opening_closed_mm = world->GripperOpening();
   const double z_before = world->ObjectPose(target).translation().z();
   Pose up = plan.T_base_grip;
   up.translation().z() += options.lift_mm;
-  world->MoveGripper(up, options.lift_mm / options.lift_speed_mm_s);
+  const double t_lift = options.lift_mm / options.lift_speed_mm_s;
+  const PhysicsWorld::Motion lift = world->MoveGripper(up, t_lift, options.force_limit_n, target);
+  e.max_force_n = std::max(e.max_force_n, lift.max_force_n);
+  if (lift.stopped) {
+    e.force_stopped = true;
+    e.stopped_in = "lift";
+  }
   world->Step(options.hold_s);
-  e.simulated_s = 0.1 + t_approach + options.close_s + options.lift_mm / options.lift_speed_mm_s + options.hold_s;
+  e.simulated_s = 0.1 + t_approach + options.close_s + lift.done * t_lift + options.hold_s;
   const Eigen::Vector3d end = world->ObjectPose(target).translation();
   e.lifted_mm = end.z() - z_before;
   e.fingers_touch = world->FingersTouch(target);
-  e.success = e.lifted_mm >= options.held_fraction * options.lift_mm;
+  e.success = !e.force_stopped && e.lifted_mm >= options.held_fraction * options.lift_mm;
+  e.neighbours_pushed_mm = pushed();
   return e;
 }
 
 GraspFailure ClassifyFailure(const GraspExecution& e, double translation_error_mm, double rotation_error_deg,
                              double pose_tolerance_mm, double pose_tolerance_deg) {
   if (e.success) return GraspFailure::kNone;
+  if (e.force_stopped) return GraspFailure::kForceStop;
   if (e.first_contact == "neighbour") return GraspFailure::kFingerCollision;
   if (translation_error_mm > pose_tolerance_mm || rotation_error_deg > pose_tolerance_deg || e.first_contact == "target")
     return GraspFailure::kPoseError;

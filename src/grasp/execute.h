@@ -11,6 +11,11 @@
 
 namespace dlppf {
 
+// The tool force limit of the rig's UR5e-class arm: 150 N, the e-Series' default Normal-mode safety
+// setting (Universal Robots e-Series hardware manual: 100 N in Recovery mode, the force limit's accuracy
+// 25 N).
+constexpr double kArmForceLimitN = 150.0;
+
 struct ExecuteOptions {
   double check_step_mm = 2.0;       // the approach's collision check, sampled along the path
   double approach_speed_mm_s = 100.0;
@@ -19,12 +24,17 @@ struct ExecuteOptions {
   double lift_speed_mm_s = 100.0;
   double hold_s = 0.5;
   double held_fraction = 0.7;       // success: the target rose by this fraction of the lift (held)
+  // The arm is not infinitely strong: with force_limit_n > 0 an approach or lift whose gripper pushes on
+  // anything (a neighbour, the target before the fingers close, the support) harder than this stops
+  // there, as the arm's force limit stops it (a protective stop; the trial fails). The lift does not
+  // count the held target (the gripper's own load, squeezed with the 2F-85's grip force). 0: no limit.
+  double force_limit_n = 0.0;
   std::string Check() const;
 };
 
 // The causes of a failed trial (Le et al., Section 4.3: most failures came from fingers hitting the
 // neighbours and moving the target before the fingers closed).
-enum class GraspFailure { kNone, kNotFound, kPoseError, kFingerCollision, kUnreachable, kSlipped };
+enum class GraspFailure { kNone, kNotFound, kPoseError, kFingerCollision, kUnreachable, kSlipped, kForceStop };
 const char* GraspFailureName(GraspFailure f);  // "none", "not_found", "pose_error", ...
 
 struct GraspExecution {
@@ -39,6 +49,12 @@ struct GraspExecution {
   double opening_closed_mm = 0.0;      // between the pads after closing
   bool fingers_touch = false;          // both fingers on the target at the end
   double simulated_s = 0.0;
+  // The force limit: the largest contact force of the gripper over the approach and the lift (N), and
+  // whether (and in which motion: approach | lift) it stopped the arm.
+  double max_force_n = 0.0;
+  bool force_stopped = false;
+  std::string stopped_in = "none";
+  double neighbours_pushed_mm = 0.0;   // the largest displacement of any other object over the trial
 };
 
 // Approach (straight from T_base_pregrasp to T_base_grip), close, lift straight up, hold. The world

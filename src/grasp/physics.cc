@@ -3,6 +3,7 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <random>
 #include <set>
@@ -345,19 +346,49 @@ void PhysicsWorld::AddGripper(const GripperGeometry& g, const Pose& T_base_grip,
   }
 }
 
-void PhysicsWorld::MoveGripper(const Pose& T_base_grip, double seconds) {
+PhysicsWorld::Motion PhysicsWorld::MoveGripper(const Pose& T_base_grip, double seconds, double force_limit_n, int held) {
   Impl& m = *impl_;
   Require(m.housing != nullptr, "", "gripper", "no gripper in the world");
   const Pose T0 = FromBt(m.housing->getWorldTransform());
   const Eigen::Quaterniond q0(T0.linear()), q1(T_base_grip.linear());
   const int n = std::max(1, int(std::lround(seconds / m.o.time_step_s)));
+  Motion motion;
   for (int i = 1; i <= n; ++i) {
     // A smooth (cosine) velocity profile: the arm accelerates and brakes without jerks.
     const double a = 0.5 * (1.0 - std::cos(M_PI * double(i) / n));
     const Pose T = MakePose(q0.slerp(a, q1).toRotationMatrix(), (1 - a) * T0.translation() + a * T_base_grip.translation());
     m.SetKinematic(m.housing, ToBt(T));
     m.world.stepSimulation(m.o.time_step_s, 0);
+    const double f = GripperContactForce(held);
+    motion.max_force_n = std::max(motion.max_force_n, f);
+    motion.done = a;
+    if (force_limit_n > 0 && f > force_limit_n) {
+      // The protective stop: the housing halts where it is (set again: a kinematic body keeps no velocity).
+      m.SetKinematic(m.housing, ToBt(T));
+      motion.stopped = true;
+      break;
+    }
   }
+  return motion;
+}
+
+double PhysicsWorld::GripperContactForce(int held) const {
+  const Impl& m = *impl_;
+  const btCollisionObject* held_body = held >= 0 ? m.objects.at(held).body : nullptr;
+  auto gripper = [&](const btCollisionObject* o) { return o == m.housing || o == m.finger[0] || o == m.finger[1]; };
+  std::map<const btCollisionObject*, double> impulse;  // per thing touched, summed over the gripper's parts
+  const int n = m.dispatcher.getNumManifolds();
+  for (int i = 0; i < n; ++i) {
+    const btPersistentManifold* mf = const_cast<btCollisionDispatcher&>(m.dispatcher).getManifoldByIndexInternal(i);
+    const btCollisionObject *a = mf->getBody0(), *b = mf->getBody1();
+    if (gripper(a) == gripper(b)) continue;  // neither, or the fingers against the housing
+    const btCollisionObject* other = gripper(a) ? b : a;
+    if (other == held_body) continue;
+    for (int c = 0; c < mf->getNumContacts(); ++c) impulse[other] += mf->getContactPoint(c).getAppliedImpulse();
+  }
+  double f = 0.0;
+  for (const auto& [body, j] : impulse) f = std::max(f, j / m.o.time_step_s);
+  return f;
 }
 
 void PhysicsWorld::CloseGripper(double seconds) {

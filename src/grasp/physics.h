@@ -105,8 +105,18 @@ class PhysicsWorld {
   // held open at `opening_mm`.
   void AddGripper(const GripperGeometry& g, const Pose& T_base_grip, double opening_mm);
   // Moves the housing along a straight line (and slerped rotation) to T_base_grip over `seconds`,
-  // with a cosine velocity profile, stepping the world.
-  void MoveGripper(const Pose& T_base_grip, double seconds);
+  // with a cosine velocity profile, stepping the world. With force_limit_n > 0 the motion stops (the
+  // arm's protective stop) at the first step whose GripperContactForce(held) exceeds it.
+  struct Motion {
+    double max_force_n = 0.0;  // the largest GripperContactForce over the motion's steps
+    bool stopped = false;      // by the force limit
+    double done = 1.0;         // the fraction of the path travelled
+  };
+  Motion MoveGripper(const Pose& T_base_grip, double seconds, double force_limit_n = 0.0, int held = -1);
+  // The largest contact force (N) the gripper (housing and fingers) exerted in the last step on any one
+  // thing (an object, or the support) other than object `held` (-1: none): the sum of the contact
+  // impulses between the gripper and that thing over the length of the step.
+  double GripperContactForce(int held = -1) const;
   // Closes the fingers with the grip force for `seconds` (they stop on whatever they squeeze).
   void CloseGripper(double seconds);
   double GripperOpening() const;        // mm between the pads

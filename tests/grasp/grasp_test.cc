@@ -58,6 +58,10 @@ TEST(Grasp, DuckAtItsTruePoseIsLifted) {
   ASSERT_TRUE(plan.ok) << plan.error;
   EXPECT_TRUE(e.success) << "lifted " << e.lifted_mm << " mm, closed at " << e.opening_closed_mm;
   EXPECT_EQ(e.first_contact, "none");
+  // A clean grasp stays far below the arm's force limit and pushes nothing.
+  EXPECT_FALSE(e.force_stopped);
+  EXPECT_LT(e.max_force_n, 0.5 * kArmForceLimitN) << e.max_force_n;
+  EXPECT_EQ(e.neighbours_pushed_mm, 0.0);
   EXPECT_TRUE(e.fingers_touch);
   EXPECT_GT(e.lifted_mm, 140.0);
   EXPECT_LT(e.opening_closed_mm, plan.opening_mm - 10.0);  // the fingers closed on the head
@@ -153,6 +157,40 @@ TEST(Grasp, FingerHittingANeighbourIsDetected) {
   GraspExecution e;
   e.first_contact = contact;
   EXPECT_EQ(ClassifyFailure(e, 0.0, 0.0, 10.0, 10.0), GraspFailure::kFingerCollision);
+}
+
+TEST(Grasp, ForceLimitStopsThePushOnAColumn) {
+  // The column of FingerHittingANeighbourIsDetected (0.5 kg): the open finger comes down on its top.
+  // Without a limit the arm drives on and shoves it aside (measured: 88 mm, contact forces up to 2.7 kN);
+  // with the arm's limit it stops at the first step that pushes harder (280 N, the column moved 0.4 mm),
+  // and the trial fails as a force stop.
+  auto run = [](double limit) {
+    PhysicsWorld w(PhysicsOptions(), Floor());
+    const int target = DropAlone(&w, 3, Eigen::Matrix3d::Identity(), {600, 0});
+    const GripperGeometry g;
+    const GraspPlan plan = PlanGrasp(GraspDefinitions(Model(3)), w.ObjectPose(target), w.support().FloorZ(), g,
+                                     GraspPlanOptions());
+    const Eigen::Vector3d half(20, 20, 50);
+    const double y = plan.T_base_grip.translation().y() + 0.5 * plan.opening_mm + 10.0 + half.y();
+    w.AddObject(99, ColumnMesh(half), 0.5, MakePose(Eigen::Matrix3d::Identity(), {617, y, w.support().FloorZ() + half.z()}));
+    w.Settle(2.0, 1.0);
+    ExecuteOptions eo;
+    eo.force_limit_n = limit;
+    return ExecuteGrasp(&w, target, plan, g, eo);
+  };
+  const GraspExecution free = run(0.0);
+  EXPECT_FALSE(free.force_stopped);
+  EXPECT_GT(free.max_force_n, kArmForceLimitN) << "the unlimited push";
+  EXPECT_GT(free.neighbours_pushed_mm, 5.0);
+  const GraspExecution stopped = run(kArmForceLimitN);
+  EXPECT_TRUE(stopped.force_stopped);
+  EXPECT_EQ(stopped.stopped_in, "approach");
+  EXPECT_FALSE(stopped.success);
+  EXPECT_LT(stopped.neighbours_pushed_mm, free.neighbours_pushed_mm);
+  EXPECT_EQ(ClassifyFailure(stopped, 0.0, 0.0, 10.0, 10.0), GraspFailure::kForceStop);
+  EXPECT_STREQ(GraspFailureName(GraspFailure::kForceStop), "force_stop");
+  std::printf("column: unlimited %.0f N, pushed %.1f mm; limited %.0f N, pushed %.1f mm\n", free.max_force_n,
+              free.neighbours_pushed_mm, stopped.max_force_n, stopped.neighbours_pushed_mm);
 }
 
 TEST(Grasp, PlannerPrefersVerticalAndRefusesWhatItCannotReach) {

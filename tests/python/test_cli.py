@@ -40,6 +40,7 @@ def test_objects_show_prints_table(dlppf):
     (["grasp", "--out", "{tmp}/x", "--distance", "nan"], "--distance"),
     (["grasp", "--out", "{tmp}/x", "--locate", "detector"], "--detector"),
     (["grasp", "--out", "{tmp}/x", "--locate", "nearby"], "locate"),
+    (["grasp", "--out", "{tmp}/x", "--force-limit", "-5"], "force_limit_n"),
 ])
 def test_bad_input_is_one_line_exit_2_nothing_written(dlppf, tmp_path, args, needle):
     args = [a.replace("{tmp}", str(tmp_path)) for a in args]

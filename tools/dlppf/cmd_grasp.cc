@@ -21,7 +21,7 @@ namespace {
 constexpr const char* kHelp =
     "usage: dlppf grasp --out DIR [--objects duck,banana] [--trials 30] [--pile 5] [--seed S]\n"
     "                   [--no-bin] [--locate oracle|detector] [--detector MODEL_DIR] [--distance MM]\n"
-    "                   [--images K] [--models DIR] [--quiet]\n\n"
+    "                   [--images K] [--models DIR] [--force-limit N] [--quiet]\n\n"
     "Pick-and-place trials in simulation (Le et al., Section 4.3, Table 6). Each trial drops a pile of\n"
     "--pile objects (the target's class first, then the other objects in turn) into a bin on the turntable\n"
     "with Bullet, runs the pipeline on the rig's simulated cameras (top view, boxes, OoIDH, eq. 2 + min-Z,\n"
@@ -32,6 +32,9 @@ constexpr const char* kHelp =
     "the compact detector has no banana class) or from the compact detector (duck-only runs).\n"
     "Writes DIR/table6.md (with the paper's rows), failures.md (causes, drawn trials), trials.csv,\n"
     "summary.json and images/. Deterministic per --seed (default 1).\n"
+    "--force-limit N: the arm stops (a protective stop; the trial fails as force_stop) when the gripper\n"
+    "pushes on anything harder than N newtons (150: a UR5e-class arm's default tool force limit; default 0:\n"
+    "no limit). failures.md reports how far each trial pushed the neighbours and the largest force.\n"
     "--models DIR: your own objects (a models folder, dlppf objects import; --objects by their names), each\n"
     "grasped across its shorter principal axes (the duck's and banana's grasps are designed), boxes oracle.\n";
 
@@ -58,7 +61,8 @@ int Integer(const Args& a, const char* name, double fallback, double lo, double 
 int RunGrasp(const std::vector<std::string>& argv) {
   int code = 0;
   if (HelpRequested(argv, kHelp, &code)) return code;
-  const Args a(argv, {"out", "objects", "trials", "pile", "seed", "locate", "detector", "distance", "images", "models"},
+  const Args a(argv, {"out", "objects", "trials", "pile", "seed", "locate", "detector", "distance", "images", "models",
+                               "force-limit"},
                {"no-bin", "quiet"});
   GraspTrialsOptions o;
   o.out_dir = a.RequiredString("out");
@@ -78,6 +82,7 @@ int RunGrasp(const std::vector<std::string>& argv) {
     ThrowError("", "--locate", "expected oracle or detector, got '" + a.String("locate", "") + "'");
   o.detector_model = a.String("detector", "");
   o.working_distance_mm = a.Double("distance", 200.0);
+  o.force_limit_n = a.Double("force-limit", 0.0);
   o.bin = !a.Flag("no-bin");
   o.command = "dlppf grasp";
   for (const std::string& s : argv) o.command += " " + s;
