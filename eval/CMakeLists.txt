@@ -12,7 +12,7 @@ dlppf_library(dlppf_sweep
 
 # The pick-and-place trials (Table 6): the pipeline on Bullet piles with a simulated 2F-85.
 dlppf_library(dlppf_grasp_trials
-  SOURCES grasp_trials.cc grasp_pile_curve.cc
+  SOURCES grasp_trials.cc grasp_pile_curve.cc grasp_rig.cc grasp_pile_views.cc
   PUBLIC_DEPS dlppf_core
   PRIVATE_DEPS dlppf_grasp dlppf_pipeline dlppf_rig dlppf_sim dlppf_detect dlppf_ppf dlppf_datasets dlppf_objects
                opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)

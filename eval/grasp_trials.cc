@@ -22,6 +22,7 @@
 #include "src/core/kdtree.h"
 #include "src/detect/detector.h"
 #include "src/detect/ooidh.h"
+#include "eval/grasp_rig.h"
 #include "src/grasp/execute.h"
 #include "src/grasp/gripper.h"
 #include "src/grasp/physics.h"
@@ -50,11 +51,6 @@ const std::map<int, PaperRow>& PaperTable6() {
   return rows;
 }
 
-// One seed per (what, object, trial): piles, cameras, light and robot noise are independent draws.
-uint64_t TrialSeed(uint64_t seed, int what, int obj, int trial) {
-  return MixSeed(MixSeed(MixSeed(MixSeed(seed, 0x67726173ULL), what), obj), trial);
-}
-
 std::string Fixed(double v, int digits) {
   std::ostringstream s;
   s.setf(std::ios::fixed);
@@ -62,104 +58,6 @@ std::string Fixed(double v, int digits) {
   s << v;
   return s.str();
 }
-
-// The simulated rig of the trials: the standard layout (table, turntable, clutter, cameras) with a bin
-// on the disc, the pile's objects placed where Bullet left them, and boxes for drawing the gripper.
-class GraspRig {
- public:
-  explicit GraspRig(const GraspTrialsOptions& o)
-      : world_(layout_, 2.0, o.object_set),
-        robot_(SimNoiseOptions(), o.seed),
-        top_("top", &world_, RcVisardDepth(RcVisardMode::k640x480), 2, [this]() { return layout_.T_base_cam_top; }),
-        hand_("hand", &world_, D435Depth(D435Mode::k320x240), 2,
-              [this]() { return robot_.TruePose() * layout_.T_flange_cam_hand; }) {
-    support_.disc_center_mm = layout_.T_base_table.translation();
-    support_.disc_center_mm.z() = 0.0;
-    support_.table_z_mm = 0.0;
-    support_.disc_radius_mm = layout_.turntable_radius_mm;
-    support_.disc_height_mm = layout_.turntable_height_mm;
-    support_.bin = o.bin;
-    Material bin_material;
-    bin_material.kind = Material::Kind::kUniform;
-    bin_material.color = Eigen::Vector3d(0.30, 0.42, 0.58);
-    for (const SupportGeometry::Box& b : support_.BinBoxes()) {
-      const int mesh = world_.scene().AddMesh(BoxMesh(b.half_mm), bin_material);
-      world_.scene().AddInstance(mesh, b.T_base_box, -1);
-    }
-    Material gripper_material;
-    gripper_material.kind = Material::Kind::kUniform;
-    gripper_material.color = Eigen::Vector3d(0.15, 0.15, 0.17);
-    for (const GripperBox& b : GripperBoxes(gripper_, 40.0)) {
-      const int mesh = world_.scene().AddMesh(BoxMesh(b.half_mm), gripper_material);
-      gripper_instances_.push_back(world_.scene().AddInstance(mesh, Pose::Identity(), -1));
-      world_.scene().SetInstanceEnabled(gripper_instances_.back(), false);
-    }
-    // The suction tool: the cup and the tube as cylinders (CylinderMesh runs from z = 0 up), the body.
-    for (const GripperBox& b : SuctionToolParts(cup_)) {
-      const int mesh = world_.scene().AddMesh(b.cylinder ? CylinderMesh(b.half_mm.x(), 2.0 * b.half_mm.z(), 32) : BoxMesh(b.half_mm),
-                                              gripper_material);
-      suction_instances_.push_back(world_.scene().AddInstance(mesh, Pose::Identity(), -1));
-      world_.scene().SetInstanceEnabled(suction_instances_.back(), false);
-    }
-    calibration_ = NominalCalibration(layout_);
-    calibration_.support_z_mm = support_.FloorZ();  // the piles lie on the floor, not on a turntable
-  }
-
-  SimWorld& world() { return world_; }
-  const RigLayout& layout() const { return layout_; }
-  const SupportGeometry& support() const { return support_; }
-  const GripperGeometry& gripper() const { return gripper_; }
-  const SuctionCupGeometry& cup() const { return cup_; }
-  const RigCalibration& calibration() const { return calibration_; }
-  SimRobot& robot() { return robot_; }
-  SimStereoCamera& top() { return top_; }
-  SimStereoCamera& hand() { return hand_; }
-
-  // Puts the pile's objects into the rendered world.
-  void Place(const std::vector<int>& ids, const std::vector<Pose>& T_base_obj) {
-    world_.RemoveObjects();
-    for (size_t k = 0; k < ids.size(); ++k) world_.AddObject(ids[k], T_base_obj[k], false, static_cast<int>(k));
-  }
-  void HideGripper() {
-    for (int i : gripper_instances_) world_.scene().SetInstanceEnabled(i, false);
-    for (int i : suction_instances_) world_.scene().SetInstanceEnabled(i, false);
-  }
-  // Moves the rendered objects and the tool to the physics world's state (for a picture; HideGripper
-  // before the next capture).
-  void Sync(const PhysicsWorld& physics, bool with_tool, GripperKind kind) {
-    HideGripper();
-    const std::vector<SimWorld::PlacedObject>& placed = world_.objects();
-    for (size_t k = 0; k < placed.size(); ++k) world_.scene().SetInstancePose(placed[k].instance, physics.ObjectPose(k));
-    if (!with_tool) return;
-    if (kind == GripperKind::kSuction) {
-      const std::vector<GripperBox> parts = SuctionToolParts(cup_);
-      for (size_t b = 0; b < suction_instances_.size(); ++b) {
-        const Pose T_base_part = (b == 0 ? physics.SuctionCupPose() : physics.GripperPose()) * parts[b].T_grip_box;
-        const Pose T_part_mesh = MakePose(Eigen::Matrix3d::Identity(), {0, 0, parts[b].cylinder ? -parts[b].half_mm.z() : 0.0});
-        world_.scene().SetInstanceEnabled(suction_instances_[b], true);
-        world_.scene().SetInstancePose(suction_instances_[b], T_base_part * T_part_mesh);
-      }
-      return;
-    }
-    const std::vector<GripperBox> boxes = GripperBoxes(gripper_, 40.0);
-    for (size_t b = 0; b < gripper_instances_.size(); ++b) {
-      world_.scene().SetInstanceEnabled(gripper_instances_[b], true);
-      const Pose T = b < 2 ? physics.FingerPose(b == 0 ? -1 : 1) : physics.GripperPose() * boxes[b].T_grip_box;
-      world_.scene().SetInstancePose(gripper_instances_[b], T);
-    }
-  }
-
- private:
-  RigLayout layout_;
-  SimWorld world_;
-  SimRobot robot_;
-  SimStereoCamera top_, hand_;
-  SupportGeometry support_;
-  GripperGeometry gripper_;
-  SuctionCupGeometry cup_;
-  RigCalibration calibration_;
-  std::vector<int> gripper_instances_, suction_instances_;
-};
 
 // Each placed object's visible box in the top view (as calc_gt_info.py), scored by its visible
 // fraction: what a perfect detector reports.
@@ -269,9 +167,6 @@ std::string GraspTrialsOptions::Check() const {
       if (grippers[i] == grippers[j]) return std::string("grippers: ") + GripperKindName(grippers[i]) + " is listed twice";
   if (locate == GraspLocate::kDetector) {
     if (detector_model.empty()) return "locate detector needs the compact model folder (--detector)";
-    if (object_set != "paper") return "locate detector: the compact detector knows Table 1's nine objects only (use oracle)";
-    for (int id : objects)
-      if (id > 9) return "locate detector: the compact detector knows Table 1's nine objects, not " + std::to_string(id);
   }
   if (!(working_distance_mm >= 150 && working_distance_mm <= 1500)) return "working_distance_mm must be in [150, 1500]";
   if (!(force_limit_n >= 0 && force_limit_n <= 10000)) return "force_limit_n must be in [0, 10000] (0: none)";
@@ -365,23 +260,11 @@ GraspTrialRecord GraspTrialRunner::Run(int obj, int t, GripperKind gripper, std:
   r.obj_id = obj;
   r.gripper = gripper;
   r.seed = TrialSeed(o_.seed, 1, obj, t);
-  // The pile: the target's class first, then the other objects in turn.
-  std::vector<int> others;
-  for (int id : o_.objects)
-    if (id != obj) others.push_back(id);
-  for (int k = 0; k < o_.pile_size; ++k) r.pile.push_back(others.empty() || k % 2 == 0 ? obj : others[(k / 2) % others.size()]);
+  // The pile: the target's class first, then the other objects in turn; Steps 1-2: the top view.
+  r.pile = TrialPile(o_.objects, obj, o_.pile_size);
   PhysicsWorld physics(PhysicsOptions(), rig_.support());
-  PileOptions pile;
-  pile.obj_ids = r.pile;
-  pile.seed = r.seed;
-  std::vector<const TriangleMesh*> meshes;
-  for (int id : r.pile) meshes.push_back(&rig_.world().Model(id).mesh);
-  const PileResult settled = DropPile(&physics, pile, meshes);
-  rig_.Place(settled.obj_ids, settled.T_base_obj);
-  // Steps 1-2: the top view.
-  rig_.top().SetSeed(TrialSeed(o_.seed, 4, obj, t));
-  rig_.top().SetLight(RandomizedLight(TrialSeed(o_.seed, 6, obj, t)));
-  const RgbdFrame top = rig_.top().Capture();
+  const PileResult settled = DropAndPlace(&rig_, &physics, r.pile, r.seed);
+  const RgbdFrame top = CaptureTop(&rig_, TrialSeed(o_.seed, 4, obj, t), TrialSeed(o_.seed, 6, obj, t));
   const std::vector<Attempt> attempts = Look(obj, t, top, &r);
   // The pick: the first clear plan, else the first feasible one, else the first estimate.
   const Attempt* pick = nullptr;
@@ -723,6 +606,23 @@ std::string SummaryJson(const GraspTrialsOptions& o, const ObjectSet& set, const
   return js.dump(2) + "\n";
 }
 
+// A model that lacks a class of the trials (a compact model trained before the banana was a class) would
+// find no instance of it in any pile: refused, naming the file.
+void RequireDetectorClasses(const std::string& model_dir, const std::vector<int>& objects) {
+  const std::string sidecar = (fs::path(model_dir) / "compact.json").string();
+  std::vector<int> classes;
+  try {
+    const Json meta = Json::parse(ReadFileToString(sidecar));
+    for (const auto& c : meta.at("classes")) classes.push_back(c.get<int>());
+  } catch (const std::exception& e) {
+    ThrowError(sidecar, "classes", std::string("expected a list of object ids (") + e.what() + ")");
+  }
+  for (int id : objects)
+    if (std::find(classes.begin(), classes.end(), id) == classes.end())
+      ThrowError(sidecar, "classes", "the model has no class " + std::to_string(id) +
+                                         " (retrain it: bash tools/detector.sh; the default covers the nine objects and the banana)");
+}
+
 }  // namespace
 
 GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
@@ -731,7 +631,10 @@ GraspTrialsSummary RunGraspTrials(const GraspTrialsOptions& o,
   const auto t_start = std::chrono::steady_clock::now();
   // The detector first: a bad model folder is refused before anything is written.
   std::unique_ptr<Detector2D> detector;
-  if (o.locate == GraspLocate::kDetector) detector = LoadCompactDetector(o.detector_model);
+  if (o.locate == GraspLocate::kDetector) {
+    RequireDetectorClasses(o.detector_model, o.objects);
+    detector = LoadCompactDetector(o.detector_model);
+  }
   MakeDirectories(o.out_dir);
   MakeDirectories((fs::path(o.out_dir) / "images").string());
   GraspTrialsSummary summary;

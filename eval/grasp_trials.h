@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "datasets/objects/catalogue.h"
 #include "src/core/pose.h"
 
 namespace dlppf {
@@ -38,9 +39,10 @@ struct GraspTrialsOptions {
   // Each gripper runs every trial on the same pile (the same seeds: the same pile, views and estimates).
   std::vector<GripperKind> grippers = {GripperKind::k2F85};
   bool bin = true;                     // an open bin on the turntable (false: the bare disc)
-  // The compact detector has no banana class: kDetector runs duck-only piles.
-  GraspLocate locate = GraspLocate::kOracle;
-  std::string detector_model;          // the compact model folder, for locate = detector
+  // The paper's Step 2: the compact detector (its model must have a class for each of `objects`: the
+  // default model covers the nine and the banana); oracle boxes are the ablation.
+  GraspLocate locate = GraspLocate::kDetector;
+  std::string detector_model;          // the compact model folder (tools/detector.sh prints the default's)
   double working_distance_mm = 200.0;  // the one-stage move (Section 3.3, Step 5)
   double min_visible_fraction = 0.5;   // candidates for the pick: at least this much of them in view
   int max_views = 3;                   // instances looked at (move + PPF + plan) before giving up on a clear grasp
@@ -121,6 +123,42 @@ struct PileCurveResult {
 };
 PileCurveResult RunPileCurve(const PileCurveOptions& options,
                              const std::function<void(int done, int total, const GraspTrialRecord&)>& progress = {});
+
+// Top views of grasp piles as a BOP split, for the 2D detector (Section 4.1's training data, here of
+// the grasp experiment's scenes): rgb/ (the rig's rc_visard top view, 640 x 480, as the trials capture
+// it), scene_camera, scene_gt (T_cam_obj of every pile object), scene_gt_info, mask/ and mask_visib/
+// (calc_gt_info.py's visibility rule, delta 15 mm, on the view's depth). Two kinds of pile:
+//   trial   pile t of each of `objects`, exactly as RunGraspTrials with this seed, pile size and bin drops
+//           and views it (the same Bullet pile, camera noise and light): Table 6's own scenes, held out
+//           from any training pile;
+//   random  `piles` piles of 1..max_pile objects, each a draw from `objects` (p = objects_weight) or
+//           else from the rest of the set and its extras, with seeds of their own: training piles.
+struct PileViewsOptions {
+  std::string object_set = "paper";
+  std::vector<int> objects = {3, 10};
+  bool trial_piles = true;
+  int piles = 30;            // trial: per object; random: in all
+  int pile_size = 5;         // trial piles
+  int max_pile = 8;          // random piles
+  double objects_weight = 0.6;
+  std::vector<int> extra_objects = {kBananaId};  // random piles: drawn beside the set's own (paper: the banana)
+  bool bin = true;
+  uint64_t seed = 1;
+  std::string split = "test_top";
+  int first_scene = 0;       // the split's scene folders from this id (1000 images each)
+  int threads = 2;           // views simulated side by side (the files do not depend on it)
+  std::string Check() const;
+};
+struct PileViewsResult {
+  int images = 0, instances = 0;
+  std::map<int, int> instances_per_object;
+  double mean_visib_fract = 0.0;
+};
+// Writes DATASET/SPLIT/<scene>/ (each scene folder built apart and renamed into place: an existing scene
+// folder of that id is an error), camera_SPLIT.json, and DATASET/models/ of the objects when DATASET has
+// none. Deterministic per seed.
+PileViewsResult WritePileViews(const std::string& dataset_dir, const PileViewsOptions& options,
+                               const std::function<void(int done, int total)>& progress = {});
 
 }  // namespace dlppf
 

@@ -126,15 +126,48 @@ SGBM_DIR="$OUT/paper_sgbm_$MODE"
 mkdir -p "$DEST/sgbm"
 (cd "$SGBM_DIR" && cp -- table3.md table4.md table5.md ablations.md summary.json "$OLDPWD/$DEST/sgbm/")
 
-# Table 6: the pick-and-place trials on simulated piles, the 2F-85 and the suction cup on the same piles
-# (quick: 5 trials per object, ~4 min; full: the paper's 30, ~25 min, into reports/grasp/, and the
-# success rate against the pile's size, 10 trials per object and size, ~25 min, into reports/pile_curve/).
+# Table 6: the pick-and-place trials on simulated piles, the 2F-85 and the suction cup on the same piles,
+# the boxes from the default detector (the nine objects and the banana); the ablation with oracle boxes
+# (a perfect detector) into grasp/oracle/, its rows appended to table6.md; and the detector's AP50 on
+# those very piles (grasp/detector_piles.md). Quick: 5 trials per object (~8 min); full: the paper's 30
+# (~40 min) into reports/grasp/, and the success rate against the pile's size (10 trials per object and
+# size, oracle boxes, ~25 min) into reports/pile_curve/.
 if [[ $MODE == quick ]]; then
-  ./build/bin/dlppf grasp --objects duck,banana --trials 5 --images 2 --gripper 2f85,suction --out "$DEST/grasp" --seed 1 --quiet
+  GRASP_DEST="$DEST/grasp"
+  GRASP=(--objects duck,banana --trials 5 --images 2 --gripper 2f85,suction --seed 1 --quiet)
 else
-  ./build/bin/dlppf grasp --objects duck,banana --trials 30 --gripper 2f85,suction --out reports/grasp --seed 1 --quiet
+  GRASP_DEST=reports/grasp
+  GRASP=(--objects duck,banana --trials 30 --gripper 2f85,suction --seed 1 --quiet)
+fi
+rm -rf "$GRASP_DEST"
+./build/bin/dlppf grasp "${GRASP[@]}" --detector "$MODEL" --out "$GRASP_DEST"
+./build/bin/dlppf grasp "${GRASP[@]}" --locate oracle --images 0 --out "$GRASP_DEST/oracle"
+{
+  echo
+  echo "## Ablation: oracle boxes"
+  echo
+  echo "The same trials (piles, views, estimates' seeds) with each object's visible box in the top view as Step 2's"
+  echo "boxes, a perfect detector (\`dlppf grasp ... --locate oracle\`, grasp/oracle/):"
+  echo
+  sed -n '/^| |/,/^|---/p' "$GRASP_DEST/oracle/table6.md"
+  grep '^| .*, ours' "$GRASP_DEST/oracle/table6.md" | sed 's/, ours/, ours, oracle boxes/'
+} >>"$GRASP_DEST/table6.md"
+TRIALS=$([[ $MODE == quick ]] && echo 5 || echo 30)
+rm -rf "$OUT/table6_piles"
+./build/bin/dlppf simulate piles --out "$OUT/table6_piles" --objects duck,banana --piles "$TRIALS" --seed 1 --quiet >/dev/null
+./build/bin/dlppf detect --model "$MODEL" --dataset "$OUT/table6_piles" --split test_top --out "$OUT/table6_piles_dets.json" >/dev/null
+$PY -m dlppf.detect evaluate --detections "$OUT/table6_piles_dets.json" --dataset "$OUT/table6_piles" --split test_top \
+  --out "$OUT/table6_piles_eval.json" >/dev/null
+$PY -m dlppf.detect per-class --evaluation "$OUT/table6_piles_eval.json" --dataset "$OUT/table6_piles" \
+  --title "The default detector on Table 6's own piles (held out)" \
+  --note "Commands: \`build/bin/dlppf simulate piles --out $OUT/table6_piles --objects duck,banana --piles $TRIALS --seed 1\`" \
+  --note "(the top view of each trial's pile exactly as \`dlppf grasp --seed 1\` drops and views it; no training pile is one" \
+  --note "of them), \`build/bin/dlppf detect --model $MODEL\`, \`python3 -m dlppf.detect evaluate\` (COCO rule, visible boxes," \
+  --note "every instance with a visible pixel). Every pile object is counted, also the ones under others." \
+  --out "$GRASP_DEST/detector_piles.md" >/dev/null
+if [[ $MODE == full ]]; then
   ./build/bin/dlppf grasp --objects duck,banana --trials 10 --pile-curve 1,3,5,8 --gripper 2f85,suction --images 0 \
-    --out reports/pile_curve --seed 1 --quiet
+    --locate oracle --out reports/pile_curve --seed 1 --quiet
 fi
 [[ $EXTRAS == 1 ]] || exit 0
 

@@ -36,7 +36,7 @@ ctest --test-dir build --output-on-failure -j"$JOBS" --timeout 900
 # trains it: 1200 images, 2400 iterations, ~12 min), else a smaller one for the tests alone (600 images, 1100 iterations, ~6 min), cached apart
 # so that the reports never use it. Both budgets are iterations: the same weights on every machine.
 if [[ -z "${DLPPF_DETECTOR_MODEL:-}" && ! -f out/detector/compact/compact.onnx ]]; then
-  DLPPF_DETECTOR_MODEL=$(bash tools/detector.sh --iterations 1100 --images 600 --cache "$PWD/out/detector_test" | tail -1)
+  DLPPF_DETECTOR_MODEL=$(bash tools/detector.sh --iterations 1100 --images 600 --piles 0 --cache "$PWD/out/detector_test" | tail -1)
   export DLPPF_DETECTOR_MODEL
 fi
 bash tools/detector.sh >/dev/null

@@ -23,9 +23,17 @@ std::string DetectorDataOptions::Check() const {
   if (images_per_world < 1) return "images_per_world must be >= 1";
   size_t set_size = 0;
   try {
-    set_size = ObjectSet::Get(object_set).Ids().size();
+    const ObjectSet& set = ObjectSet::Get(object_set);
+    const std::vector<int> ids = set.Ids();
+    set_size = ids.size();
+    for (int id : extra_objects) {
+      if (std::find(ids.begin(), ids.end(), id) != ids.end())
+        return "extra_objects: " + std::to_string(id) + " is one of the set's own objects";
+      set.Lookup(id);
+      ++set_size;
+    }
   } catch (const Error& e) {
-    return std::string("object_set: ") + e.what();
+    return std::string(extra_objects.empty() ? "object_set: " : "object_set / extra_objects: ") + e.what();
   }
   if (min_objects < 1 || max_objects < min_objects || max_objects > static_cast<int>(set_size))
     return "need 1 <= min_objects <= max_objects <= " + std::to_string(set_size) + " (the set's objects)";
@@ -141,8 +149,10 @@ void WriteInto(const std::string& dir, const DetectorDataOptions& o, const std::
   const BopPaths paths(dir);
   const ObjectSet& set = ObjectSet::Get(o.object_set);
   const std::vector<int> set_ids = set.Ids();
+  std::vector<int> shown = set_ids;  // the random subsets' pool: the set and its extras
+  shown.insert(shown.end(), o.extra_objects.begin(), o.extra_objects.end());
   CatalogueOptions cat;
-  set.Export(dir, cat);
+  set.Export(dir, cat, shown);
   const std::string split = "train_pbr";
   const PinholeIntrinsics K = RcVisardColor().Scaled(o.scale);
   Uniform u(o.seed);
@@ -163,7 +173,7 @@ void WriteInto(const std::string& dir, const DetectorDataOptions& o, const std::
       PlaceTurntableScene(world.get(), obj, ProtocolOccluders(scene_seed, obj, occluders, o.object_set), scene_seed,
                           5.0, 5.0);
     }
-    std::vector<int> ids = set_ids;
+    std::vector<int> ids = shown;
     std::shuffle(ids.begin(), ids.end(), u.rng);
     const int n = protocol_scene ? 0 : o.min_objects + static_cast<int>((o.max_objects - o.min_objects + 1) * u() * 0.9999);
     ScatterObjects(world.get(), set, ids, n, &u);

@@ -8,13 +8,19 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
+#include "datasets/objects/catalogue.h"
 #include "src/rig/protocol.h"
 
 namespace dlppf {
 
 struct DetectorDataOptions {
   std::string object_set = "paper";  // the objects shown and labelled ("paper" or "lmo")
+  // Objects beyond the set's protocol ones, shown and labelled in the random subsets (not in the
+  // protocol's scenes or the held-out split): the paper set's banana (Table 6's grasp object, class 10
+  // as in the catalogue export: kBananaId), so that one detector serves the sweep and the grasp trials.
+  std::vector<int> extra_objects;
   int images = 1000;
   int images_per_world = 25;   // a new world (clutter, table texture) every this many images
   int min_objects = 1, max_objects = 6;

@@ -2,5 +2,5 @@ dlppf_test(eval_test SOURCES metrics_test.cc scoring_test.cc DEPS dlppf_eval dlp
            SLOW "EstimateSplitTest.*")
 dlppf_test(sweep_test SOURCES sweep_test.cc DEPS dlppf_sweep nlohmann_json::nlohmann_json
            SLOW "SweepTest.ShardsMergeIntoTheSingleRunsFiles:SweepTest.ResumeAfterKillGivesIdenticalResults")
-dlppf_test(grasp_trials_test SOURCES grasp_trials_test.cc DEPS dlppf_grasp_trials
-           SLOW "GraspTrials.SmallRunWritesTable6AndIsDeterministic:GraspTrials.SuctionCupRunsOnTheSamePiles:GraspTrials.PileCurveRunsEachSizeAndFindsTheCrossing")
+dlppf_test(grasp_trials_test SOURCES grasp_trials_test.cc DEPS dlppf_grasp_trials dlppf_datasets
+           SLOW "GraspTrials.SmallRunWritesTable6AndIsDeterministic:GraspTrials.SuctionCupRunsOnTheSamePiles:GraspTrials.PileCurveRunsEachSizeAndFindsTheCrossing:PileViews.*")

@@ -1,10 +1,13 @@
 // The pick-and-place trials end to end: a small run writes Table 6 with the paper's rows, the failure
-// breakdown and the per-trial CSV, the same seed gives the same files, bad options are refused.
+// breakdown and the per-trial CSV, the same seed gives the same files, bad options are refused; the
+// piles' top views as a BOP split for the detector.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <string>
 
+#include "datasets/bop.h"
+#include "datasets/objects/catalogue.h"
 #include "eval/grasp_trials.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
@@ -21,6 +24,7 @@ GraspTrialsOptions Small(const std::string& out) {
   o.images = 1;
   o.seed = 3;
   o.out_dir = out;
+  o.locate = GraspLocate::kOracle;  // no trained detector in the unit tests
   return o;
 }
 
@@ -156,7 +160,25 @@ TEST(GraspTrials, OptionsAreChecked) {
   o.locate = GraspLocate::kDetector;
   EXPECT_NE(o.Check().find("--detector"), std::string::npos);
   o.detector_model = "/some/model";
-  EXPECT_NE(o.Check().find("not 10"), std::string::npos);  // the compact detector has no banana
+  EXPECT_EQ(o.Check(), "");
+  EXPECT_EQ(GraspTrialsOptions().locate, GraspLocate::kDetector);  // the whole pipeline by default
+  {
+    // A model without the banana (trained before it was a class) is refused before anything is written.
+    const std::string model = (fs::path(::testing::TempDir()) / "nine_class_model").string();
+    fs::create_directories(model);
+    WriteFileAtomic(model + "/compact.json", R"({"format": "dlppf-detector-1", "classes": [1, 2, 3, 4, 5, 6, 7, 8, 9]})");
+    o.detector_model = model;
+    o.out_dir = (fs::path(::testing::TempDir()) / "grasp_nine").string();
+    fs::remove_all(o.out_dir);
+    try {
+      RunGraspTrials(o);
+      ADD_FAILURE() << "a model without class 10 ran";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("no class 10"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("compact.json"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(o.out_dir));
+  }
   o = Small("");
   EXPECT_NE(o.Check().find("out_dir"), std::string::npos);
   o = Small("/tmp/unused");
@@ -172,6 +194,85 @@ TEST(GraspTrials, OptionsAreChecked) {
   o.trials = 0;
   EXPECT_FALSE(o.Check().empty());
   EXPECT_THROW(RunGraspTrials(o), Error);
+}
+
+}  // namespace
+}  // namespace dlppf
+
+namespace dlppf {
+namespace {
+
+// Table 6's piles as a BOP split for the detector: the trial piles are the trials' own (the pile's
+// objects in the trials' order; a trial's target class first), the files do not depend on the threads,
+// every instance has its masks and gt_info, and a second write into the same scene is refused.
+TEST(PileViews, TrialPilesAreTheTrialsAndThreadsDoNotChangeTheFiles) {
+  const std::string a = (fs::path(::testing::TempDir()) / "piles_a").string();
+  const std::string b = (fs::path(::testing::TempDir()) / "piles_b").string();
+  fs::remove_all(a);
+  fs::remove_all(b);
+  PileViewsOptions o;
+  o.piles = 1;
+  o.pile_size = 3;
+  o.seed = 3;
+  o.threads = 2;
+  const PileViewsResult r = WritePileViews(a, o);
+  EXPECT_EQ(r.images, 2);
+  EXPECT_EQ(r.instances, 6);
+  EXPECT_EQ(r.instances_per_object.at(3), 3);  // duck, banana, duck / banana, duck, banana
+  EXPECT_EQ(r.instances_per_object.at(kBananaId), 3);
+  o.threads = 1;
+  WritePileViews(b, o);
+  for (const char* f : {"test_top/000000/scene_gt.json", "test_top/000000/scene_gt_info.json", "test_top/000000/scene_camera.json",
+                        "test_top/000000/rgb/000001.png", "test_top/000000/mask_visib/000001_000002.png"})
+    EXPECT_EQ(ReadFileToString(a + "/" + f), ReadFileToString(b + "/" + f)) << f;
+  const SceneGt gt = ReadSceneGt(a + "/test_top/000000/scene_gt.json");
+  const SceneGtInfo info = ReadSceneGtInfo(a + "/test_top/000000/scene_gt_info.json");
+  ASSERT_EQ(gt.size(), 2u);
+  const std::vector<std::vector<int>> piles = {{3, 10, 3}, {10, 3, 10}};
+  for (int im = 0; im < 2; ++im) {
+    ASSERT_EQ(gt.at(im).size(), 3u);
+    for (size_t k = 0; k < 3; ++k) {
+      EXPECT_EQ(gt.at(im)[k].obj_id, piles[im][k]);
+      EXPECT_GT(info.at(im)[k].px_count_all, 0);
+      EXPECT_LE(info.at(im)[k].px_count_visib, info.at(im)[k].px_count_all);
+      EXPECT_TRUE(FileExists(a + "/test_top/000000/mask/00000" + std::to_string(im) + "_00000" + std::to_string(k) + ".png"));
+    }
+  }
+  EXPECT_TRUE(FileExists(a + "/models/models_info.json"));
+  EXPECT_TRUE(FileExists(a + "/camera_test_top.json"));
+  EXPECT_THROW(WritePileViews(a, o), Error);  // scene 0 exists
+  EXPECT_FALSE(fs::exists(a + "/.piles_test_top.partial"));
+  PileViewsOptions bad = o;
+  bad.objects = {42};
+  EXPECT_NE(bad.Check().find("objects"), std::string::npos);
+  bad = o;
+  bad.split = "a/b";
+  EXPECT_NE(bad.Check().find("split"), std::string::npos);
+}
+
+// The random training piles: 1..max_pile objects, the duck and banana more often than the rest, seeds
+// of their own (not the trials' piles).
+TEST(PileViews, RandomPilesMixTheSet) {
+  const std::string a = (fs::path(::testing::TempDir()) / "piles_random").string();
+  fs::remove_all(a);
+  PileViewsOptions o;
+  o.trial_piles = false;
+  o.piles = 5;
+  o.max_pile = 3;
+  o.seed = 3;
+  o.split = "train_pbr";
+  o.first_scene = 2;
+  const PileViewsResult r = WritePileViews(a, o);
+  EXPECT_EQ(r.images, 5);
+  EXPECT_GE(r.instances, 5);
+  EXPECT_LE(r.instances, 15);
+  const SceneGt gt = ReadSceneGt(a + "/train_pbr/000002/scene_gt.json");
+  ASSERT_EQ(gt.size(), 5u);
+  int others = 0;
+  for (const auto& [im, instances] : gt)
+    for (const GtInstance& g : instances) others += g.obj_id != 3 && g.obj_id != kBananaId;
+  EXPECT_GT(others, 0);
+  EXPECT_LT(others, r.instances);
 }
 
 }  // namespace

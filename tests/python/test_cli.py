@@ -39,6 +39,11 @@ def test_objects_show_prints_table(dlppf):
     (["grasp", "--out", "{tmp}/x", "--pile", "2.5"], "--pile"),
     (["grasp", "--out", "{tmp}/x", "--distance", "nan"], "--distance"),
     (["grasp", "--out", "{tmp}/x", "--locate", "detector"], "--detector"),
+    (["grasp", "--out", "{tmp}/x"], "--locate oracle"),  # the detector is the default: it needs a model
+    (["simulate", "piles", "--out", "{tmp}/x", "--objects", "pear"], "pear"),
+    (["simulate", "piles", "--out", "{tmp}/x", "--piles", "0"], "piles"),
+    (["simulate", "piles", "--out", "{tmp}/x", "--split", "a/b"], "split"),
+    (["simulate", "detector-train", "--out", "{tmp}/x", "--object-set", "lmo", "--piles", "5"], "--piles"),
     (["grasp", "--out", "{tmp}/x", "--locate", "nearby"], "locate"),
     (["grasp", "--out", "{tmp}/x", "--force-limit", "-5"], "force_limit_n"),
     (["grasp", "--out", "{tmp}/x", "--gripper", "vacuum"], "--gripper"),
@@ -309,9 +314,11 @@ def test_grasp_trials_on_imported_objects(dlppf, tmp_path):
         assert r["gripper"] == "2f85"
         assert r["success"] == "1" or r["failure"] in {"not_found", "force_stop", "pose_error", "finger_collision",
                                                        "unreachable", "slipped"}, r
+    # Own objects locate by their boxes unless a detector trained on them is named; a folder without a
+    # model is refused by name.
     p = dlppf("grasp", "--models", tmp_path / "objs", "--objects", "carton", "--locate", "detector", "--detector",
               tmp_path, "--out", tmp_path / "g2", check=False)
-    assert p.returncode != 0 and "oracle" in p.stderr
+    assert p.returncode != 0 and "compact.json" in p.stderr, p.stderr
 
 
 def test_sweep_on_imported_objects(dlppf, tmp_path):

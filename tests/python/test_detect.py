@@ -110,7 +110,9 @@ def test_rle_round_trip_and_coco_order():
 @pytest.fixture(scope="module")
 def tiny_data(dlppf, tmp_path_factory):
     out = tmp_path_factory.mktemp("det") / "data"
-    dlppf("simulate", "detector-train", "--out", out, "--images", "12", "--heldout-occluders", "-1", "--quiet")
+    # 12 images of the nine and the banana, and one grasp pile (1280 x 960, loaded beside the 640 x 480 ones).
+    dlppf("simulate", "detector-train", "--out", out, "--images", "12", "--piles", "1", "--heldout-occluders", "-1",
+          "--quiet")
     return out
 
 
@@ -232,6 +234,7 @@ def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tm
     assert meta["format"] == "dlppf-maskrcnn-1" and meta["backbone"] == "mobilenet_v3" and meta["iterations"] == 12
     assert (meta["input_width"], meta["input_height"]) == (160, 120)
     assert meta["version"] == 2 and meta["norm"] == "batch" and meta["device"] == "cpu (2 threads)"
+    assert meta["classes"] == list(range(1, 11))  # the nine and the banana, from the data's models
     p = _run_detect("train", *common, "--max-iterations", "20", "--resume")
     assert p.returncode == 0, p.stderr
     res = json.loads(p.stdout.splitlines()[-1])
@@ -248,7 +251,7 @@ def test_maskrcnn_tiny_training_lowers_the_loss_resumes_and_infers(tiny_data, tm
     assert "(maskrcnn)" in p.stdout
     assert {d["image_id"] for d in json.loads(dets.read_text())} <= {0, 1}
     for d in json.loads(dets.read_text()):
-        assert 1 <= d["category_id"] <= 9 and sum(d["segmentation"]["counts"]) == 640 * 480
+        assert 1 <= d["category_id"] <= 10 and sum(d["segmentation"]["counts"]) in (640 * 480, 1280 * 960)
     p = _run_detect("infer", "--model", tmp_path / "missing.pt", "--dataset", tiny_data, "--split", "train_pbr",
                     "--out", tmp_path / "x.json")
     assert p.returncode == 2 and "missing.pt" in p.stderr and not (tmp_path / "x.json").exists()
@@ -325,3 +328,34 @@ def test_compare_writes_one_row_per_detector_and_rejects_a_bad_entry(tmp_path):
     bad = _run_detect("compare", "--entry", f"p={tmp_path / 'partial.json'},{tmp_path / 'a_model.pt'}", "--out", tmp_path / "bad.md")
     assert bad.returncode == 2 and "not a `dlppf.detect evaluate` report" in bad.stderr and "Traceback" not in bad.stderr
     assert not (tmp_path / "bad.md").exists()
+
+
+def test_per_class_scores_on_table6_piles(dlppf, tmp_path):
+    """Table 6's piles as a BOP split (dlppf simulate piles: trial 0 of the duck and of the banana), scored per
+    class: detections equal to the GT's visible boxes of the ducks only give the duck AP50 1 and the banana 0,
+    and the per-class table names both from the export's objects.json."""
+    data = tmp_path / "piles"
+    out = dlppf("simulate", "piles", "--out", data, "--piles", "1", "--pile", "2", "--seed", "1", "--quiet").stdout
+    assert "2 pile views, 4 instances" in out, out
+    scene = data / "test_top" / "000000"
+    gt = json.loads((scene / "scene_gt.json").read_text())
+    info = json.loads((scene / "scene_gt_info.json").read_text())
+    assert [[g["obj_id"] for g in gt[im]] for im in ("0", "1")] == [[3, 10], [10, 3]]
+    dets = [{"scene_id": 0, "image_id": int(im), "category_id": 3, "score": 0.9, "bbox": info[im][k]["bbox_visib"],
+             "time": 0.01} for im in gt for k, g in enumerate(gt[im]) if g["obj_id"] == 3]
+    (tmp_path / "dets.json").write_text(json.dumps(dets))
+    p = _run_detect("evaluate", "--detections", tmp_path / "dets.json", "--dataset", data, "--split", "test_top",
+                    "--out", tmp_path / "eval.json")
+    assert p.returncode == 0, p.stderr
+    per = json.loads((tmp_path / "eval.json").read_text())["per_class"]
+    assert per["3"]["bbox_ap50"] == pytest.approx(1.0) and per["3"]["instances"] == 2
+    assert per["10"]["bbox_ap50"] == 0.0 and per["10"]["recall50"] == 0.0 and per["10"]["instances"] == 2
+    p = _run_detect("per-class", "--evaluation", tmp_path / "eval.json", "--dataset", data, "--title", "T",
+                    "--out", tmp_path / "t.md")
+    assert p.returncode == 0, p.stderr
+    rows = (tmp_path / "t.md").read_text().splitlines()
+    assert "| Duck | 3 | 2 | 1.000 |" in "\n".join(rows) and "| Banana | 10 | 2 | 0.000 |" in "\n".join(rows), rows
+    (tmp_path / "old.json").write_text(json.dumps({"bbox_ap50": 0.5}))
+    bad = _run_detect("per-class", "--evaluation", tmp_path / "old.json", "--dataset", data, "--title", "T",
+                      "--out", tmp_path / "bad.md")
+    assert bad.returncode == 2 and "per_class" in bad.stderr and not (tmp_path / "bad.md").exists()

@@ -55,5 +55,35 @@ TEST(DetectorDataTest, SameSeedSameFilesAndProtocolScenesCentreTheTarget) {
   EXPECT_NE(bad.Check(), "");
 }
 
+// The banana beside the nine (Table 6's detector): shown and labelled in the random subsets, exported
+// with the models (class 10), never in the protocol's scenes; a set's own object or an unknown id as an
+// extra is refused.
+TEST(DetectorDataTest, ExtraObjectsAppearInTheRandomScenesOnly) {
+  const std::string dir = testing_util::MakeTempDir();
+  DetectorDataOptions o = Small(0.0);
+  o.images = 12;
+  o.min_objects = 6;
+  o.max_objects = 10;
+  o.extra_objects = {kBananaId};
+  ASSERT_EQ(o.Check(), "");
+  WriteDetectorTrainingSet(dir + "/x", o);
+  int bananas = 0;
+  for (const auto& [im, instances] : ReadSceneGt(dir + "/x/train_pbr/000000/scene_gt.json"))
+    for (const GtInstance& g : instances) bananas += g.obj_id == kBananaId;
+  EXPECT_GE(bananas, 4);  // 6-10 of 10 objects in each of 12 images
+  EXPECT_TRUE(fs::exists(dir + "/x/models/obj_000010.ply"));
+  o.protocol_fraction = 1.0;
+  WriteDetectorTrainingSet(dir + "/y", o);
+  for (const auto& [im, instances] : ReadSceneGt(dir + "/y/train_pbr/000000/scene_gt.json"))
+    for (const GtInstance& g : instances) EXPECT_NE(g.obj_id, kBananaId) << "image " << im;
+  o.extra_objects = {3};
+  EXPECT_NE(o.Check().find("one of the set's own"), std::string::npos);
+  o.extra_objects = {42};
+  EXPECT_NE(o.Check().find("extra_objects"), std::string::npos);
+  o.extra_objects = {kBananaId};
+  o.max_objects = 11;
+  EXPECT_NE(o.Check(), "");
+}
+
 }  // namespace
 }  // namespace dlppf

@@ -29,8 +29,10 @@ constexpr const char* kHelp =
     "one-stage move to --distance mm, D435 capture, size crop, PPF with the class) on the highest instance of\n"
     "the target's class, plans a Robotiq 2F-85 grasp on the estimated pose that misses the clutter seen from\n"
     "above (else looks at the next instance, up to 3; else tries the best anyway) and carries it out on the\n"
-    "true pile (approach, close with the grip force, lift 150 mm). Boxes come from each object's visible mask (--locate oracle:\n"
-    "the compact detector has no banana class) or from the compact detector (duck-only runs).\n"
+    "true pile (approach, close with the grip force, lift 150 mm). Boxes come from the compact detector\n"
+    "(--locate detector, the default: the model folder of --detector; the default model,\n"
+    "which `bash tools/detector.sh` trains and prints, has the nine objects and the banana) or, the\n"
+    "ablation, from each object's visible mask (--locate oracle: a perfect detector).\n"
     "Writes DIR/table6.md (with the paper's rows), failures.md (causes, drawn trials), trials.csv,\n"
     "summary.json and images/. Deterministic per --seed (default 1).\n"
     "--force-limit N: the arm stops (a protective stop; the trial fails as force_stop) when the gripper\n"
@@ -44,7 +46,8 @@ constexpr const char* kHelp =
     "into DIR/pile_<N>/, and DIR/pile_curve.md / .csv: the success rate per size, gripper and object and\n"
     "where the paper's 90 % falls on the curve.\n"
     "--models DIR: your own objects (a models folder, dlppf objects import; --objects by their names), each\n"
-    "grasped across its shorter principal axes (the duck's and banana's grasps are designed), boxes oracle.\n";
+    "grasped across its shorter principal axes (the duck's and banana's grasps are designed), boxes oracle\n"
+    "unless --locate detector names a model trained on them (bash tools/detector.sh --models DIR).\n";
 
 std::vector<int> ParseObjects(const std::string& list, const ObjectSet& set) {
   std::vector<int> ids;
@@ -86,9 +89,13 @@ int RunGrasp(const std::vector<std::string>& argv) {
   o.pile_size = Integer(a, "pile", 5, 1, 12);
   o.seed = static_cast<uint64_t>(Integer(a, "seed", 1, 0, 2147483647));
   o.images = Integer(a, "images", 4, 0, 10000);
-  if (!ParseGraspLocate(a.String("locate", "oracle"), &o.locate))
-    ThrowError("", "--locate", "expected oracle or detector, got '" + a.String("locate", "") + "'");
+  // The pipeline's detector by default; a lab's own objects have no default model.
+  const std::string locate = a.String("locate", a.Has("models") ? "oracle" : "detector");
+  if (!ParseGraspLocate(locate, &o.locate)) ThrowError("", "--locate", "expected oracle or detector, got '" + locate + "'");
   o.detector_model = a.String("detector", "");
+  if (o.locate == GraspLocate::kDetector && o.detector_model.empty())
+    ThrowError("", "--detector", "locate detector (the default) needs the compact model folder: --detector DIR "
+                                 "(bash tools/detector.sh prints the default's), or --locate oracle");
   o.working_distance_mm = a.Double("distance", 200.0);
   o.force_limit_n = a.Double("force-limit", 0.0);
   o.bin = !a.Flag("no-bin");

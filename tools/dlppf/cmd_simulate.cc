@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "datasets/objects/object_set.h"
+#include "eval/grasp_trials.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/rig/calibration_sim.h"
@@ -28,10 +29,12 @@ constexpr const char* kHelp =
     "       dlppf simulate calibration --out DIR [--seed S]\n"
     "       dlppf simulate noise [--frames 2] [--seed S]   (depth noise per sensor mode vs the RMS law)\n"
     "       dlppf simulate detector-train --out DIR [--object-set paper|lmo | --models DIR] [--images 1000]\n"
-    "                                [--seed S]\n"
+    "                                [--piles N] [--seed S]\n"
     "                                [--heldout-occluders 3]\n"
     "                                [--protocol-fraction 0.3] [--quiet]\n"
-    "                                [--distances 1.0,0.85,0.2] [--occluders N] [--seed S] [--quiet]\n\n"
+    "                                [--distances 1.0,0.85,0.2] [--occluders N] [--seed S] [--quiet]\n"
+    "       dlppf simulate piles --out DIR [--objects duck,banana] [--piles 30] [--pile 5] [--seed S]\n"
+    "                                [--random --max-pile 8] [--split test_top] [--quiet]\n\n"
     "The paper's turntable protocol (Section 4.2) on the simulated rig: for each object, each rotation step\n"
     "and each repeat, one top-view rc_visard capture and one eye-in-hand D435 capture per working distance\n"
     "(metres, to the target's highest point). Writes a BOP dataset: splits test_top and test_hand<mm>,\n"
@@ -67,7 +70,15 @@ constexpr const char* kHelp =
     "table, randomised lighting, table texture, clutter and turntable angle, with amodal and visible\n"
     "masks and GT info (--protocol-fraction of them laid out as the turntable protocol's scenes: a target\n"
     "at the disc's centre with 0-3 occluders, seeds of their own); and heldout/, the turntable protocol's\n"
-    "top view (1280x960) with occluders.\n";
+    "top view (1280x960) with occluders. The paper set's images also show the banana (obj 10, the grasp\n"
+    "experiment's: random subsets only, never the protocol's scenes or heldout/), and --piles N more are\n"
+    "piles of the grasp experiment (see below, random; default images / 6 for the paper set, 0 otherwise),\n"
+    "so that one detector serves the sweep and Table 6.\n\n"
+    "simulate piles writes top views of the grasp experiment's piles as a BOP split (default test_top):\n"
+    "rgb, scene_camera, scene_gt, scene_gt_info, mask, mask_visib. Without --random: pile t of each object\n"
+    "exactly as `dlppf grasp --seed S --pile N` drops and views it (Table 6's own scenes, held out from any\n"
+    "training pile; --piles per object). --random: --piles piles of 1..--max-pile objects of the set and the\n"
+    "banana, --objects drawn 60 % of the time, with seeds of their own.\n";
 
 std::vector<int> ParseObjects(const std::string& s) {
   std::vector<int> out;
@@ -143,9 +154,12 @@ int RunSimulate(const std::vector<std::string>& argv) {
     return 0;
   }
   if (argv[0] == "detector-train") {
-    const Args a(rest, {"out", "object-set", "models", "images", "seed", "heldout-occluders", "protocol-fraction"}, {"quiet"});
+    const Args a(rest, {"out", "object-set", "models", "images", "seed", "heldout-occluders", "protocol-fraction", "piles"},
+                 {"quiet"});
     DetectorDataOptions o;
     o.object_set = ObjectSetFromArgs(a, o.object_set);
+    const bool paper = o.object_set == kPaperObjectSet;
+    if (paper) o.extra_objects = {kBananaId};
     // A set of fewer objects than a scene's default maximum (a lab's own few): scenes of at most all of them.
     o.max_objects = std::min(o.max_objects, static_cast<int>(ObjectSet::Get(o.object_set).Ids().size()));
     o.images = a.Int("images", o.images);
@@ -157,14 +171,67 @@ int RunSimulate(const std::vector<std::string>& argv) {
     o.seed = static_cast<uint64_t>(seed);
     const std::string problem = o.Check();
     if (!problem.empty()) ThrowError("", "options", problem);
+    // The grasp experiment's piles (paper set): images / 6 of them beside the images, unless --piles says.
+    PileViewsOptions piles;
+    piles.trial_piles = false;
+    piles.split = "train_pbr";
+    piles.seed = o.seed;
+    piles.piles = a.Int("piles", paper ? o.images / 6 : 0);
+    if (piles.piles < 0) ThrowError("", "--piles", "expected a count >= 0");
+    if (piles.piles > 0 && !paper) ThrowError("", "--piles", "the grasp piles are the paper set's (ducks and bananas); give 0");
     const std::string out = a.RequiredString("out");
+    // Built beside the target and renamed when the piles are in: a dataset is whole or absent.
+    const std::string stage = out + ".staging";
+    std::error_code ec;
+    std::filesystem::remove_all(stage, ec);
     ProgressBar bar("detector-train", a.Flag("quiet"));
-    WriteDetectorTrainingSet(out, o, [&](const ProtocolProgress& p) { bar.Update(p.done, p.total); });
+    try {
+      WriteDetectorTrainingSet(stage, o, [&](const ProtocolProgress& p) { bar.Update(p.done, p.total + piles.piles); });
+      if (piles.piles > 0) {
+        piles.first_scene = (o.images + 999) / 1000;
+        const size_t base = static_cast<size_t>(o.images) + (o.heldout_occluders >= 0 ? 1 : 0);
+        WritePileViews(stage, piles, [&](int done, int) { bar.Update(base + done, base + piles.piles); });
+      }
+      std::filesystem::remove_all(out, ec);
+      std::filesystem::rename(stage, out);
+    } catch (...) {
+      std::filesystem::remove_all(stage, ec);
+      throw;
+    }
     bar.Finish();
-    std::printf("wrote %s: train_pbr with %d images%s\n", out.c_str(), o.images, o.heldout_occluders >= 0 ? " and heldout/" : "");
+    std::printf("wrote %s: train_pbr with %d images%s%s\n", out.c_str(), o.images + piles.piles,
+                piles.piles ? (" (" + std::to_string(piles.piles) + " of them grasp piles)").c_str() : "",
+                o.heldout_occluders >= 0 ? " and heldout/" : "");
     return 0;
   }
-  if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable, calibration, noise or detector-train");
+  if (argv[0] == "piles") {
+    const Args a(rest, {"out", "objects", "piles", "pile", "max-pile", "seed", "split"}, {"random", "quiet"});
+    PileViewsOptions o;
+    const std::string out = a.RequiredString("out");
+    if (a.Has("objects")) {
+      o.objects.clear();
+      std::stringstream ss(a.String("objects", ""));
+      for (std::string item; std::getline(ss, item, ',');)
+        if (!item.empty()) o.objects.push_back(ObjectSet::Get(o.object_set).Lookup(item).obj_id);
+    }
+    o.trial_piles = !a.Flag("random");
+    o.piles = a.Int("piles", o.piles);
+    o.pile_size = a.Int("pile", o.pile_size);
+    o.max_pile = a.Int("max-pile", o.max_pile);
+    const double seed = a.Double("seed", 1);
+    if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
+    o.seed = static_cast<uint64_t>(seed);
+    o.split = a.String("split", o.split);
+    const std::string problem = o.Check();
+    if (!problem.empty()) ThrowError("", "options", problem);
+    ProgressBar bar("piles", a.Flag("quiet"));
+    const PileViewsResult r = WritePileViews(out, o, [&](int done, int total) { bar.Update(done, total); });
+    bar.Finish();
+    std::printf("wrote %s/%s: %d pile views, %d instances (mean visible fraction %.2f)\n", out.c_str(), o.split.c_str(),
+                r.images, r.instances, r.mean_visib_fract);
+    return 0;
+  }
+  if (argv[0] != "turntable") ThrowError("", argv[0], "unknown simulate action, expected turntable, calibration, noise, detector-train or piles");
   const Args a(rest, {"out", "object-set", "models", "objects", "steps", "step-deg", "repeats", "distances", "occluders",
                       "seed", "stereo", "calibration", "placement-noise"},
                {"quiet", "no-masks"});

@@ -18,6 +18,8 @@
   evaluate --detections FILE --dataset DIR --split S [--out REPORT.json]   COCO-style bbox and segm AP
          (visible boxes and masks), AP50, AP75, recall@0.5, class accuracy of the matched, ms per image.
   compare --entry NAME=REPORT.json,MODEL_FILE ... --out TABLE.md   the detectors side by side.
+  per-class --evaluation REPORT.json --dataset DIR --title T [--note LINE ...] --out TABLE.md   an evaluate
+         report's classes (AP50, AP, recall@0.5 per object), named from DIR/objects.json.
 """
 import argparse
 import sys
@@ -83,9 +85,17 @@ def main(argv=None):
     c.add_argument("--split-name", default="test_top")
     c.add_argument("--note", action="append", default=[], help="a line of text under the title (repeatable)")
     c.add_argument("--out", required=True)
+    k = sub.add_parser("per-class")
+    k.add_argument("--evaluation", required=True)
+    k.add_argument("--dataset", required=True)
+    k.add_argument("--title", required=True)
+    k.add_argument("--note", action="append", default=[], help="a line of text under the title (repeatable)")
+    k.add_argument("--out", required=True)
     args = p.parse_args(argv)
     try:
-        if args.command == "compare":
+        if args.command == "per-class":
+            evaluate.per_class_report(args)
+        elif args.command == "compare":
             evaluate.compare(args)
         elif args.command == "evaluate":
             evaluate.evaluate(args)

@@ -31,6 +31,18 @@ def _gt(dataset, split):
     return out
 
 
+def per_class(gts_box, det_box):
+    """{obj_id: bbox AP, AP50, recall@0.5 and the GT instances} of each class with GT (the same COCO rule,
+    one class at a time): e.g. the banana's AP50 on Table 6's piles."""
+    out = {}
+    for c in sorted({k[2] for k in gts_box}):
+        g = {((k[0], k[1]), k[2]): v for k, v in gts_box.items() if k[2] == c}
+        d = {((k[0], k[1]), k[2]): v for k, v in det_box.items() if k[2] == c}
+        ap, ap50, _, rec = coco_eval.average_precision(g, d, coco_eval.box_iou)
+        out[str(c)] = {"bbox_ap": ap, "bbox_ap50": ap50, "recall50": rec, "instances": sum(len(v) for v in g.values())}
+    return out
+
+
 def evaluate(args):
     try:
         dets_json = json.loads(pathlib.Path(args.detections).read_text())
@@ -57,7 +69,8 @@ def evaluate(args):
     class_all, class_top1 = coco_eval.class_accuracy(pack(gts_box), pack(det_box))
     report = {"bbox_ap": ap, "bbox_ap50": ap50, "bbox_ap75": ap75, "recall50": rec, "segm_ap": sap, "segm_ap50": sap50,
               "class_accuracy": class_all, "class_accuracy_top1": class_top1, "images": len({k[:2] for k in gts_box}),
-              "ms_per_image": 1000 * float(np.mean([t for t in times.values() if t >= 0])) if times else 0.0}
+              "ms_per_image": 1000 * float(np.mean([t for t in times.values() if t >= 0])) if times else 0.0,
+              "per_class": per_class(gts_box, det_box)}
     text = json.dumps(report, indent=1)
     if args.out:
         tmp = pathlib.Path(args.out + ".tmp")
@@ -97,6 +110,37 @@ def compare(args):
               "object's class (each low-scored alternative class counts). Top-1: of the objects found, the fraction "
               "whose highest-scored overlapping detection has the right class (the class a user keeping the best "
               "detection per object gets)."]
+    text = "\n".join(lines) + "\n"
+    tmp = pathlib.Path(args.out + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(args.out)
+    print(text)
+
+
+def per_class_report(args):
+    """An evaluation report's classes -> a Markdown table (`python3 -m dlppf.detect per-class`): bbox AP50,
+    AP and recall@0.5 of each class, names from the dataset's objects.json (the catalogue export)."""
+    try:
+        r = json.loads(pathlib.Path(args.evaluation).read_text())
+        classes = r["per_class"]
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as e:
+        raise DataError(f"{args.evaluation}: not a `dlppf.detect evaluate` report with per_class ({e!r})") from e
+    names = {}
+    objects = pathlib.Path(args.dataset) / "objects.json"
+    if objects.exists():
+        try:
+            names = {int(o["obj_id"]): o["name"] for o in json.loads(objects.read_text())["objects"]}
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
+            raise DataError(f"{objects}: expected {{'objects': [{{'obj_id', 'name'}}, ...]}} ({e!r})") from e
+    lines = [f"# {args.title}", "", *args.note, "",
+             "| object | obj_id | GT instances | bbox AP50 | bbox AP | recall@0.5 |", "|---|---:|---:|---:|---:|---:|"]
+    try:
+        for c, v in sorted(classes.items(), key=lambda kv: int(kv[0])):
+            lines.append(f"| {names.get(int(c), 'obj_%06d' % int(c))} | {int(c)} | {v['instances']} | {v['bbox_ap50']:.3f} | "
+                         f"{v['bbox_ap']:.3f} | {v['recall50']:.3f} |")
+        lines.append(f"| all (mean over the classes) | | | {r['bbox_ap50']:.3f} | {r['bbox_ap']:.3f} | {r['recall50']:.3f} |")
+    except (KeyError, TypeError, ValueError) as e:
+        raise DataError(f"{args.evaluation}: malformed per_class entry ({e!r})") from e
     text = "\n".join(lines) + "\n"
     tmp = pathlib.Path(args.out + ".tmp")
     tmp.write_text(text)

@@ -41,13 +41,14 @@ STAGES = [(5, 1.0, True), (12, 1.0, False), (2, 0.1, False), (1, 0.01, False)]  
 NORMS = {"batch": nn.BatchNorm2d, "frozen": FrozenBatchNorm2d}
 
 
-def build(backbone="resnet101", min_size=480, max_size=640, norm="batch", roi_samples=200):
+def build(backbone="resnet101", min_size=480, max_size=640, norm="batch", roi_samples=200, classes=NUM_CLASSES):
     """torchvision's Mask R-CNN with the paper's settings; `norm` is the backbone's normalisation ("batch":
     trained batch norm, for training from scratch; "frozen": fixed statistics, version-1 models);
-    `roi_samples` the proposals per image the box and mask heads train on (the paper's 200; training only)."""
+    `roi_samples` the proposals per image the box and mask heads train on (the paper's 200; training only);
+    `classes` the object classes (class k = obj_id k; the paper set with the banana: 10)."""
     if norm not in NORMS:
         raise DataError(f"unknown normalisation {norm!r} (batch or frozen)")
-    common = dict(num_classes=NUM_CLASSES + 1, min_size=min_size, max_size=max_size,
+    common = dict(num_classes=classes + 1, min_size=min_size, max_size=max_size,
                   rpn_pre_nms_top_n_train=6000, rpn_pre_nms_top_n_test=6000,
                   rpn_post_nms_top_n_train=2000, rpn_post_nms_top_n_test=1000, rpn_nms_thresh=0.7,
                   box_batch_size_per_image=roi_samples, box_positive_fraction=0.33, box_nms_thresh=0.3,
@@ -87,7 +88,7 @@ def to_tensor(rgb):
     return torch.from_numpy(rgb).permute(2, 0, 1).float() / 255.0
 
 
-def train(args, images, maps, ids, out, augment, bar):
+def train(args, images, maps, ids, out, augment, bar, classes=NUM_CLASSES):
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
@@ -101,9 +102,12 @@ def train(args, images, maps, ids, out, augment, bar):
         norm = init["meta"].get("norm", "frozen")
     else:
         norm = "batch"
-    model = build(args.backbone, images.shape[1], images.shape[2], norm, args.roi_samples).to(device)
+    model = build(args.backbone, images.shape[1], images.shape[2], norm, args.roi_samples, classes).to(device)
     if init is not None:
-        model.load_state_dict(init["model"], strict=False)
+        # The heads of a model with other classes (the nine-class models before the banana) start afresh.
+        own = model.state_dict()
+        model.load_state_dict({k: v for k, v in init["model"].items() if k in own and own[k].shape == v.shape},
+                              strict=False)
     params = [p for p in model.parameters() if p.requires_grad]
     lr = args.lr if args.lr else 0.01
     opt = torch.optim.SGD(params, lr=lr, momentum=0.9, weight_decay=1e-4)
@@ -177,7 +181,7 @@ def train(args, images, maps, ids, out, augment, bar):
             last_save = time.time()
     _save(ckpt, model, opt, state, start)
     meta = {"format": FORMAT, "version": 2, "arch": "maskrcnn", "backbone": args.backbone, "norm": norm,
-            "classes": list(range(1, NUM_CLASSES + 1)), "input_width": int(images.shape[2]),
+            "classes": list(range(1, classes + 1)), "input_width": int(images.shape[2]),
             "input_height": int(images.shape[1]), "training_seconds": round(state["seconds"], 1),
             "iterations": state["iterations"],
             "device": state["device"] + (f" ({args.threads} threads)" if state["device"] == "cpu" else ""),
@@ -216,7 +220,7 @@ class MaskRcnnRunner:
             torch.set_num_threads(threads)
         self.device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
         self.model = build(self.meta["backbone"], self.meta["input_height"], self.meta["input_width"],
-                           self.meta.get("norm", "frozen"))
+                           self.meta.get("norm", "frozen"), classes=max(self.meta.get("classes") or [NUM_CLASSES]))
         self.model.load_state_dict(saved["model"])
         self.model.to(self.device).eval()
         self.min_score = min_score

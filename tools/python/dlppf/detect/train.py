@@ -142,10 +142,11 @@ def train(args):
 def train_maskrcnn(args):
     from . import maskrcnn
     torch.set_num_threads(args.threads)
-    images, maps, ids, _ = load_split(args.data, "train_pbr", args.input_size or INPUT_SIZE, args.max_images)
+    classes = num_classes(args.data)
+    images, maps, ids, _ = load_split(args.data, "train_pbr", args.input_size or INPUT_SIZE, args.max_images, classes)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    state = maskrcnn.train(args, images, maps, ids, out, augment, _bar)
+    state = maskrcnn.train(args, images, maps, ids, out, augment, _bar, classes)
     if not args.quiet:
         sys.stderr.write("\n")
     print(json.dumps({"iterations": state["iterations"], "seconds": round(state["seconds"], 1), "device": state["device"],
