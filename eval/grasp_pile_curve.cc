@@ -7,6 +7,7 @@
 #include "datasets/objects/object_set.h"
 #include "eval/grasp_trials.h"
 #include "src/core/error.h"
+#include "src/core/format.h"
 #include "src/core/file_io.h"
 #include "src/core/provenance.h"
 
@@ -17,14 +18,7 @@ namespace fs = std::filesystem;
 
 constexpr double kPaperRate = 0.90;  // Le et al., Table 6: 54 of 60 picks
 
-std::string OneDecimal(double v) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(1);
-  s << v;
-  return s.str();
-}
-std::string Percent(double rate) { return OneDecimal(100.0 * rate); }
+std::string Percent(double rate) { return FormatFixed(100.0 * rate, 1); }
 
 // Where the rate falls through `level` between the measured sizes (linear), -1 above it everywhere, 0
 // below it everywhere.
@@ -134,7 +128,7 @@ PileCurveResult RunPileCurve(const PileCurveOptions& o, const std::function<void
     else if (c == 0)
       md += "below it already at " + std::to_string(o.pile_sizes.front()) + ".\n";
     else
-      md += "it first falls below it at a pile of " + OneDecimal(c) + " objects (linear between the measured sizes).\n";
+      md += "it first falls below it at a pile of " + FormatFixed(c, 1) + " objects (linear between the measured sizes).\n";
   }
   WriteFileAtomic((fs::path(o.base.out_dir) / "pile_curve.md").string(), md);
   WriteFileAtomic((fs::path(o.base.out_dir) / "pile_curve.csv").string(), csv);

@@ -16,6 +16,7 @@
 #include "datasets/objects/object_set.h"
 #include "datasets/visibility.h"
 #include "src/core/error.h"
+#include "src/core/format.h"
 #include "src/core/provenance.h"
 #include "src/core/seed.h"
 #include "src/core/file_io.h"
@@ -49,14 +50,6 @@ struct PaperRow {
 const std::map<int, PaperRow>& PaperTable6() {
   static const std::map<int, PaperRow> rows = {{3, {"Yellow rubber duck", 30, 26}}, {kBananaId, {"Yellow banana", 30, 28}}};
   return rows;
-}
-
-std::string Fixed(double v, int digits) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << v;
-  return s.str();
 }
 
 // Each placed object's visible box in the top view (as calc_gt_info.py), scored by its visible
@@ -436,11 +429,11 @@ std::string TrialCsvRow(const ObjectSet& set, const GraspTrialRecord& r) {
   for (int id : r.pile) pile_ids += (pile_ids.empty() ? "" : " ") + std::to_string(id);
   return set.Lookup(r.obj_id).name + "," + GripperKindName(r.gripper) + "," + std::to_string(r.index) + "," +
          std::to_string(r.seed) + "," + pile_ids + "," + (r.located ? "1" : "0") + "," + std::to_string(r.views) + "," +
-         (r.estimated ? "1" : "0") + ",\"" + r.error + "\"," + std::to_string(r.target) + "," + Fixed(r.t_err_mm, 2) + "," +
-         Fixed(r.r_err_deg, 2) + "," + r.grasp + "," + Fixed(r.tilt_deg, 1) + "," + (r.clear_of_obstacles ? "1" : "0") + "," +
-         r.first_contact + "," + std::to_string(r.neighbours_hit) + "," + Fixed(r.target_moved_mm, 2) + "," +
-         Fixed(r.lifted_mm, 1) + "," + Fixed(r.max_force_n, 0) + "," + (r.force_stopped ? "1" : "0") + "," +
-         Fixed(r.neighbours_pushed_mm, 1) + "," + (r.sealed ? "1" : "0") + "," + r.seal_leak + "," + (r.success ? "1" : "0") +
+         (r.estimated ? "1" : "0") + ",\"" + r.error + "\"," + std::to_string(r.target) + "," + FormatFixed(r.t_err_mm, 2) + "," +
+         FormatFixed(r.r_err_deg, 2) + "," + r.grasp + "," + FormatFixed(r.tilt_deg, 1) + "," + (r.clear_of_obstacles ? "1" : "0") + "," +
+         r.first_contact + "," + std::to_string(r.neighbours_hit) + "," + FormatFixed(r.target_moved_mm, 2) + "," +
+         FormatFixed(r.lifted_mm, 1) + "," + FormatFixed(r.max_force_n, 0) + "," + (r.force_stopped ? "1" : "0") + "," +
+         FormatFixed(r.neighbours_pushed_mm, 1) + "," + (r.sealed ? "1" : "0") + "," + r.seal_leak + "," + (r.success ? "1" : "0") +
          "," + r.failure + "\n";
 }
 
@@ -457,23 +450,24 @@ std::string Table6Markdown(const GraspTrialsOptions& o, const ObjectSet& set, co
   for (GripperKind g : o.grippers) {
     if (!tools.empty()) tools += " or ";
     tools += g == GripperKind::k2F85 ? "a Robotiq 2F-85 model closes on the true pile"
-                                     : "a " + Fixed(cup.cup_diameter_mm, 0) + " mm bellows suction cup at -" +
-                                           Fixed(cup.vacuum_kpa, 0) + " kPa seals on it (Dex-Net 3.0's seal and wrench model)";
+                                     : "a " + FormatFixed(cup.cup_diameter_mm, 0) + " mm bellows suction cup at -" +
+                                           FormatFixed(cup.vacuum_kpa, 0) + " kPa seals on it (Dex-Net 3.0's seal and wrench model)";
   }
   std::string md = std::string("# Table 6: pick-up success rate with a 2-finger gripper") + (suction ? " and a suction cup" : "") +
                    " (simulated)\n\n" + stamp + "\n\nPiles of " + std::to_string(o.pile_size) +
                    " objects (the target's class and the others in turn) dropped into " + (o.bin ? "a bin" : "the turntable") +
                    " by Bullet; boxes: " +
-                   (o.locate == GraspLocate::kOracle ? "each object's visible box in the top view (a perfect detector)" : "the compact detector") +
-                   "; one-stage move to " + Fixed(o.working_distance_mm, 0) + " mm; PPF with the class; " + tools +
+                   (o.locate == GraspLocate::kOracle ? "each object's visible box in the top view (a perfect detector)"
+                                                      : "the compact detector of " + o.detector_model) +
+                   "; one-stage move to " + FormatFixed(o.working_distance_mm, 0) + " mm; PPF with the class; " + tools +
                    " and lifts 150 mm; " +
-                   (o.force_limit_n > 0 ? "the arm stops when the tool pushes on anything harder than " + Fixed(o.force_limit_n, 0) + " N"
+                   (o.force_limit_n > 0 ? "the arm stops when the tool pushes on anything harder than " + FormatFixed(o.force_limit_n, 0) + " N"
                                         : std::string("no force limit on the arm (dlppf grasp --force-limit)")) +
                    (o.grippers.size() > 1 ? ". Every gripper gets the same piles, views and estimates (the same seeds)" : "") +
                    ".\n\n| | Total trials | Success | Fail | Success rate (%) |\n|---|---:|---:|---:|---:|\n";
   auto row = [](const std::string& name, int n, int ok) {
     return "| " + name + " | " + std::to_string(n) + " | " + std::to_string(ok) + " | " + std::to_string(n - ok) + " | " +
-           Fixed(100.0 * ok / n, 2) + " |\n";
+           FormatFixed(100.0 * ok / n, 2) + " |\n";
   };
   int paper_total = 0, paper_success = 0;
   std::map<GripperKind, std::pair<int, int>> ours;  // total, success
@@ -510,13 +504,13 @@ std::string FailureTable(const GraspTrialsOptions& o, const ObjectSet& set, cons
   std::string fmd = "| object | trials | failures |";
   for (const std::string& c : causes) fmd += " " + c + " |";
   fmd += " neighbour touched on approach (all trials) | neighbours pushed mm (median / max) | max force N (median) |"
-         " over the arm's " + Fixed(kArmForceLimitN, 0) + " N (trials) | median t err mm | median r err deg |\n|---|---:|---:|";
+         " over the arm's " + FormatFixed(kArmForceLimitN, 0) + " N (trials) | median t err mm | median r err deg |\n|---|---:|---:|";
   for (size_t i = 0; i < causes.size(); ++i) fmd += "---:|";
   fmd += "---:|---:|---:|---:|---:|---:|\n";
   auto median = [](std::vector<double> v) {
     if (v.empty()) return std::string("-");
     std::sort(v.begin(), v.end());
-    return Fixed(v[v.size() / 2], 1);
+    return FormatFixed(v[v.size() / 2], 1);
   };
   for (int obj : o.objects) {
     std::map<std::string, int> n;
@@ -539,7 +533,7 @@ std::string FailureTable(const GraspTrialsOptions& o, const ObjectSet& set, cons
     const int total = summary.total.at({g, obj}), failures = total - summary.success.at({g, obj});
     fmd += "| " + set.Lookup(obj).display_name + " | " + std::to_string(total) + " | " + std::to_string(failures) + " |";
     for (const std::string& c : causes) fmd += " " + std::to_string(n[c]) + " |";
-    const std::string max_pushed = pushed.empty() ? "-" : Fixed(*std::max_element(pushed.begin(), pushed.end()), 1);
+    const std::string max_pushed = pushed.empty() ? "-" : FormatFixed(*std::max_element(pushed.begin(), pushed.end()), 1);
     fmd += " " + std::to_string(touched) + " | " + median(pushed) + " / " + max_pushed + " | " + median(force) + " | " +
            std::to_string(over) + " | " + median(te) + " | " + median(re) + " |\n";
   }
@@ -552,15 +546,15 @@ std::string FailuresMarkdown(const GraspTrialsOptions& o, const ObjectSet& set, 
                              const std::string& stamp, const std::vector<std::string>& images) {
   std::string fmd = "# Grasp failures by cause\n\n" + stamp +
                     "\n\nCauses, in the order they are assigned: `force_stop` (the tool pushed on something harder "
-                    "than the arm's force limit, " + (o.force_limit_n > 0 ? Fixed(o.force_limit_n, 0) + " N" : std::string("off in this run")) +
+                    "than the arm's force limit, " + (o.force_limit_n > 0 ? FormatFixed(o.force_limit_n, 0) + " N" : std::string("off in this run")) +
                     ", and the arm stopped), `finger_collision` / `collision` (the open gripper's or the suction tool's first "
                     "contact on its way in was a neighbour), `pose_error` (the estimate is off by more than " +
-                    Fixed(o.pose_tolerance_mm, 0) + " mm or " + Fixed(o.pose_tolerance_deg, 0) +
+                    FormatFixed(o.pose_tolerance_mm, 0) + " mm or " + FormatFixed(o.pose_tolerance_deg, 0) +
                     " deg, or the tool came down on the target early), `unreachable` (no grasp within the wrist's tilt "
                     "limit clears the object and the support, or the tool hit the bin), `slipped` (2F-85: none of these, "
                     "yet the object fell), `no_seal` (suction: the rim did not seal on the true surface), `dropped` "
                     "(suction: it sealed, but the load broke the seal). `not_found`: the vision steps gave no pose. "
-                    "Without a force limit the trials are marked instead: `over the arm's " + Fixed(kArmForceLimitN, 0) +
+                    "Without a force limit the trials are marked instead: `over the arm's " + FormatFixed(kArmForceLimitN, 0) +
                     " N` counts those whose tool pushed on anything harder than a UR5e-class arm's default tool force "
                     "limit (where a real arm would have stopped).\n";
   for (GripperKind g : o.grippers) {

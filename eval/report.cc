@@ -9,6 +9,7 @@
 #include "datasets/json_util.h"
 #include "eval/scoring.h"
 #include "src/core/error.h"
+#include "src/core/format.h"
 #include "src/core/file_io.h"
 
 namespace dlppf {
@@ -124,12 +125,6 @@ std::string RecordLine(const BopErrorRecord& r, const std::string& type, int vsd
          ", \"scene_id\": " + std::to_string(r.scene_id) + ", \"score\": " + PyFloat(r.score) + "}";
 }
 
-std::string Fixed3(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.3f", v);
-  return buf;
-}
-
 }  // namespace
 
 void WriteBopErrors(const EvalReport& report, const std::string& dir) {
@@ -144,7 +139,7 @@ void WriteBopErrors(const EvalReport& report, const std::string& dir) {
     if (present.count(type)) kinds.emplace_back(std::string("error=") + type + "_ntop=-1", type, -1);
   if (present.count("vsd")) {
     for (size_t k = 0; k < report.vsd_taus.size(); ++k)
-      kinds.emplace_back("error=vsd_ntop=-1_delta=" + Fixed3(report.vsd_delta_mm) + "_tau=" + Fixed3(report.vsd_taus[k]),
+      kinds.emplace_back("error=vsd_ntop=-1_delta=" + FormatFixed(report.vsd_delta_mm, 3) + "_tau=" + FormatFixed(report.vsd_taus[k], 3),
                          "vsd", static_cast<int>(k));
   }
   // Staged beside DIR and renamed into place, so a failure leaves no half-written folder.

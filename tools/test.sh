@@ -33,10 +33,11 @@ if (( fast )); then
 fi
 ctest --test-dir build --output-on-failure -j"$JOBS" --timeout 900
 # The compact detector the pipeline's Python tests use: the default model when it is cached (tools/reproduce.sh
-# trains it: 1200 images, 2400 iterations, ~12 min), else a smaller one for the tests alone (600 images, 1100 iterations, ~6 min), cached apart
+# trains it: 1200 images and 200 piles, 2400 iterations, ~35 min), else a smaller one for the tests alone (600 images and
+# 30 piles, 1100 iterations, ~9 min), cached apart
 # so that the reports never use it. Both budgets are iterations: the same weights on every machine.
 if [[ -z "${DLPPF_DETECTOR_MODEL:-}" && ! -f out/detector/compact/compact.onnx ]]; then
-  DLPPF_DETECTOR_MODEL=$(bash tools/detector.sh --iterations 1100 --images 600 --piles 0 --cache "$PWD/out/detector_test" | tail -1)
+  DLPPF_DETECTOR_MODEL=$(bash tools/detector.sh --iterations 1100 --images 600 --piles 30 --cache "$PWD/out/detector_test" | tail -1)
   export DLPPF_DETECTOR_MODEL
 fi
 bash tools/detector.sh >/dev/null

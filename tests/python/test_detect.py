@@ -359,3 +359,53 @@ def test_per_class_scores_on_table6_piles(dlppf, tmp_path):
     bad = _run_detect("per-class", "--evaluation", tmp_path / "old.json", "--dataset", data, "--title", "T",
                       "--out", tmp_path / "bad.md")
     assert bad.returncode == 2 and "per_class" in bad.stderr and not (tmp_path / "bad.md").exists()
+
+
+# Of the pile objects at least 70 % in view, the fraction a detection of their class overlaps by IoU >= 0.5:
+# bounds below what the default model (and the tests' smaller one, 30 piles in its training) reach.
+BANANA_PILE_RECALL = 0.5
+DUCK_PILE_RECALL = 0.5
+
+
+def test_default_detector_finds_the_banana_in_table6_piles(dlppf, detector_model, tmp_path):
+    """Issue 26: the detector that locates Table 6's targets has the banana. On held-out piles (trials 0-2 of
+    each object exactly as `dlppf grasp --seed 1` drops and views them; no training pile is one of them) it
+    finds most bananas and ducks that are mostly in view, and a trial run with it locates its targets."""
+    data = tmp_path / "piles"
+    dlppf("simulate", "piles", "--out", data, "--piles", "3", "--seed", "1", "--quiet")
+    dets = tmp_path / "dets.json"
+    dlppf("detect", "--model", detector_model, "--dataset", data, "--split", "test_top", "--out", dets)
+    assert 10 in json.loads((detector_model / "compact.json").read_text())["classes"]
+    found = {(d["image_id"], d["category_id"]): d for d in json.loads(dets.read_text())}
+    gt = json.loads((data / "test_top" / "000000" / "scene_gt.json").read_text())
+    info = json.loads((data / "test_top" / "000000" / "scene_gt_info.json").read_text())
+    # The objects at least 70 % in view, and whether a detection of their class overlaps their visible box.
+    hits = {3: [0, 0], 10: [0, 0]}
+    dets_all = json.loads(dets.read_text())
+    for im in gt:
+        for k, g in enumerate(gt[im]):
+            if info[im][k]["visib_fract"] < 0.7:
+                continue
+            x, y, w, h = info[im][k]["bbox_visib"]
+            best = 0.0
+            for d in dets_all:
+                if d["image_id"] != int(im) or d["category_id"] != g["obj_id"]:
+                    continue
+                bx, by, bw, bh = d["bbox"]
+                iw = max(0.0, min(x + w, bx + bw) - max(x, bx))
+                ih = max(0.0, min(y + h, by + bh) - max(y, by))
+                best = max(best, iw * ih / (w * h + bw * bh - iw * ih))
+            hits[g["obj_id"]][0] += 1
+            hits[g["obj_id"]][1] += best >= 0.5
+    assert hits[10][0] >= 5 and hits[3][0] >= 5, hits
+    assert hits[10][1] >= BANANA_PILE_RECALL * hits[10][0], hits
+    assert hits[3][1] >= DUCK_PILE_RECALL * hits[3][0], hits
+    assert found
+    # Table 6's default: the trials locate with this detector, the banana's too.
+    dlppf("grasp", "--objects", "duck,banana", "--trials", "1", "--pile", "3", "--images", "0", "--detector", detector_model,
+          "--out", tmp_path / "g", "--quiet")
+    import csv
+    rows = list(csv.DictReader((tmp_path / "g" / "trials.csv").open()))
+    assert [r["object"] for r in rows] == ["duck", "banana"], rows
+    assert all(r["located"] == "1" for r in rows), rows
+    assert "the compact detector" in (tmp_path / "g" / "table6.md").read_text()
