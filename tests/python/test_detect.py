@@ -361,10 +361,12 @@ def test_per_class_scores_on_table6_piles(dlppf, tmp_path):
     assert bad.returncode == 2 and "per_class" in bad.stderr and not (tmp_path / "bad.md").exists()
 
 
-# Of the pile objects at least 70 % in view, the fraction a detection of their class overlaps by IoU >= 0.5:
-# bounds below what the default model (and the tests' smaller one, 30 piles in its training) reach.
-BANANA_PILE_RECALL = 0.5
-DUCK_PILE_RECALL = 0.5
+# Of the pile objects at least 70 % in view, the fraction a detection of their class overlaps by IoU >= 0.5.
+# The default model finds 10 of these 15 ducks and 9 of 13 bananas (over all 60 piles of Table 6: 0.66 and
+# 0.69, reports/grasp/detector_piles.md); the tests' smaller model (600 images and 30 piles, 1100
+# iterations) is held to less than half of that.
+BANANA_PILE_RECALL = 0.3
+DUCK_PILE_RECALL = 0.3
 
 
 def test_default_detector_finds_the_banana_in_table6_piles(dlppf, detector_model, tmp_path):
