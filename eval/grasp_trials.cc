@@ -158,9 +158,6 @@ std::string GraspTrialsOptions::Check() const {
   for (size_t i = 0; i < grippers.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       if (grippers[i] == grippers[j]) return std::string("grippers: ") + GripperKindName(grippers[i]) + " is listed twice";
-  if (locate == GraspLocate::kDetector) {
-    if (detector_model.empty()) return "locate detector needs the compact model folder (--detector)";
-  }
   if (!(working_distance_mm >= 150 && working_distance_mm <= 1500)) return "working_distance_mm must be in [150, 1500]";
   if (!(force_limit_n >= 0 && force_limit_n <= 10000)) return "force_limit_n must be in [0, 10000] (0: none)";
   if (!(min_visible_fraction >= 0 && min_visible_fraction <= 1)) return "min_visible_fraction must be in [0, 1]";
@@ -168,6 +165,10 @@ std::string GraspTrialsOptions::Check() const {
   if (images < 0) return "images must be >= 0";
   if (max_views < 1 || max_views > 16) return "max_views must be in 1..16";
   if (out_dir.empty()) return "out_dir: give the output folder";
+  // Last: a bad value is named before the missing model of the default locate.
+  if (locate == GraspLocate::kDetector && detector_model.empty())
+    return "locate detector (the default) needs the compact model folder (--detector DIR; bash tools/detector.sh "
+           "prints the default's), or locate oracle";
   return "";
 }
 

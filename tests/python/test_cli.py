@@ -39,13 +39,13 @@ def test_objects_show_prints_table(dlppf):
     (["grasp", "--out", "{tmp}/x", "--pile", "2.5"], "--pile"),
     (["grasp", "--out", "{tmp}/x", "--distance", "nan"], "--distance"),
     (["grasp", "--out", "{tmp}/x", "--locate", "detector"], "--detector"),
-    (["grasp", "--out", "{tmp}/x"], "--locate oracle"),  # the detector is the default: it needs a model
+    (["grasp", "--out", "{tmp}/x"], "locate oracle"),  # the detector is the default: it needs a model
     (["simulate", "piles", "--out", "{tmp}/x", "--objects", "pear"], "pear"),
     (["simulate", "piles", "--out", "{tmp}/x", "--piles", "0"], "piles"),
     (["simulate", "piles", "--out", "{tmp}/x", "--split", "a/b"], "split"),
     (["simulate", "detector-train", "--out", "{tmp}/x", "--object-set", "lmo", "--piles", "5"], "--piles"),
     (["grasp", "--out", "{tmp}/x", "--locate", "nearby"], "locate"),
-    (["grasp", "--out", "{tmp}/x", "--force-limit", "-5"], "force_limit_n"),
+    (["grasp", "--out", "{tmp}/x", "--locate", "oracle", "--force-limit", "-5"], "force_limit_n"),
     (["grasp", "--out", "{tmp}/x", "--gripper", "vacuum"], "--gripper"),
     (["grasp", "--out", "{tmp}/x", "--gripper", "suction,suction"], "twice"),
 ])

@@ -93,9 +93,6 @@ int RunGrasp(const std::vector<std::string>& argv) {
   const std::string locate = a.String("locate", a.Has("models") ? "oracle" : "detector");
   if (!ParseGraspLocate(locate, &o.locate)) ThrowError("", "--locate", "expected oracle or detector, got '" + locate + "'");
   o.detector_model = a.String("detector", "");
-  if (o.locate == GraspLocate::kDetector && o.detector_model.empty())
-    ThrowError("", "--detector", "locate detector (the default) needs the compact model folder: --detector DIR "
-                                 "(bash tools/detector.sh prints the default's), or --locate oracle");
   o.working_distance_mm = a.Double("distance", 200.0);
   o.force_limit_n = a.Double("force-limit", 0.0);
   o.bin = !a.Flag("no-bin");
