@@ -135,7 +135,7 @@ def test_tiny_training_lowers_the_loss_and_resumes(tiny_data, tmp_path):
     res = json.loads(p.stdout.splitlines()[-1])
     assert res["iterations"] >= 12 and res["history"][0]["iterations"] == hist[0]["iterations"]
     sidecar = json.loads((model / "compact.json").read_text())
-    assert sidecar["format"] == "dlppf-detector-1" and sidecar["version"] == 1 and sidecar["classes"] == list(range(1, 10))
+    assert sidecar["format"] == "dlppf-detector-1" and sidecar["version"] == 1 and sidecar["classes"] == list(range(1, 11))  # the nine and the banana
     p = _run_detect("train", "--data", tmp_path / "nothing", "--out", tmp_path / "x", "--quiet")
     assert p.returncode == 2 and "no such split" in p.stderr
 
@@ -167,8 +167,10 @@ def test_onnx_export_matches_torch_and_cpp_writes_bop_detections(dlppf, tiny_dat
     model = tmp_path / "m"
     p = _run_detect("train", "--data", tiny_data, "--out", model, "--max-iterations", "4", "--quiet", "--threads", "1")
     assert p.returncode == 0, p.stderr
-    net = compact.CompactDetector()
-    net.load_state_dict(torch.load(model / "best.pt"))
+    state = torch.load(model / "best.pt")
+    net = compact.CompactDetector(num_classes=compact.classes_of(state))
+    assert compact.classes_of(state) == 10
+    net.load_state_dict(state)
     net.eval()
     rgb = cv2.cvtColor(cv2.imread(str(tiny_data / "train_pbr" / "000000" / "rgb" / "000000.png")), cv2.COLOR_BGR2RGB)
     x = compact.normalise(cv2.resize(rgb, (640, 480), interpolation=cv2.INTER_AREA)[None])
@@ -184,10 +186,10 @@ def test_onnx_export_matches_torch_and_cpp_writes_bop_detections(dlppf, tiny_dat
           "--queries", tmp_path / "q.json")
     for d in json.loads(dets.read_text()):
         assert {"scene_id", "image_id", "category_id", "score", "bbox", "segmentation", "time"} <= d.keys()
-        assert 1 <= d["category_id"] <= 9 and len(d["bbox"]) == 4
+        assert 1 <= d["category_id"] <= 10 and len(d["bbox"]) == 4
         h, w = d["segmentation"]["size"]
         assert sum(d["segmentation"]["counts"]) == h * w
-    assert len(json.loads((tmp_path / "q.json").read_text())) == 12
+    assert len(json.loads((tmp_path / "q.json").read_text())) == 13  # 12 images and the grasp pile
     bad = dlppf("detect", "--model", tmp_path / "none", "--dataset", tiny_data, "--split", "train_pbr",
                 "--out", tmp_path / "x.json", check=False)
     assert bad.returncode == 2 and "compact.json" in bad.stderr and not (tmp_path / "x.json").exists()
