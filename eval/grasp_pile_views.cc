@@ -12,13 +12,11 @@
 #include "datasets/bop_dataset.h"
 #include "datasets/bop_images.h"
 #include "datasets/objects/object_set.h"
-#include "datasets/visibility.h"
 #include "eval/grasp_rig.h"
 #include "eval/grasp_trials.h"
 #include "src/core/error.h"
 #include "src/core/file_io.h"
 #include "src/core/seed.h"
-#include "src/sim/renderer.h"
 
 namespace dlppf {
 namespace fs = std::filesystem;
@@ -70,21 +68,11 @@ void Annotate(GraspRig* rig, const RgbdFrame& top, const BopPaths& paths, const 
   sc.cam_R_w2c = T_top_base.linear();
   sc.cam_t_w2c = T_top_base.translation();
   scene->cameras[im_id] = sc;
-  const PinholeIntrinsics big = BigCanvasIntrinsics(top.K);
-  const DepthImage depth = DepthOnColorGrid(top);
-  std::vector<SimWorld::PlacedObject> objs = rig->world().objects();
-  std::sort(objs.begin(), objs.end(), [](const auto& a, const auto& b) { return a.gt_index < b.gt_index; });
-  for (const SimWorld::PlacedObject& ob : objs) {
-    const Pose T_cam_obj = T_top_base * rig->world().scene().InstancePose(ob.instance);
-    scene->gt[im_id].push_back(GtInstance::FromPose(ob.obj_id, T_cam_obj));
-    const ObjectModel& model = rig->world().Model(ob.obj_id);
-    const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
-    const DepthImage depth_big = RenderInstanceDepth(rig->world().scene(), ob.instance, big, rig->layout().T_base_cam_top, window, 1);
-    MaskImage mask, mask_visib;
-    const GtInfo info = ComputeGtInfo(depth, depth_big, top.K, 15.0, &mask, &mask_visib);
-    scene->gt_info[im_id].push_back(info);
-    WriteMask(paths.MaskPath(split, scene_id, im_id, ob.gt_index), mask);
-    WriteMask(paths.MaskVisibPath(split, scene_id, im_id, ob.gt_index), mask_visib);
+  for (const PlacedGt& g : PlacedObjectsGt(rig, top)) {
+    scene->gt[im_id].push_back(GtInstance::FromPose(g.obj_id, g.T_cam_obj));
+    scene->gt_info[im_id].push_back(g.info);
+    WriteMask(paths.MaskPath(split, scene_id, im_id, g.gt_index), g.mask);
+    WriteMask(paths.MaskVisibPath(split, scene_id, im_id, g.gt_index), g.mask_visib);
   }
 }
 
@@ -134,8 +122,7 @@ PileViewsResult WritePileViews(const std::string& dataset_dir, const PileViewsOp
   try {
     // Views in `threads` workers, each with a rig of its own; every view's draws come from its own seeds,
     // so the files do not depend on the threads.
-    std::map<int, SceneAnnotations> annotations;
-    std::map<size_t, SceneAnnotations> per_view;
+    std::map<int, SceneAnnotations> annotations;  // by scene id
     std::mutex mutex;
     std::atomic<size_t> next{0}, done{0};
     std::exception_ptr failure;
@@ -160,7 +147,14 @@ PileViewsResult WritePileViews(const std::string& dataset_dir, const PileViewsOp
           std::lock_guard<std::mutex> lock(mutex);
           ci.intrinsics = top.K;
           ci.depth_scale = 1.0;
-          per_view[i] = std::move(view);
+          SceneAnnotations& scene = annotations[scene_id];
+          scene.cameras[im_id] = view.cameras.at(im_id);
+          scene.gt[im_id] = view.gt.at(im_id);
+          scene.gt_info[im_id] = view.gt_info.at(im_id);
+          ++result.images;
+          for (const GtInfo& info : view.gt_info.at(im_id)) visib_sum += info.visib_fract;
+          for (const GtInstance& g : view.gt.at(im_id)) ++result.instances_per_object[g.obj_id];
+          result.instances += static_cast<int>(view.gt.at(im_id).size());
           if (progress) progress(static_cast<int>(++done), static_cast<int>(draws.size()));
         }
       } catch (...) {
@@ -173,19 +167,6 @@ PileViewsResult WritePileViews(const std::string& dataset_dir, const PileViewsOp
     for (int k = 0; k < std::max(1, o.threads); ++k) pool.emplace_back(worker);
     for (std::thread& t : pool) t.join();
     if (failure) std::rethrow_exception(failure);
-    for (auto& [i, view] : per_view) {
-      SceneAnnotations& scene = annotations[o.first_scene + static_cast<int>(i) / kImagesPerScene];
-      const int im_id = static_cast<int>(i) % kImagesPerScene;
-      scene.cameras[im_id] = view.cameras.at(im_id);
-      scene.gt[im_id] = view.gt.at(im_id);
-      scene.gt_info[im_id] = view.gt_info.at(im_id);
-      for (size_t k = 0; k < view.gt.at(im_id).size(); ++k) {
-        ++result.instances;
-        ++result.instances_per_object[view.gt.at(im_id)[k].obj_id];
-        visib_sum += view.gt_info.at(im_id)[k].visib_fract;
-      }
-      ++result.images;
-    }
     for (const auto& [scene_id, scene] : annotations) WriteScene(paths, o.split, scene_id, scene);
     MakeDirectories(dataset_dir);
     const std::string camera = (fs::path(dataset_dir) / ("camera_" + o.split + ".json")).string();

@@ -1,6 +1,10 @@
 #include "eval/grasp_rig.h"
 
+#include <algorithm>
+
+#include "datasets/visibility.h"
 #include "src/core/seed.h"
+#include "src/sim/renderer.h"
 #include "src/rig/protocol.h"
 #include "src/sim/set_pieces.h"
 
@@ -95,6 +99,28 @@ RgbdFrame CaptureTop(GraspRig* rig, uint64_t camera_seed, uint64_t light_seed) {
   rig->top().SetSeed(camera_seed);
   rig->top().SetLight(RandomizedLight(light_seed));
   return rig->top().Capture();
+}
+
+std::vector<PlacedGt> PlacedObjectsGt(GraspRig* rig, const RgbdFrame& top) {
+  const Pose T_top_base = rig->layout().T_base_cam_top.inverse();
+  const PinholeIntrinsics big = BigCanvasIntrinsics(top.K);
+  const DepthImage depth = DepthOnColorGrid(top);
+  std::vector<SimWorld::PlacedObject> objs = rig->world().objects();
+  std::sort(objs.begin(), objs.end(), [](const auto& a, const auto& b) { return a.gt_index < b.gt_index; });
+  std::vector<PlacedGt> out;
+  for (const SimWorld::PlacedObject& ob : objs) {
+    PlacedGt g;
+    g.obj_id = ob.obj_id;
+    g.gt_index = ob.gt_index;
+    g.T_cam_obj = T_top_base * rig->world().scene().InstancePose(ob.instance);
+    const ObjectModel& model = rig->world().Model(ob.obj_id);
+    const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, g.T_cam_obj, big);
+    const DepthImage depth_big =
+        RenderInstanceDepth(rig->world().scene(), ob.instance, big, rig->layout().T_base_cam_top, window, 1);
+    g.info = ComputeGtInfo(depth, depth_big, top.K, 15.0, &g.mask, &g.mask_visib);
+    out.push_back(std::move(g));
+  }
+  return out;
 }
 
 }  // namespace dlppf

@@ -7,6 +7,9 @@
 #include <vector>
 
 #include "eval/grasp_trials.h"
+#include "datasets/bop.h"
+#include "src/core/image.h"
+#include "src/core/pose.h"
 #include "src/grasp/gripper.h"
 #include "src/grasp/physics.h"
 #include "src/grasp/suction.h"
@@ -68,6 +71,17 @@ class GraspRig {
 // its sensor noise and light drawn from `camera_seed` and `light_seed`.
 PileResult DropAndPlace(GraspRig* rig, PhysicsWorld* physics, const std::vector<int>& pile, uint64_t pile_seed);
 RgbdFrame CaptureTop(GraspRig* rig, uint64_t camera_seed, uint64_t light_seed);
+
+// Each placed object's GT in the top view, in gt_index order: its pose in the camera, gt_info and masks by
+// calc_gt_info.py's visibility rule (delta 15 mm) on the view's depth. The oracle boxes and the pile
+// views' annotations both come from it.
+struct PlacedGt {
+  int obj_id = 0, gt_index = 0;
+  Pose T_cam_obj;
+  GtInfo info;
+  MaskImage mask, mask_visib;
+};
+std::vector<PlacedGt> PlacedObjectsGt(GraspRig* rig, const RgbdFrame& top);
 
 }  // namespace dlppf
 

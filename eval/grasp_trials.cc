@@ -56,21 +56,13 @@ const std::map<int, PaperRow>& PaperTable6() {
 // fraction: what a perfect detector reports.
 std::vector<Detection2D> OracleBoxes(GraspRig* rig, const RgbdFrame& top, double min_visible) {
   std::vector<Detection2D> out;
-  const Pose T_top_base = rig->layout().T_base_cam_top.inverse();
-  const PinholeIntrinsics big = BigCanvasIntrinsics(top.K);
-  for (const SimWorld::PlacedObject& o : rig->world().objects()) {
-    const Pose T_cam_obj = T_top_base * rig->world().scene().InstancePose(o.instance);
-    const ObjectModel& model = rig->world().Model(o.obj_id);
-    const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
-    const DepthImage depth_big =
-        RenderInstanceDepth(rig->world().scene(), o.instance, big, rig->layout().T_base_cam_top, window, 1);
-    MaskImage mask, mask_visib;
-    const GtInfo info = ComputeGtInfo(DepthOnColorGrid(top), depth_big, top.K, 15.0, &mask, &mask_visib);
-    if (info.px_count_visib <= 0 || info.visib_fract < min_visible) continue;
+  for (const PlacedGt& g : PlacedObjectsGt(rig, top)) {
+    if (g.info.px_count_visib <= 0 || g.info.visib_fract < min_visible) continue;
     Detection2D d;
-    d.category_id = o.obj_id;
-    d.score = info.visib_fract;
-    d.bbox = {double(info.bbox_visib[0]), double(info.bbox_visib[1]), double(info.bbox_visib[2]), double(info.bbox_visib[3])};
+    d.category_id = g.obj_id;
+    d.score = g.info.visib_fract;
+    const auto& b = g.info.bbox_visib;
+    d.bbox = {double(b[0]), double(b[1]), double(b[2]), double(b[3])};
     out.push_back(d);
   }
   return out;
