@@ -44,7 +44,7 @@ std::vector<PileDraw> Draws(const PileViewsOptions& o, const ObjectSet& set) {
   rest.erase(std::remove_if(rest.begin(), rest.end(),
                             [&](int id) { return std::find(o.objects.begin(), o.objects.end(), id) != o.objects.end(); }),
              rest.end());
-  std::mt19937_64 rng(MixSeed(o.seed, 0x70696c65ULL));
+  std::mt19937_64 rng(SeedOf(o.seed, {0x70696c65ULL}));
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int t = 0; t < o.piles; ++t) {
     PileDraw d{kRandomPile, t, {}};
@@ -68,7 +68,7 @@ void Annotate(GraspRig* rig, const RgbdFrame& top, const BopPaths& paths, const 
   sc.cam_R_w2c = T_top_base.linear();
   sc.cam_t_w2c = T_top_base.translation();
   scene->cameras[im_id] = sc;
-  for (const PlacedGt& g : PlacedObjectsGt(rig, top)) {
+  for (const PlacedGt& g : PlacedObjectsGt(rig->world(), top, rig->layout().T_base_cam_top, 15.0, 1)) {
     scene->gt[im_id].push_back(GtInstance::FromPose(g.obj_id, g.T_cam_obj));
     scene->gt_info[im_id].push_back(g.info);
     WriteMask(paths.MaskPath(split, scene_id, im_id, g.gt_index), g.mask);

@@ -60,12 +60,19 @@ struct SweepGt {
   double rms_mm = 0.0;
 };
 
-// Seeds of the sweep: one per (what, sample, camera/view), independent of the order of the work.
-uint64_t SweepSeed(uint64_t seed, int what, int obj, int step, int rep, uint64_t key);
 uint64_t ViewKey(const SweepConfiguration& c);  // equal for configurations that put the camera alike
 // A configuration's "distance_mm": "auto": the default ActiveDistanceOptions on the hand camera's depth
 // mode (its output grid and min-Z).
 ActiveDistanceOptions AutoDistanceOptions(const SweepConfig& config);
+
+// The eye-in-hand colour image a configuration saw on a sample, its intrinsics and the camera's pose
+// (T_base_cam), re-rendered from the sample's seeds; keyed by (sample index, configuration name).
+struct SweepFailureView {
+  RgbImage rgb;
+  PinholeIntrinsics K;
+  Pose T_base_cam;
+};
+using SweepViewKey = std::pair<size_t, std::string>;
 
 // Writes every report of a finished sweep from its samples (sweep_report.cc).
 struct SweepReportInput {
@@ -77,9 +84,11 @@ struct SweepReportInput {
   std::map<int, SweepGt> gt;                      // per object
   RigCalibration calibration;
   std::string models_dir;
-  // Re-renders the eye-in-hand colour image a configuration saw on a sample (for failure overlays).
-  std::function<RgbImage(const SweepSample&, const SweepConfiguration&, PinholeIntrinsics* K, Pose* T_base_cam)> render_view;
+  // The eye-in-hand views the failure overlays draw on (SweepFailureViews), rendered by the runner.
+  std::map<SweepViewKey, SweepFailureView> failure_views;
 };
+// The views WriteSweepReports overlays: the worst located sample per configuration and object.
+std::vector<SweepViewKey> SweepFailureViews(const SweepReportInput& in);
 std::vector<std::string> WriteSweepReports(const SweepReportInput& in);
 
 }  // namespace dlppf

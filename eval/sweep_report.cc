@@ -92,6 +92,9 @@ double IoU(const std::array<double, 4>& a, const std::array<double, 4>& b) {
   return uni > 0 ? inter / uni : 0.0;
 }
 
+// The configurations whose failures the report shows.
+constexpr const char* kFailureConfigs[] = {"proposed_200", "vidal_1000", "vidal_850"};
+
 class Writer {
  public:
   explicit Writer(const SweepReportInput& in) : in_(in), dir_(in.options->out_dir) {
@@ -128,6 +131,20 @@ class Writer {
     WriteFailures();
     WriteSummary();
     return files_;
+  }
+
+  // The views the failure report draws on: per overlaid configuration and object, its worst sample's
+  // eye-in-hand view when the target was located.
+  std::vector<SweepViewKey> FailureViews() const {
+    std::vector<SweepViewKey> keys;
+    for (const char* cname : kFailureConfigs) {
+      if (!Has(cname)) continue;
+      for (int obj : in_.config->objects) {
+        const std::vector<const Scored*> rows = Worst(cname, obj);
+        if (!rows.empty() && rows[0]->r->located) keys.push_back({rows[0]->s->index, cname});
+      }
+    }
+    return keys;
   }
 
  private:
@@ -215,6 +232,18 @@ class Writer {
     return out;
   }
   bool Has(const std::string& config) const { return scored_.count(config) > 0; }
+  // The three samples of `obj` with the largest ADD(-S) error under `config` (no pose: first).
+  std::vector<const Scored*> Worst(const std::string& config, int obj) const {
+    std::vector<const Scored*> rows;
+    for (const Scored& x : scored_.at(config))
+      if (x.s->obj == obj) rows.push_back(&x);
+    std::stable_sort(rows.begin(), rows.end(), [](const Scored* a, const Scored* b) {
+      if (a->estimated != b->estimated) return !a->estimated;
+      return a->add > b->add;
+    });
+    rows.resize(std::min<size_t>(3, rows.size()));
+    return rows;
+  }
   size_t Count(const std::string& config) const { return Has(config) ? scored_.at(config).size() : 0; }
   // The working distance (mm) the active distance chooses per object and the mean over objects: the
   // `"distance_mm": "auto"` configurations' moves (computed from models_info's diameters, as the pipeline
@@ -600,31 +629,23 @@ class Writer {
     std::string md = "# Failures: the worst samples per object\n\n" + stamp_ + "\n\n";
     md += "Per object and configuration, the three samples with the largest ADD(-S) error (no pose: first), against the\n"
           "calibrated GT. The overlay shows the worst one: the model's points at the estimate in red, at the GT in green,\n"
-          "on the eye-in-hand colour image the configuration saw (re-rendered from the journal's seeds).\n\n";
-    for (const char* cname : {"proposed_200", "vidal_1000", "vidal_850"}) {
+          "on the eye-in-hand colour image the configuration saw (re-rendered by the runner from the journal's seeds).\n\n";
+    for (const char* cname : kFailureConfigs) {
       if (!Has(cname)) continue;
-      const SweepConfiguration* conf = nullptr;
-      for (const SweepConfiguration* c : in_.active)
-        if (c->name == cname) conf = c;
       md += std::string("## `") + cname + "`\n\n| object | step | rep | te mm | re deg | ADD mm | what failed | overlay |\n"
                                             "|---|---:|---:|---:|---:|---:|---|---|\n";
       for (int obj : in_.config->objects) {
-        std::vector<const Scored*> rows;
-        for (const Scored& x : scored_.at(cname))
-          if (x.s->obj == obj) rows.push_back(&x);
-        std::stable_sort(rows.begin(), rows.end(), [](const Scored* a, const Scored* b) {
-          if (a->estimated != b->estimated) return !a->estimated;
-          return a->add > b->add;
-        });
-        for (size_t i = 0; i < std::min<size_t>(3, rows.size()); ++i) {
+        const std::vector<const Scored*> rows = Worst(cname, obj);
+        for (size_t i = 0; i < rows.size(); ++i) {
           const Scored& x = *rows[i];
           std::string what = !x.estimated ? x.r->error : x.p5 ? "passes 5cm5deg" : x.te >= 50 ? "translation" : "rotation";
           std::replace(what.begin(), what.end(), '|', '/');
           std::string overlay;
-          if (i == 0 && x.r->located && in_.render_view) {
+          const auto view = in_.failure_views.find({x.s->index, cname});
+          if (i == 0 && x.r->located && view != in_.failure_views.end()) {
             char rel[96];
             std::snprintf(rel, sizeof(rel), "failures/%s_obj%d.png", cname, obj);
-            Overlay(x, *conf, rel);
+            Overlay(x, view->second, rel);
             overlay = std::string("![](") + rel + ")";
           }
           md += "| " + names_.at(obj) + " | " + std::to_string(x.s->step) + " | " + std::to_string(x.s->rep) + " | " +
@@ -637,10 +658,10 @@ class Writer {
     Write("failures.md", md);
   }
 
-  void Overlay(const Scored& x, const SweepConfiguration& c, const std::string& rel) {
-    PinholeIntrinsics K;
-    Pose T_base_cam;
-    RgbImage img = in_.render_view(*x.s, c, &K, &T_base_cam);
+  void Overlay(const Scored& x, const SweepFailureView& view, const std::string& rel) {
+    const PinholeIntrinsics& K = view.K;
+    const Pose& T_base_cam = view.T_base_cam;
+    RgbImage img = view.rgb;
     const std::vector<Eigen::Vector3d>& pts = points_.at(x.s->obj)->pts();
     auto draw = [&](const Pose& T_cam_obj, std::array<uint8_t, 3> col) {
       const size_t stride = std::max<size_t>(1, pts.size() / 3000);
@@ -761,6 +782,8 @@ class Writer {
 };
 
 }  // namespace
+
+std::vector<SweepViewKey> SweepFailureViews(const SweepReportInput& in) { return Writer(in).FailureViews(); }
 
 std::vector<std::string> WriteSweepReports(const SweepReportInput& in) {
   Writer w(in);

@@ -31,8 +31,8 @@
 #include "src/detect/detector.h"
 #include "src/detect/ooidh.h"
 #include "src/pipeline/pipeline.h"
-#include "src/rig/protocol.h"
-#include "src/rig/sim_rig.h"
+#include "src/rig/protocol_rig.h"
+#include "src/rig/recording_dataset.h"
 #include "src/sim/renderer.h"
 
 namespace dlppf {
@@ -90,81 +90,43 @@ bool Applies(const SweepConfiguration& c, const SampleKey& k, bool quick) {
   return k.rep < reps && k.step % stride == 0;
 }
 
-// The simulated rig of one worker: the protocol's world, robot, turntable and cameras, driven with
-// seeds per sample so that the work can be split any way.
+// One worker's rig: the protocol's rig (src/rig/protocol_rig.h) with the sweep's configurations, the
+// calibration the pipeline plans with and the detector. Every draw takes its seed from the sample, so
+// the work can be split any way.
 class SweepRig {
  public:
   SweepRig(const SweepConfig& config, const RigCalibration& cal, const std::map<std::string, const PoseEstimator*>& estimators,
            const std::map<int, double>& diameters)
-      : config_(config),
-        cal_(cal),
-        estimators_(estimators),
-        diameters_(diameters),
-        world_(layout_, 2.0, config.object_set),
-        robot_(Noise(), config.seed),
-        turntable_(&world_, Noise(), config.seed),
-        top_("top", &world_, RcVisardDepth(RcVisardMode::k640x480), 2, [this]() { return layout_.T_base_cam_top; }),
-        hand_("hand", &world_, D435Depth(config.hand_mode), 2,
-              [this]() { return robot_.TruePose() * layout_.T_flange_cam_hand; }) {
-    hand_.SetUseSgbm(config.hand_stereo == HandStereo::kSgbm);
-  }
+      : config_(config), cal_(cal), estimators_(estimators), diameters_(diameters), rig_(RigOptions(config)) {}
 
-  SimNoiseOptions Noise() const {
-    SimNoiseOptions n;
-    n.robot_translation_sigma_mm = config_.robot_translation_sigma_mm;
-    n.robot_rotation_sigma_deg = config_.robot_rotation_sigma_deg;
-    n.turntable_offset_deg = config_.turntable_offset_deg;
-    n.turntable_sigma_deg = config_.turntable_sigma_deg;
-    return n;
+  static ProtocolRigOptions RigOptions(const SweepConfig& config) {
+    ProtocolRigOptions o;
+    o.rig.noise.robot_translation_sigma_mm = config.robot_translation_sigma_mm;
+    o.rig.noise.robot_rotation_sigma_deg = config.robot_rotation_sigma_deg;
+    o.rig.noise.turntable_offset_deg = config.turntable_offset_deg;
+    o.rig.noise.turntable_sigma_deg = config.turntable_sigma_deg;
+    o.rig.hand_mode = config.hand_mode;
+    o.rig.sgbm_hand = config.hand_stereo == HandStereo::kSgbm;
+    o.rig.seed = config.seed;
+    o.rig.object_set = config.object_set;
+    o.occluders = config.occluders;
+    o.placement_sigma_mm = config.placement_sigma_mm;
+    o.placement_sigma_deg = config.placement_sigma_deg;
+    o.step_deg = config.step_deg;
+    o.far_view_tilt_deg = config.far_view_tilt_deg;
+    return o;
   }
 
   void LoadDetector(const std::string& model_dir) {
     if (!detector_) detector_ = LoadCompactDetector(model_dir);
   }
 
-  // The turntable scene of `obj` with the turntable at step `step` (same angle for every repeat).
-  void SetScene(int obj, int step) {
-    if (obj != obj_) {
-      placed_ = PlaceTurntableScene(&world_, obj, ProtocolOccluders(config_.seed, obj, config_.occluders, config_.object_set), config_.seed,
-                                    config_.placement_sigma_mm, config_.placement_sigma_deg);
-      obj_ = obj;
-      step_ = -1;
-    }
-    if (step != step_) {
-      turntable_.Reseed(SweepSeed(config_.seed, 3, obj, step, 0, 0));
-      turntable_.RotateTo(step * config_.step_deg * M_PI / 180.0);
-      step_ = step;
-    }
-  }
-
-  // The protocol's far view (Fig. 19a-b): from the turntable's centre towards the robot, tilted from
-  // the vertical, at `distance_mm` from the target's nominal highest point; the flange commanded through
-  // the calibrated hand-eye.
-  Pose FarViewFlange(int obj, double distance_mm) const {
-    const double t = config_.far_view_tilt_deg * M_PI / 180.0;
-    const Eigen::Vector3d c = layout_.T_base_table.translation();
-    const Eigen::Vector3d top(c.x(), c.y(), c.z() + world_.object_set().Lookup(obj).size_mm.z());
-    const Eigen::Vector3d view(-std::sin(t), 0.0, std::cos(t));
-    return LookAt(top + distance_mm * view, top, {1, 0, 0}) * cal_.T_flange_cam_hand.inverse();
-  }
-  // Straight above the nominal highest point (the GT calibration's close views).
+  // The protocol's far view (Fig. 19a-b) at `distance_mm` from the target's nominal highest point, and
+  // the view straight above it (the GT calibration's close views): the flange commanded through the
+  // calibrated hand-eye.
+  Pose FarViewFlange(int obj, double distance_mm) const { return rig_.FarView(obj, distance_mm) * cal_.T_flange_cam_hand.inverse(); }
   Pose CloseViewFlange(int obj, double distance_mm) const {
-    const Eigen::Vector3d c = layout_.T_base_table.translation();
-    const Eigen::Vector3d top(c.x(), c.y(), c.z() + world_.object_set().Lookup(obj).size_mm.z());
-    return LookAt(top + Eigen::Vector3d(0, 0, distance_mm), top, {1, 0, 0}) * cal_.T_flange_cam_hand.inverse();
-  }
-
-  // Moves the flange and seeds the eye-in-hand camera for view `key` of sample k: the one place that
-  // does it, so that a re-rendered view (failure overlays) is the capture the configuration got.
-  void PrepareHandCapture(const SampleKey& k, uint64_t key, const Pose& T_base_flange) {
-    robot_.Reseed(SweepSeed(config_.seed, 5, k.obj, k.step, k.rep, key));
-    robot_.MoveTo(T_base_flange);
-    hand_.SetSeed(SweepSeed(config_.seed, 7, k.obj, k.step, k.rep, key));
-    hand_.SetLight(RandomizedLight(SweepSeed(config_.seed, 8, k.obj, k.step, k.rep, key)));
-  }
-  RgbdFrame CaptureHand(const SampleKey& k, uint64_t key, const Pose& T_base_flange) {
-    PrepareHandCapture(k, key, T_base_flange);
-    return hand_.Capture();
+    return rig_.CloseView(obj, distance_mm) * cal_.T_flange_cam_hand.inverse();
   }
 
   // One sample through `configs`; `seconds` gets the wall time of each configuration (for the ETA).
@@ -178,8 +140,8 @@ class SweepRig {
   // The eye-in-hand views of the per-object GT calibration (rep 0 of every step, far and close).
   std::vector<PlacementView> PlacementViews(int obj);
   RgbImage RenderView(const SweepSample& s, const SweepConfiguration& c, PinholeIntrinsics* K, Pose* T_base_cam);
-  const std::vector<SimWorld::PlacedObject>& placed() const { return placed_; }
-  SimWorld& world() { return world_; }
+  const std::vector<SimWorld::PlacedObject>& placed() const { return rig_.placed(); }
+  SimWorld& world() { return rig_.world(); }
 
  private:
   SweepResult RunConfiguration(const SweepConfiguration& c, const SampleKey& k, const RgbdFrame* top, SweepSample* s);
@@ -188,43 +150,27 @@ class SweepRig {
   RigCalibration cal_;
   std::map<std::string, const PoseEstimator*> estimators_;
   std::map<int, double> diameters_;
-  RigLayout layout_;
-  SimWorld world_;
-  SimRobot robot_;
-  SimTurntable turntable_;
-  SimStereoCamera top_, hand_;
+  ProtocolRig rig_;
   std::unique_ptr<Detector2D> detector_;
-  std::vector<SimWorld::PlacedObject> placed_;
-  int obj_ = -1, step_ = -1;
 };
 
 RgbdFrame SweepRig::CaptureTop(const SampleKey& k, std::vector<Detection2D>* gt_boxes, std::vector<GtInstance>* gts,
                                 std::vector<GtInfo>* infos) {
-  SetScene(k.obj, k.step);
-  top_.SetSeed(SweepSeed(config_.seed, 4, k.obj, k.step, k.rep, 0));
-  top_.SetLight(RandomizedLight(SweepSeed(config_.seed, 6, k.obj, k.step, k.rep, 0)));
-  RgbdFrame top = top_.Capture();
+  rig_.SetSample(k.obj, k.step);
+  RgbdFrame top = rig_.CaptureTop(k.rep);
   // The GT boxes: each placed object's visible mask in the colour image (as calc_gt_info.py).
-  const Pose T_top_base = layout_.T_base_cam_top.inverse();
-  const PinholeIntrinsics big = BigCanvasIntrinsics(top.K);
-  for (const SimWorld::PlacedObject& o : placed_) {
-    const Pose T_cam_obj = T_top_base * world_.T_base_obj(o);
-    const ObjectModel& model = world_.Model(o.obj_id);
-    const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
-    const DepthImage depth_big = RenderInstanceDepth(world_.scene(), o.instance, big, layout_.T_base_cam_top, window, 1);
-    MaskImage mask, mask_visib;
-    const GtInfo info = ComputeGtInfo(DepthOnColorGrid(top), depth_big, top.K, 15.0, &mask, &mask_visib);
+  for (const PlacedGt& g : PlacedObjectsGt(rig_.world(), top, rig_.top().CurrentPose(), 15.0, 1)) {
     Detection2D b;
-    b.category_id = o.obj_id;
-    if (info.px_count_visib > 0) {
+    b.category_id = g.obj_id;
+    if (g.info.px_count_visib > 0) {
       b.score = 1.0;
-      b.bbox = {double(info.bbox_visib[0]), double(info.bbox_visib[1]), double(info.bbox_visib[2]), double(info.bbox_visib[3])};
+      b.bbox = {double(g.info.bbox_visib[0]), double(g.info.bbox_visib[1]), double(g.info.bbox_visib[2]), double(g.info.bbox_visib[3])};
     } else {
       b.score = 0.0;  // not visible: no GT box
     }
     if (gt_boxes) gt_boxes->push_back(b);
-    if (gts) gts->push_back(GtInstance::FromPose(o.obj_id, T_cam_obj));
-    if (infos) infos->push_back(info);
+    if (gts) gts->push_back(GtInstance::FromPose(g.obj_id, g.T_cam_obj));
+    if (infos) infos->push_back(g.info);
   }
   return top;
 }
@@ -233,14 +179,14 @@ SweepSample SweepRig::Process(size_t index, const SampleKey& k, const std::vecto
                               const std::map<std::string, std::vector<Detection2D>>& detection_files, int im_id,
                               std::map<std::string, double>* seconds) {
   const auto t_sample = std::chrono::steady_clock::now();
-  SetScene(k.obj, k.step);
+  rig_.SetSample(k.obj, k.step);
   SweepSample s;
   s.index = index;
   s.obj = k.obj;
   s.step = k.step;
   s.rep = k.rep;
-  s.reading_rad = turntable_.Angle();
-  s.T_base_obj_true = world_.T_base_obj(placed_[0]);
+  s.reading_rad = rig_.turntable().Angle();
+  s.T_base_obj_true = rig_.world().T_base_obj(rig_.placed()[0]);
   bool need_top = false, need_detector = false;
   for (const SweepConfiguration* c : configs) {
     need_top |= c->locate != SweepLocate::kNone;
@@ -301,7 +247,7 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
   po.remove_outside = c.crop == SweepCrop::kSize;
   po.remove_support_planes = c.crop == SweepCrop::kPlanes;
   // The pipeline's cameras are this rig's; captures are seeded here before each step that takes one.
-  HybridPipeline pipeline(&robot_, &top_, &hand_, estimators_.at(c.estimator), diameters_, cal_, po);
+  HybridPipeline pipeline(&rig_.robot(), &rig_.top(), &rig_.hand(), estimators_.at(c.estimator), diameters_, cal_, po);
   StepTiming timing;
   TargetLocation loc;
   if (c.locate != SweepLocate::kNone) {
@@ -340,8 +286,8 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
     }
     T_base_flange = plan.T_base_flange;
   }
-  PrepareHandCapture(k, ViewKey(c), T_base_flange);  // Estimate takes the capture
-  r.T_base_flange = robot_.CurrentPose();
+  rig_.MoveHand(k.rep, ViewKey(c), T_base_flange);  // Estimate takes the capture
+  r.T_base_flange = rig_.robot().CurrentPose();
   const QueryOutcome q = pipeline.Estimate(k.obj, r.A_base);
   r.capture_ms = q.timing.capture_hand_ms;
   r.removal_ms = q.timing.removal_ms;
@@ -363,31 +309,21 @@ SweepResult SweepRig::RunConfiguration(const SweepConfiguration& c, const Sample
 std::vector<PlacementView> SweepRig::PlacementViews(int obj) {
   std::vector<PlacementView> views;
   for (int step = 0; step < config_.steps; ++step) {
-    SetScene(obj, step);
-    const SampleKey k{obj, step, 0};
+    rig_.SetSample(obj, step);
     int v = 0;
     for (const Pose& flange : {FarViewFlange(obj, 1000.0), FarViewFlange(obj, 850.0), CloseViewFlange(obj, 200.0)}) {
-      const RgbdFrame frame = CaptureHand(k, 1000 + v++, flange);
-      PlacementView pv;
-      pv.T_base_flange = robot_.CurrentPose();
-      pv.reading_rad = turntable_.Angle();
-      const Pose T_table_cam =
-          TableToBase(cal_.T_base_table, pv.reading_rad, cal_.encoder_offset_rad).inverse() * pv.T_base_flange * cal_.T_flange_cam_hand;
-      for (const Eigen::Vector3f& p : DepthToPointCloud(frame.depth, DepthIntrinsics(frame), false).points) {
-        const Eigen::Vector3d q = T_table_cam * p.cast<double>();
-        if (q.head<2>().norm() < layout_.turntable_radius_mm && q.z() > 1.0) pv.cloud_cam.points.push_back(p);
-      }
-      views.push_back(std::move(pv));
+      const RgbdFrame frame = rig_.CaptureHand(0, 1000 + v++, flange);
+      views.push_back(PlacementViewOnDisc(frame, rig_.robot().CurrentPose(), rig_.turntable().Angle(), cal_.T_flange_cam_hand,
+                                          cal_.T_base_table, cal_.encoder_offset_rad, rig_.options().rig.layout.turntable_radius_mm));
     }
   }
   return views;
 }
 
 RgbImage SweepRig::RenderView(const SweepSample& s, const SweepConfiguration& c, PinholeIntrinsics* K, Pose* T_base_cam) {
-  SetScene(s.obj, s.step);
+  rig_.SetSample(s.obj, s.step);
   const SweepResult& r = s.results.at(c.name);
-  const uint64_t key = ViewKey(c);
-  const RgbdFrame f = CaptureHand({s.obj, s.step, s.rep}, key, r.T_base_flange);
+  const RgbdFrame f = rig_.CaptureHand(s.rep, ViewKey(c), r.T_base_flange);
   *K = f.K;
   *T_base_cam = r.T_base_flange * cal_.T_flange_cam_hand;
   return f.rgb;
@@ -457,19 +393,13 @@ std::string ShardHeader(const SweepConfig& config, const SweepOptions& o) {
 int SweepShardOf(int obj, int step, int rep, int shard_count) {
   // A hash of the sample's id, not its index: the expensive samples (the far views' whole-scene PPF, one
   // repeat in every few steps) fall at regular indices, which index modulo N would give to one shard.
-  uint64_t h = MixSeed(MixSeed(MixSeed(0x73686172ULL, uint64_t(obj)), uint64_t(step)), uint64_t(rep));
+  const uint64_t h = SeedOf(0x73686172ULL, {uint64_t(obj), uint64_t(step), uint64_t(rep)});
   return static_cast<int>(h % static_cast<uint64_t>(shard_count));
 }
 
 std::string ShardJournalPath(const std::string& out_dir, int shard_index, int shard_count) {
   return (fs::path(out_dir) / "shards" / ("shard_" + std::to_string(shard_index) + "_of_" + std::to_string(shard_count) + ".jsonl"))
       .string();
-}
-
-uint64_t SweepSeed(uint64_t seed, int what, int obj, int step, int rep, uint64_t key) {
-  uint64_t h = MixSeed(seed, static_cast<uint64_t>(what));
-  for (uint64_t v : {uint64_t(obj + 1000), uint64_t(step + 1000), uint64_t(rep + 1000), key}) h = MixSeed(h, v);
-  return h;
 }
 
 ActiveDistanceOptions AutoDistanceOptions(const SweepConfig& config) {
@@ -766,7 +696,7 @@ std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOp
       for (size_t n = next_obj++; n < missing.size(); n = next_obj++) {
         const int obj = missing[n];
         const std::vector<PlacementView> views = rig.PlacementViews(obj);
-        const PointCloud model = SampleSurfaceUniform(rig.world().Model(obj).mesh, 20000, SweepSeed(config.seed, 9, obj, 0, 0, 0));
+        const PointCloud model = SampleSurfaceUniform(rig.world().Model(obj).mesh, 20000, ProtocolSeed(config.seed, RigStream::kModelSample, obj));
         const Pose nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * rig.world().object_set().Lookup(obj).size_mm.z()});
         const PlacementResult pl =
             CalibratePlacement(views, model, nominal, cal.T_flange_cam_hand, cal.T_base_table, cal.encoder_offset_rad);
@@ -792,6 +722,19 @@ std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOp
   return gt;
 }
 
+// The failure overlays' views, re-rendered on a rig of their own from the samples' seeds: the report
+// writer gets images, not the simulator.
+void RenderFailureViews(const SweepConfig& config, const RigCalibration& cal, const SweepModels& models, SweepReportInput* in) {
+  std::map<size_t, const SweepSample*> by_index;
+  for (const SweepSample& s : in->samples) by_index[s.index] = &s;
+  std::map<std::string, const SweepConfiguration*> by_name;
+  for (const SweepConfiguration* c : in->active) by_name[c->name] = c;
+  SweepRig rig(config, cal, models.estimators, models.diameters);
+  for (const SweepViewKey& key : SweepFailureViews(*in)) {
+    SweepFailureView& v = in->failure_views[key];
+    v.rgb = rig.RenderView(*by_index.at(key.first), *by_name.at(key.second), &v.K, &v.T_base_cam);
+  }
+}
 }  // namespace
 
 SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
@@ -854,10 +797,7 @@ SweepSummary RunSweep(const SweepConfig& config, const SweepOptions& options,
   in.gt = CalibrateSweepGt(config, options, cal, models);
   in.calibration = cal;
   in.models_dir = models.dir;
-  SweepRig render_rig(config, cal, models.estimators, models.diameters);
-  in.render_view = [&](const SweepSample& s, const SweepConfiguration& c, PinholeIntrinsics* K, Pose* T_base_cam) {
-    return render_rig.RenderView(s, c, K, T_base_cam);
-  };
+  RenderFailureViews(config, cal, models, &in);
   summary.files = WriteSweepReports(in);
   for (const SweepSample& s : in.samples) summary.results += s.results.size();
   summary.complete = true;

@@ -12,7 +12,10 @@
 #include "src/core/pose_json.h"
 #include "src/core/file_io.h"
 #include "src/core/ply.h"
+#include "src/core/seed.h"
+#include "src/rig/protocol_rig.h"
 #include "src/rig/recording_dataset.h"
+#include "src/rig/sim_session.h"
 
 namespace dlppf {
 namespace fs = std::filesystem;
@@ -104,6 +107,10 @@ void WriteGray(const std::string& path, const std::vector<uint8_t>& gray, int w,
 
 // The random draws of one simulation, in one stream (the measurements' order fixes the draws: a
 // normal_distribution caches every second value, so it travels with its generator).
+// The board views' sensor-noise streams (SeedOf(seed, {stream, view})); the placement's views use the
+// protocol rig's streams (ProtocolSeed).
+enum BoardViewStream : uint64_t { kHandEyeViews = 101, kTopCameraViews = 102, kTurntableBoardViews = 103 };
+
 struct Draws {
   explicit Draws(uint64_t seed) : rng(seed) {}
   std::mt19937_64 rng;
@@ -212,7 +219,7 @@ BoardMeasurements SimulateHandEye(const std::string& dir, const CalibrationSimOp
     const Pose T_base_cam = LookAt(eye, target, Eigen::Vector3d(std::cos(azimuth + 2.0 * (d->U() - 0.5)), std::sin(azimuth), 0).normalized());
     const Pose commanded = T_base_cam * truth.T_flange_cam.inverse();
     const Pose T_cam_board = (commanded * RobotNoise(&d->rng, o.noise) * truth.T_flange_cam).inverse() * o.T_base_board;
-    const std::string name = WriteBoardView(dir, "hand_eye", i, b, K_hand, T_cam_board, 0.8 + 0.3 * d->U(), o, o.seed * 1000 + i);
+    const std::string name = WriteBoardView(dir, "hand_eye", i, b, K_hand, T_cam_board, 0.8 + 0.3 * d->U(), o, SeedOf(o.seed, {kHandEyeViews, uint64_t(i)}));
     he.views.push_back({commanded, name, std::nullopt, std::nullopt});
   }
   WriteBoardMeasurements(dir + "/hand_eye.json", he);
@@ -237,7 +244,7 @@ BoardMeasurements SimulateTopCamera(const std::string& dir, const CalibrationSim
     const Pose T_base_board = MakePose(R, c - R * b.centre);
     const Pose commanded = T_base_board * o.T_flange_board.inverse();
     const Pose T_cam_board = truth.T_base_cam_top.inverse() * commanded * RobotNoise(&d->rng, o.noise) * o.T_flange_board;
-    const std::string name = WriteBoardView(dir, "top_camera", i, b, K_top, T_cam_board, 0.8 + 0.3 * d->U(), o, o.seed * 2000 + i);
+    const std::string name = WriteBoardView(dir, "top_camera", i, b, K_top, T_cam_board, 0.8 + 0.3 * d->U(), o, SeedOf(o.seed, {kTopCameraViews, uint64_t(i)}));
     top.views.push_back({commanded, name, std::nullopt, std::nullopt});
   }
   WriteBoardMeasurements(dir + "/top_camera.json", top);
@@ -259,7 +266,7 @@ void SimulateTurntableBoard(const std::string& dir, const CalibrationSimOptions&
     const double angle = reading + truth.encoder_offset_rad + o.noise.turntable_sigma_deg * M_PI / 180.0 * d->G();
     const Pose T_cam_board = truth.T_base_cam_top.inverse() * TableToBase(truth.T_base_table, angle, 0.0) * T_table_board;
     BoardMeasurements::View v;
-    v.image = WriteBoardView(dir, "turntable_board", k, b, top.K, T_cam_board, 0.8 + 0.3 * d->U(), o, o.seed * 5000 + k);
+    v.image = WriteBoardView(dir, "turntable_board", k, b, top.K, T_cam_board, 0.8 + 0.3 * d->U(), o, SeedOf(o.seed, {kTurntableBoardViews, uint64_t(k)}));
     v.reading_rad = reading;
     tb.views.push_back(v);
   }
@@ -269,11 +276,17 @@ void SimulateTurntableBoard(const std::string& dir, const CalibrationSimOptions&
 // Placement: the object stands near the disc's centre, turned a little; the eye-in-hand D435 sees it
 // obliquely at every step. Sets truth->T_table_obj.
 void SimulatePlacement(const std::string& dir, const CalibrationSimOptions& o, CalibrationTruth* truth, Draws* d) {
-  SimWorld world(o.layout, 2.0);
-  SimRobot robot(o.noise, o.seed + 11);
-  SimTurntable turntable(&world, o.noise, o.seed + 12);
+  // The protocol's hardware (its eye-in-hand D435 at the layout's hand-eye, the truth's).
+  SimRigOptions ro;
+  ro.layout = o.layout;
+  ro.noise = o.noise;
+  ro.seed = o.seed;
+  SimulatedRig rig(ro);
+  SimWorld& world = rig.world();
+  SimRobot& robot = rig.sim_robot();
+  SimTurntable& turntable = rig.sim_turntable();
+  SimStereoCamera& hand = rig.sim_hand();
   const Pose T_flange_cam = truth->T_flange_cam;
-  SimStereoCamera hand("hand", &world, D435Depth(D435Mode::k320x240), 2, [&]() { return robot.TruePose() * T_flange_cam; });
   const ObjectModel& obj = world.Model(o.placement_object);
   const Pose nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * obj.entry.size_mm.z()});
   truth->T_table_obj = nominal * MakePose(Eigen::AngleAxisd(o.placement_sigma_deg * M_PI / 180.0 * d->G(), Eigen::Vector3d::UnitZ()).toRotationMatrix(),
@@ -290,13 +303,14 @@ void SimulatePlacement(const std::string& dir, const CalibrationSimOptions& o, C
   const Eigen::Vector3d table_c = truth->T_base_table.translation();
   for (int k = 0; k < o.placement_views; ++k) {
     const double reading = 2 * M_PI * k / o.placement_views;
+    turntable.Reseed(ProtocolSeed(o.seed, RigStream::kTurntable, o.placement_object, k));
     turntable.RotateTo(reading);
     const double tilt = 35.0 * M_PI / 180.0;
     const Eigen::Vector3d target = table_c + Eigen::Vector3d(0, 0, 0.5 * obj.entry.size_mm.z());
     const Pose T_base_cam = LookAt(target + 380.0 * Eigen::Vector3d(-std::sin(tilt), 0, std::cos(tilt)), target, {1, 0, 0});
-    robot.Reseed(o.seed * 3000 + k);
+    robot.Reseed(ProtocolSeed(o.seed, RigStream::kRobot, o.placement_object, k));
     robot.MoveTo(T_base_cam * T_flange_cam.inverse());
-    hand.SetSeed(o.seed * 4000 + k);
+    hand.SetSeed(ProtocolSeed(o.seed, RigStream::kHandCamera, o.placement_object, k));
     const RgbdFrame f = hand.Capture();
     // The clouds as a lab should make them: without librealsense's quarter-pixel decimation shift.
     const PointCloud cloud = DepthToPointCloud(f.depth, UnshiftedDepthIntrinsics(f), /*organized=*/false);

@@ -169,7 +169,7 @@ void WriteInto(const std::string& dir, const DetectorDataOptions& o, const std::
       // target, 0-3 occluders on the disc or beside it.
       const int obj = set_ids[static_cast<size_t>(set_ids.size() * u() * 0.9999)];
       const int occluders = static_cast<int>(4 * u() * 0.9999);
-      const uint64_t scene_seed = MixSeed(o.seed * 2 + 1, static_cast<uint64_t>(i));
+      const uint64_t scene_seed = SeedOf(o.seed * 2 + 1, {static_cast<uint64_t>(i)});
       PlaceTurntableScene(world.get(), obj, ProtocolOccluders(scene_seed, obj, occluders, o.object_set), scene_seed,
                           5.0, 5.0);
     }

@@ -29,21 +29,6 @@ namespace {
 namespace ju = json_util;
 using ju::Json;
 
-uint64_t Mix(uint64_t a, uint64_t b) {
-  uint64_t z = a + 0x9E3779B97F4A7C15ULL * (b + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-// A seed per (what, object, step, repeat, camera), independent of the order of the loops.
-uint64_t SampleSeed(uint64_t seed, int what, int obj, int step, int repeat, int camera) {
-  uint64_t s = Mix(seed, static_cast<uint64_t>(what));
-  for (int v : {obj, step, repeat, camera}) s = Mix(s, static_cast<uint64_t>(v + 1000));
-  return s;
-}
-
-
 struct SplitState {
   std::string name;
   double distance_mm = 0.0;  // 0: the top view
@@ -89,67 +74,6 @@ std::string TurntableProtocolOptions::Check() const {
   std::string e = layout.Check();
   if (!e.empty()) return e;
   return noise.Check();
-}
-
-std::vector<int> ProtocolOccluders(uint64_t seed, int obj, int count, const std::string& object_set) {
-  std::vector<int> others;
-  for (int id : ObjectSet::Get(object_set).Ids())
-    if (id != obj) others.push_back(id);
-  std::mt19937_64 rng(SampleSeed(seed, 1, obj, 0, 0, 0));
-  std::shuffle(others.begin(), others.end(), rng);
-  others.resize(std::min<size_t>(others.size(), static_cast<size_t>(std::max(0, count))));
-  return others;
-}
-
-std::vector<SimWorld::PlacedObject> PlaceTurntableScene(SimWorld* world_ptr, int obj, const std::vector<int>& occluders,
-                                                        uint64_t seed, double placement_sigma_mm, double placement_sigma_deg) {
-  SimWorld& world = *world_ptr;
-  world.RemoveObjects();
-  const CatalogueEntry& entry = world.object_set().Lookup(obj);
-  const double disc_r = world.layout().turntable_radius_mm;
-  // The target stands upright at the turntable's centre (its box bottom on the disc), as well as the
-  // person placing it manages.
-  const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
-  std::mt19937_64 noise_rng(SampleSeed(seed, 7, obj, 0, 0, 0));
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  const double yaw = placement_sigma_deg * M_PI / 180.0 * gauss(noise_rng);
-  const double dx = placement_sigma_mm * gauss(noise_rng), dy = placement_sigma_mm * gauss(noise_rng);
-  world.AddObject(obj, T_table_target_nominal * MakePose(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(), {dx, dy, 0}),
-                  true, 0);
-  const double r_target = 0.5 * std::hypot(entry.size_mm.x(), entry.size_mm.y());
-  std::mt19937_64 place_rng(SampleSeed(seed, 2, obj, 0, 0, 0));
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
-  for (size_t k = 0; k < occluders.size(); ++k) {
-    const int occ = occluders[k];
-    const CatalogueEntry& oe = world.object_set().Lookup(occ);
-    const double r_occ = 0.5 * std::hypot(oe.size_mm.x(), oe.size_mm.y());
-    // Towards the far camera (the robot side, -x) and spread around it, just clear of the target.
-    const double a = M_PI + (k - 0.5 * (occluders.size() - 1)) * 1.1 + 0.3 * (uni(place_rng) - 0.5);
-    const double r = r_target + r_occ + 10.0;
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(2 * M_PI * uni(place_rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    const bool on_disc = r + r_occ <= disc_r + 0.25 * r_occ;
-    if (on_disc) {
-      world.AddObject(occ, MakePose(R, {r * std::cos(a), r * std::sin(a), 0.5 * oe.size_mm.z()}), true, static_cast<int>(k) + 1);
-    } else {  // on the table, beside the turntable
-      const Eigen::Vector3d c = world.layout().T_base_table.translation();
-      const double rr = disc_r + r_occ + 10.0;
-      world.AddObject(occ, MakePose(R, {c.x() + rr * std::cos(a), c.y() + rr * std::sin(a), 0.5 * oe.size_mm.z()}),
-                      false, static_cast<int>(k) + 1);
-    }
-  }
-  std::vector<SimWorld::PlacedObject> placed = world.objects();
-  std::sort(placed.begin(), placed.end(), [](const auto& a, const auto& b) { return a.gt_index < b.gt_index; });
-  return placed;
-}
-
-LightOptions RandomizedLight(uint64_t seed) {
-  LightOptions light;
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  light.position_world += Eigen::Vector3d(400 * u(rng), 400 * u(rng), 300 * u(rng));
-  light.ambient = 0.3 + 0.1 * u(rng);
-  light.diffuse = 0.75 + 0.15 * u(rng);
-  return light;
 }
 
 std::string HandSplitName(double distance_mm) {
@@ -216,17 +140,7 @@ class TurntableCollector {
         opt_(opt),
         progress_(progress),
         paths_(out_dir),
-        world_(opt.layout, opt.mesh_cell_mm, opt.object_set),
-        robot_(opt.noise, opt.seed),
-        turntable_(&world_, opt.noise, opt.seed),
-        top_("top", &world_, RcVisardDepth(opt.top_mode), 2, [this]() { return opt_.layout.T_base_cam_top; }),
-        hand_("hand", &world_, D435Depth(opt.hand_mode), 2,
-              [this]() { return robot_.TruePose() * opt_.layout.T_flange_cam_hand; }) {
-    // Depths beyond what a 16-bit PNG holds at depth_scale are dropped by the sensors (not written wrong).
-    for (SimStereoCamera* cam : {&top_, &hand_}) {
-      cam->ClampMaxRange(65535.0 * opt.depth_scale);
-      cam->SetUseSgbm(opt.sgbm_stereo);
-    }
+        rig_(RigOptions(opt)) {
     SetUpSplits();
     calibrated_ = !opt.calibration_dir.empty();
     if (calibrated_) LoadCalibration();
@@ -256,8 +170,8 @@ class TurntableCollector {
 
   void SetUpSplits();
   void LoadCalibration();
-  void CaptureImage(int obj, const std::vector<SimWorld::PlacedObject>& placed, int step, int rep, size_t si,
-                    double z_top, const Eigen::Vector3d& top_point, ObjectRecords* records);
+  static ProtocolRigOptions RigOptions(const TurntableProtocolOptions& opt);
+  void CaptureImage(int obj, int step, int rep, size_t si, ObjectRecords* records);
   ObjectGt CalibrateObjectGt(int obj, const std::vector<SimWorld::PlacedObject>& placed, const ObjectRecords& records);
   void WriteObjectScenes(int obj, const ObjectGt& gt);
   TurntableDatasetSummary WriteRig();
@@ -266,10 +180,7 @@ class TurntableCollector {
   const TurntableProtocolOptions& opt_;
   const std::function<void(const ProtocolProgress&)>& progress_;
   const BopPaths paths_;
-  SimWorld world_;
-  SimRobot robot_;
-  SimTurntable turntable_;
-  SimStereoCamera top_, hand_;
+  ProtocolRig rig_;
   std::vector<SplitState> splits_;  // the top view, then one per working distance
   // The calibrated rig, when the GT is to come from calibration, with the calibrations' covariances for
   // each GT pose's (scene_gt_cov.json); the robot's repeatability is the simulator's own (its reported
@@ -281,14 +192,37 @@ class TurntableCollector {
   size_t done_ = 0, total_ = 0;
 };
 
+// The rig the protocol runs on: its sensors drop depths beyond what a 16-bit PNG holds at depth_scale
+// (rather than write them wrong).
+ProtocolRigOptions TurntableCollector::RigOptions(const TurntableProtocolOptions& opt) {
+  ProtocolRigOptions r;
+  r.rig.layout = opt.layout;
+  r.rig.noise = opt.noise;
+  r.rig.hand_mode = opt.hand_mode;
+  r.rig.top_mode = opt.top_mode;
+  r.rig.seed = opt.seed;
+  r.rig.mesh_cell_mm = opt.mesh_cell_mm;
+  r.rig.object_set = opt.object_set;
+  r.rig.sgbm_top = r.rig.sgbm_hand = opt.sgbm_stereo;
+  r.rig.max_range_mm = 65535.0 * opt.depth_scale;
+  r.occluders = opt.occluders;
+  r.placement_sigma_mm = opt.placement_sigma_mm;
+  r.placement_sigma_deg = opt.placement_sigma_deg;
+  r.step_deg = opt.step_deg;
+  r.far_view_tilt_deg = opt.far_view_tilt_deg;
+  r.close_distance_mm = opt.close_distance_mm;
+  r.randomize_light = opt.randomize_light;
+  return r;
+}
+
 void TurntableCollector::SetUpSplits() {
   splits_.resize(1 + opt_.distances_mm.size());
   splits_[0].name = "test_top";
-  splits_[0].K = top_.RgbIntrinsics();
+  splits_[0].K = rig_.top().RgbIntrinsics();
   for (size_t i = 0; i < opt_.distances_mm.size(); ++i) {
     splits_[i + 1].name = HandSplitName(opt_.distances_mm[i]);
     splits_[i + 1].distance_mm = opt_.distances_mm[i];
-    splits_[i + 1].K = hand_.RgbIntrinsics();
+    splits_[i + 1].K = rig_.hand().RgbIntrinsics();
     splits_[i + 1].depth_decimation = D435Depth(opt_.hand_mode).decimation;
   }
   for (size_t i = 0; i < splits_.size(); ++i) {
@@ -315,53 +249,42 @@ TurntableDatasetSummary TurntableCollector::Run() {
   }
   CatalogueOptions cat;
   cat.cell_size_mm = opt_.mesh_cell_mm;
-  world_.object_set().Export(out_dir_, cat, std::vector<int>(used.begin(), used.end()));
+  rig_.world().object_set().Export(out_dir_, cat, std::vector<int>(used.begin(), used.end()));
   total_ = opt_.objects.size() * opt_.steps * opt_.repeats * splits_.size();
   for (int obj : opt_.objects) {
-    const CatalogueEntry& entry = world_.object_set().Lookup(obj);
-    const std::vector<SimWorld::PlacedObject> placed =
-        PlaceTurntableScene(&world_, obj, occluders_of[obj], opt_.seed, opt_.placement_sigma_mm, opt_.placement_sigma_deg);
     ObjectRecords records;
     for (int step = 0; step < opt_.steps; ++step) {
-      turntable_.Reseed(SampleSeed(opt_.seed, 3, obj, step, 0, 0));
-      turntable_.RotateTo(step * opt_.step_deg * M_PI / 180.0);
-      const Pose T_base_target = world_.T_base_obj(placed[0]);
-      const double z_top = T_base_target.translation().z() + 0.5 * entry.size_mm.z();
-      const Eigen::Vector3d top_point(T_base_target.translation().x(), T_base_target.translation().y(), z_top);
+      rig_.SetSample(obj, step);
       for (int rep = 0; rep < opt_.repeats; ++rep) {
-        for (size_t si = 0; si < splits_.size(); ++si) CaptureImage(obj, placed, step, rep, si, z_top, top_point, &records);
+        for (size_t si = 0; si < splits_.size(); ++si) CaptureImage(obj, step, rep, si, &records);
       }
     }
-    const ObjectGt gt = calibrated_ ? CalibrateObjectGt(obj, placed, records) : ObjectGt();
+    const ObjectGt gt = calibrated_ ? CalibrateObjectGt(obj, rig_.placed(), records) : ObjectGt();
     WriteObjectScenes(obj, gt);
   }
   return WriteRig();
 }
 
-// One image of split `si`: the camera placed (the eye-in-hand camera at the working distance, measured to
-// the target's highest point), the capture, its BOP files and annotations, and its record in rig.json.
-void TurntableCollector::CaptureImage(int obj, const std::vector<SimWorld::PlacedObject>& placed, int step, int rep,
-                                      size_t si, double z_top, const Eigen::Vector3d& top_point, ObjectRecords* records) {
+// One image of split `si`: the camera placed (the eye-in-hand camera at the working distance from the
+// target's nominal highest point), the capture, its BOP files and annotations, and its record in rig.json.
+void TurntableCollector::CaptureImage(int obj, int step, int rep, size_t si, ObjectRecords* records) {
   const int im_id = step * opt_.repeats + rep;
   SplitState& split = splits_[si];
-  SimStereoCamera& cam = si == 0 ? top_ : hand_;
+  const std::vector<SimWorld::PlacedObject>& placed = rig_.placed();
   Json record = {{"scene_id", obj}, {"im_id", im_id}};
+  RgbdFrame frame;
+  Pose T_base_cam;
   if (si > 0) {
     const double d = opt_.distances_mm[si - 1];
-    const Eigen::Vector3d c = opt_.layout.T_base_table.translation();
-    const Pose T_base_cam_desired = ProtocolHandView(Eigen::Vector3d(c.x(), c.y(), z_top), top_point, d,
-                                                     opt_.far_view_tilt_deg, opt_.close_distance_mm);
-    robot_.Reseed(SampleSeed(opt_.seed, 5, obj, step, rep, static_cast<int>(si)));
-    robot_.MoveTo(T_base_cam_desired * opt_.layout.T_flange_cam_hand.inverse());
-    record["T_base_flange_commanded"] = PoseToJson(robot_.CurrentPose());
-    record["T_base_flange_true"] = PoseToJson(robot_.TruePose());
+    frame = rig_.CaptureHand(rep, si, rig_.HandView(obj, d) * opt_.layout.T_flange_cam_hand.inverse());
+    T_base_cam = rig_.hand().CurrentPose();
+    record["T_base_flange_commanded"] = PoseToJson(rig_.robot().CurrentPose());
+    record["T_base_flange_true"] = PoseToJson(rig_.robot().TruePose());
     record["working_distance_mm"] = d;
+  } else {
+    frame = rig_.CaptureTop(rep);
+    T_base_cam = rig_.top().CurrentPose();
   }
-  cam.SetSeed(SampleSeed(opt_.seed, 4, obj, step, rep, static_cast<int>(si)));
-  cam.SetLight(opt_.randomize_light ? RandomizedLight(SampleSeed(opt_.seed, 6, obj, step, rep, static_cast<int>(si)))
-                                    : LightOptions());
-  const Pose T_base_cam = cam.CurrentPose();
-  const RgbdFrame frame = cam.Capture();
   const Pose T_cam_base = T_base_cam.inverse();
   // BOP holds one K per image: depth registered to colour, as librealsense's align gives it.
   const DepthImage depth_on_rgb = DepthOnColorGrid(frame);
@@ -374,45 +297,39 @@ void TurntableCollector::CaptureImage(int obj, const std::vector<SimWorld::Place
   sc.cam_R_w2c = T_cam_base.linear();
   sc.cam_t_w2c = T_cam_base.translation();
   scene.cameras[im_id] = sc;
-  const PinholeIntrinsics big = BigCanvasIntrinsics(frame.K);
   std::vector<GtInstance>& gts = scene.gt[im_id];
   std::vector<GtInfo>& infos = scene.gt_info[im_id];
-  for (const SimWorld::PlacedObject& o : placed) {
-    const Pose T_cam_obj = T_cam_base * world_.T_base_obj(o);
-    gts.push_back(GtInstance::FromPose(o.obj_id, T_cam_obj));
-    const ObjectModel& model = world_.Model(o.obj_id);
-    const auto window = ProjectedWindow(model.info.min, model.info.min + model.info.size, T_cam_obj, big);
-    const DepthImage depth_big = RenderInstanceDepth(world_.scene(), o.instance, big, T_base_cam, window);
-    MaskImage mask, mask_visib;
-    infos.push_back(ComputeGtInfo(depth_on_rgb, depth_big, frame.K, opt_.gt_delta_mm, &mask, &mask_visib));
+  for (const PlacedGt& g : PlacedObjectsGt(rig_.world(), frame, T_base_cam, opt_.gt_delta_mm)) {
+    gts.push_back(GtInstance::FromPose(g.obj_id, g.T_cam_obj));
+    infos.push_back(g.info);
     if (opt_.write_masks) {
-      WriteMask(paths_.MaskPath(split.name, obj, im_id, o.gt_index), mask);
-      WriteMask(paths_.MaskVisibPath(split.name, obj, im_id, o.gt_index), mask_visib);
+      WriteMask(paths_.MaskPath(split.name, obj, im_id, g.gt_index), g.mask);
+      WriteMask(paths_.MaskVisibPath(split.name, obj, im_id, g.gt_index), g.mask_visib);
     }
-    if (o.gt_index == 0) {
+    if (g.gt_index == 0) {
       // Measured points on the target: depth pixels on the sensor's own grid whose centre falls in the
       // visible mask.
       auto& tp = split.target_points[obj];
-      tp.first += MeasuredPointsInMask(frame, mask_visib);
+      tp.first += MeasuredPointsInMask(frame, g.mask_visib);
       tp.second += 1;
     }
   }
   if (calibrated_) {
-    records->images.push_back({si, im_id, si > 0 ? robot_.CurrentPose() : Pose::Identity(), turntable_.Angle()});
+    records->images.push_back({si, im_id, si > 0 ? rig_.robot().CurrentPose() : Pose::Identity(), rig_.turntable().Angle()});
     if (si > 0 && rep == 0) {
       // The measured points near the turntable, for the placement calibration.
-      records->placement_views.push_back(PlacementViewOnDisc(frame, robot_.CurrentPose(), turntable_.Angle(),
+      records->placement_views.push_back(PlacementViewOnDisc(frame, rig_.robot().CurrentPose(), rig_.turntable().Angle(),
                                                              chain_.T_flange_cam, chain_.T_base_table,
                                                              chain_.encoder_offset_rad, opt_.layout.turntable_radius_mm));
     }
   }
   record["T_base_cam_true"] = PoseToJson(T_base_cam);
-  record["turntable_reading_deg"] = turntable_.Angle() * 180.0 / M_PI;
-  record["turntable_true_deg"] = world_.turntable_angle() * 180.0 / M_PI;
+  record["turntable_reading_deg"] = rig_.turntable().Angle() * 180.0 / M_PI;
+  record["turntable_true_deg"] = rig_.world().turntable_angle() * 180.0 / M_PI;
   Json objs = Json::array();
   for (const SimWorld::PlacedObject& o : placed) {
     objs.push_back({{"gt_index", o.gt_index}, {"obj_id", o.obj_id}, {"on_turntable", o.on_turntable},
-                    {"T_base_obj_true", PoseToJson(world_.T_base_obj(o))}});
+                    {"T_base_obj_true", PoseToJson(rig_.world().T_base_obj(o))}});
   }
   record["objects"] = objs;
   split.images.push_back(record);
@@ -424,8 +341,9 @@ void TurntableCollector::CaptureImage(int obj, const std::vector<SimWorld::Place
 // calibrated), the true GT, the error and the covariance kept beside it.
 TurntableCollector::ObjectGt TurntableCollector::CalibrateObjectGt(int obj, const std::vector<SimWorld::PlacedObject>& placed,
                                                                    const ObjectRecords& records) {
-  const CatalogueEntry& entry = world_.object_set().Lookup(obj);
-  const PointCloud model = SampleSurfaceUniform(world_.Model(obj).mesh, 20000, SampleSeed(opt_.seed, 8, obj, 0, 0, 0));
+  const CatalogueEntry& entry = rig_.world().object_set().Lookup(obj);
+  const PointCloud model =
+      SampleSurfaceUniform(rig_.world().Model(obj).mesh, 20000, ProtocolSeed(opt_.seed, RigStream::kModelSample, obj));
   // The placement's prior: upright at the disc's centre (where the person meant to put it).
   const Pose T_table_target_nominal = MakePose(Eigen::Matrix3d::Identity(), {0, 0, 0.5 * entry.size_mm.z()});
   const PlacementResult pl = CalibratePlacement(

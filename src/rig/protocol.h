@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "src/rig/protocol_rig.h"
 #include "src/rig/sim_rig.h"
 
 namespace dlppf {
@@ -70,21 +71,6 @@ struct TurntableDatasetSummary {
   };
   std::map<std::string, GtError> gt_error;
 };
-
-// The protocol's occluders of target `obj`: `count` other ids of the object set, chosen per seed.
-std::vector<int> ProtocolOccluders(uint64_t seed, int obj, int count, const std::string& object_set = "paper");
-
-// The protocol's turntable scene (replacing the world's catalogue objects): target `obj` upright at the
-// disc's centre, off by the placement noise, as gt index 0, and `occluders` (gt 1, 2, ...) just clear of
-// it towards the robot side, on the disc where they fit, else on the table. Deterministic per seed.
-// Returns the placed objects by gt index.
-std::vector<SimWorld::PlacedObject> PlaceTurntableScene(SimWorld* world, int obj, const std::vector<int>& occluders,
-                                                        uint64_t seed, double placement_sigma_mm,
-                                                        double placement_sigma_deg);
-
-// The protocol's light for one capture: the default light moved by up to 400 / 400 / 300 mm and its
-// ambient and diffuse terms varied, drawn from `seed` (domain randomisation of the colour images).
-LightOptions RandomizedLight(uint64_t seed);
 
 // Split name of the eye-in-hand captures at `distance_mm` ("test_hand1000").
 std::string HandSplitName(double distance_mm);

@@ -82,7 +82,7 @@ SimWorld::SimWorld(const RigLayout& layout, double mesh_cell_mm, const std::stri
   scene_.Commit();
 }
 
-const ObjectModel& SimWorld::Model(int obj_id) { return object_set_->Model(obj_id, mesh_cell_mm_); }
+const ObjectModel& SimWorld::Model(int obj_id) const { return object_set_->Model(obj_id, mesh_cell_mm_); }
 
 int SimWorld::AddObject(int obj_id, const Pose& T_placement, bool on_turntable, int gt_index) {
   const ObjectModel& model = Model(obj_id);

@@ -81,7 +81,7 @@ class SimWorld {
     bool on_turntable;
   };
   const std::vector<PlacedObject>& objects() const { return objects_; }
-  const ObjectModel& Model(int obj_id);
+  const ObjectModel& Model(int obj_id) const;
 
   // Sets the true turntable angle; objects on the disc move with it.
   void SetTurntableAngle(double angle_rad);

@@ -20,6 +20,10 @@ struct SimRigOptions {
   RcVisardMode top_mode = RcVisardMode::k640x480;
   uint64_t seed = 1;        // every capture, move and turn draws its noise from this
   double mesh_cell_mm = 2.0;
+  std::string object_set = "paper";  // the objects the world holds (ObjectSet::Get)
+  // A camera's depth from a rendered IR pair + SGBM (src/sim/stereo_sgbm.h) instead of the analytic model.
+  bool sgbm_top = false, sgbm_hand = false;
+  double max_range_mm = 0.0;  // > 0: both cameras drop depth beyond it (what the output format can store)
   std::string Check() const;
 };
 
@@ -41,7 +45,14 @@ class SimulatedRig {
   Camera& top_camera();   // rc_visard: 1280x960 colour + 640x480 disparity (the default mode)
   Camera& hand_camera();  // D435 on the flange
   SimWorld& world();
+  const SimWorld& world() const;
+  // The simulated parts themselves, for drivers that seed every capture, move and turn
+  // (ProtocolRig); the interfaces above draw their seeds from `seed` and a capture count.
   const SimRobot& sim_robot() const;
+  SimRobot& sim_robot();
+  SimTurntable& sim_turntable();
+  SimStereoCamera& sim_top();
+  SimStereoCamera& sim_hand();
   // The true pose of the placed object with gt index `gt_index` (T_base_obj).
   Pose TrueT_base_obj(int gt_index) const;
   const SimRigOptions& options() const { return options_; }

@@ -10,6 +10,7 @@
 
 #include "src/core/depth_filter.h"
 #include "src/core/error.h"
+#include "src/core/seed.h"
 
 namespace dlppf {
 
@@ -102,20 +103,13 @@ StereoDepthModel RcVisardDepth(RcVisardMode mode) {
 }
 
 namespace {
-uint64_t Mix(uint64_t a, uint64_t b) {
-  uint64_t z = a + 0x9E3779B97F4A7C15ULL * (b + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
 // A small, fast and fully specified random stream (xoshiro256+, Blackman and Vigna 2018) with uniform
 // and Box-Muller normal variates: the sensor model draws one normal per pixel, and its output must not
 // depend on a standard library's distribution implementation.
 class PixelRng {
  public:
   explicit PixelRng(uint64_t seed) {
-    for (uint64_t& w : s_) w = seed = Mix(seed, 0x5EED);
+    for (uint64_t& w : s_) w = seed = SplitMix64At(seed, 0x5EED);
   }
   double Uniform() {  // [0, 1)
     const uint64_t r = s_[0] + s_[3];
@@ -169,7 +163,7 @@ SensorDepth ApplyStereoModel(const RenderedFrame& ideal, const RenderScene& scen
   // Pass 1 per row: everything but the shadow test; pass 2: shadow rays towards the second imager in
   // packets, then noise and quantisation.
   auto row = [&](int v) {
-    PixelRng rng(Mix(seed, static_cast<uint64_t>(v)));
+    PixelRng rng(SplitMix64At(seed, static_cast<uint64_t>(v)));
     std::vector<int> candidates;
     std::vector<double> z_candidate, noise;
     candidates.reserve(K.width);

@@ -1,6 +1,7 @@
 """python3 -m dlppf.client run: the paper's client (Le et al., Section 3.3, Steps 1-7) against `dlppf serve`.
 
-  report --run DIR --truth ground_truth.jsonl --out REPORT.md   per-object errors and step timings.
+  report --run DIR --truth ground_truth.jsonl --out REPORT.md [--dlppf BIN]
+      per-object scores (the run's results.csv scored by `dlppf eval`) and step timings.
   run --server URL --detector compact|maskrcnn --model MODEL --cycles N --out DIR
       [--classes 1,2,...] [--roi x,y,w,h] [--inline-image] [--threads T] [--timeout S] [--min-score S]
 
@@ -41,6 +42,8 @@ def main(argv=None):
     rp.add_argument("--out", required=True)
     rp.add_argument("--models-info", default=None, help="BOP models_info.json (default: the server's DIR/models)")
     rp.add_argument("--made-by", default="", help="the commands that made the run, quoted in the report")
+    rp.add_argument("--dlppf", default=None, help="the dlppf binary that scores the run (default: build/bin/dlppf, "
+                                                  "else dlppf on PATH)")
     args = p.parse_args(argv)
     try:
         if args.command == "report":

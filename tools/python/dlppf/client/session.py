@@ -5,8 +5,11 @@ import csv
 import io
 import json
 import pathlib
+import shutil
 import socket
+import subprocess
 import sys
+import tempfile
 import time
 import xmlrpc.client
 
@@ -219,27 +222,61 @@ def object_names(models_info_path):
         return {}
 
 
-def _rotation_deg(Ra, Rb):
-    return float(np.degrees(np.arccos(np.clip((np.trace(Ra.T @ Rb) - 1) / 2, -1, 1))))
+def default_dlppf():
+    """The dlppf binary: this checkout's build/bin/dlppf, else the one on PATH."""
+    built = pathlib.Path(__file__).resolve().parents[4] / "build" / "bin" / "dlppf"
+    return str(built) if built.exists() else (shutil.which("dlppf") or "dlppf")
 
 
-def _symmetries(models_info, obj_id):
-    """The object's symmetry transforms (4 x 4, mm) from BOP models_info: identity, the discrete ones, and
-    the continuous ones sampled every 5 degrees."""
-    info = models_info.get(str(obj_id), {})
-    out = [np.eye(4)]
-    for s in info.get("symmetries_discrete", []):
-        out.append(np.array(s, dtype=float).reshape(4, 4))
-    for c in info.get("symmetries_continuous", []):
-        axis, offset = np.array(c["axis"], float), np.array(c["offset"], float)
-        axis /= np.linalg.norm(axis)
-        for a in np.radians(np.arange(5, 360, 5)):
-            K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-            R = np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
-            T = np.eye(4)
-            T[:3, :3], T[:3, 3] = R, offset - R @ offset
-            out.append(T)
-    return out
+def _truth_as_bop(truth, models_dir, root):
+    """The server's truth as a BOP dataset under `root` that `dlppf eval` scores the client's results.csv
+    against: split `base`, scene 0, image = the capture, the robot base as the 'camera' (the client writes its
+    poses in the base frame), the turntable's target of each capture as the only target, the server's
+    models. Returns the targets, {capture: obj_id}."""
+    (root / "models").symlink_to(pathlib.Path(models_dir).resolve(), target_is_directory=True)
+    scene = root / "base" / "000000"
+    scene.mkdir(parents=True)
+    gt, cams, targets, target_of = {}, {}, [], {}
+    for t in truth:
+        target = next((o for o in t["objects"] if o["target"]), None)
+        if target is None:
+            continue
+        T = np.array(target["T_base_obj"], dtype=float).reshape(4, 4)
+        im = int(t["capture"])
+        gt[str(im)] = [{"obj_id": int(target["obj_id"]), "cam_R_m2c": T[:3, :3].reshape(-1).tolist(),
+                        "cam_t_m2c": T[:3, 3].tolist()}]
+        cams[str(im)] = {"cam_K": [1000.0, 0, 640, 0, 1000.0, 480, 0, 0, 1], "depth_scale": 1.0,
+                         "cam_R_w2c": np.eye(3).reshape(-1).tolist(), "cam_t_w2c": [0.0, 0.0, 0.0]}
+        targets.append({"scene_id": 0, "im_id": im, "obj_id": int(target["obj_id"]), "inst_count": 1})
+        target_of[im] = int(target["obj_id"])
+    (scene / "scene_gt.json").write_text(json.dumps(gt))
+    (scene / "scene_camera.json").write_text(json.dumps(cams))
+    # The split's camera (the image size the scorer needs without depth images; no metric here uses it).
+    (root / "camera_base.json").write_text(json.dumps({"cx": 640.0, "cy": 480.0, "fx": 1000.0, "fy": 1000.0,
+                                                       "width": 1280, "height": 960, "depth_scale": 1.0}))
+    (root / "targets.json").write_text(json.dumps(targets))
+    return target_of
+
+
+def score_with_dlppf_eval(dlppf, truth, results_csv, models_dir):
+    """Each capture's target scored by `dlppf eval` (bop_toolkit's matching, the paper's 5cm5deg and BOP's
+    MSSD, which counts a pose modulo the object's symmetries): {capture: (te_mm, re_deg)} for the
+    captures with an estimate matched to their target, and the per-object recalls {metric: {obj_id: recall}}."""
+    with tempfile.TemporaryDirectory(prefix="dlppf_client_eval_") as tmp:
+        root = pathlib.Path(tmp)
+        _truth_as_bop(truth, models_dir, root)
+        out = root / "eval.json"
+        p = subprocess.run([dlppf, "eval", "--dataset", str(root), "--split", "base", "--results", str(results_csv),
+                            "--targets", str(root / "targets.json"), "--metrics", "5cm5deg,mssd", "--threads", "1",
+                            "--out", str(out)], capture_output=True, text=True)
+        if p.returncode != 0:
+            raise ClientError(f"{results_csv}: dlppf eval failed: {p.stderr.strip()}")
+        report = json.loads(out.read_text())
+    per_capture = {int(smp["im_id"]): (float(smp["te_mm"]), float(smp["re_deg"]))
+                   for smp in report["samples"] if smp.get("gt_index", -1) >= 0}
+    recalls = {m: {int(k): float(v) for k, v in report["metrics"][m]["recall_per_object"].items()}
+               for m in ("5cm5deg", "mssd")}
+    return per_capture, recalls
 
 
 def report(args):
@@ -254,26 +291,21 @@ def report(args):
             timings = list(csv.DictReader(f))
         messages = [json.loads(l) for l in (run_dir / "messages.jsonl").read_text().splitlines()]
         info_path = pathlib.Path(args.models_info) if args.models_info else pathlib.Path(args.truth).parent / "models" / "models_info.json"
-        models_info = json.loads(info_path.read_text()) if info_path.exists() else {}
         names = object_names(info_path)
     except (OSError, json.JSONDecodeError) as e:
         raise ClientError(f"{run_dir}: not a client run with its ground truth ({e})") from e
+    # The scores are dlppf eval's on the client's BOP results file: the client keeps no metric of its own.
+    scored, recalls = score_with_dlppf_eval(args.dlppf or default_dlppf(), truth, run_dir / "results.csv", info_path.parent)
     rows = []
     for t in truth:
         target = next((o for o in t["objects"] if o["target"]), None)
         if target is None:
             continue
-        gt = np.array(target["T_base_obj"]).reshape(4, 4)
         mine = [r for r in results if int(r["im_id"]) == t["capture"] and int(r["obj_id"]) == target["obj_id"]]
         tm = [r for r in timings if int(r["capture"]) == t["capture"] and int(r["obj_id"]) == target["obj_id"]]
         row = {"capture": t["capture"], "obj": target["obj_id"], "found": bool(mine)}
-        if mine:
-            R = np.array([float(x) for x in mine[0]["R"].split()]).reshape(3, 3)
-            tt = np.array([float(x) for x in mine[0]["t"].split()])
-            # The error to the closest symmetric equivalent of the GT (5cm5deg modulo symmetries, as BOP).
-            errs = [(_rotation_deg(R, (gt @ S)[:3, :3]), float(np.linalg.norm(tt - (gt @ S)[:3, 3])))
-                    for S in _symmetries(models_info, target["obj_id"])]
-            re, te = min(errs, key=lambda e: (e[0] >= 5 or e[1] >= 50, e[0]))
+        if t["capture"] in scored:
+            te, re = scored[t["capture"]]
             row.update(te=te, re=re)
         if tm:
             row.update({k: float(tm[0][k]) for k in ("detect_ms", "mapping_ms", "move_ms", "capture_ms", "removal_ms",
@@ -284,18 +316,19 @@ def report(args):
             ("estimate_rtt_ms", "Msg 5-6 round trip"), ("total_ms", "query total")]
     lines = [f"# The pipeline over the client-server interface ({len(rows)} cycles)", "",
              f"Commands: {args.made_by}" if args.made_by else "", "",
-             "Per object (the turntable's target of each capture): pose error against the simulator's truth "
-             "(modulo the object's symmetries in models_info) and the time of every step, ms (median over the "
-             "object's cycles; the simulated robot moves instantly, a real arm takes seconds).", "",
-             "| object | cycles | found | 5cm5deg | te mm | re deg | " + " | ".join(c[1] for c in cols) + " |",
-             "|---|" + "---:|" * (5 + len(cols))]
+             "Per object (the turntable's target of each capture): the client's results.csv scored by `dlppf eval` "
+             "against the simulator's truth (the paper's 5cm5deg; BOP's MSSD recall, which counts a pose modulo the "
+             "object's symmetries in models_info; te and re of the matched estimates) and the time of every step, ms "
+             "(median over the object's cycles; the simulated robot moves instantly, a real arm takes seconds).", "",
+             "| object | cycles | found | 5cm5deg | MSSD | te mm | re deg | " + " | ".join(c[1] for c in cols) + " |",
+             "|---|" + "---:|" * (6 + len(cols))]
     for obj in sorted({r["obj"] for r in rows}):
         rs = [r for r in rows if r["obj"] == obj]
         ok = [r for r in rs if "te" in r]
-        hit = sum(1 for r in ok if r["te"] < 50 and r["re"] < 5)
+        rate = lambda m: f"{100 * recalls[m].get(obj, 0.0):.0f} %"
         med = lambda k, rr: f"{np.median([r[k] for r in rr if k in r]):.1f}" if any(k in r for r in rr) else "-"
-        lines.append(f"| {names.get(obj, f'obj_{obj:06d}')} | {len(rs)} | {len(ok)} | {100 * hit / len(rs):.0f} % | {med('te', ok)} | "
-                     f"{med('re', ok)} | " + " | ".join(med(k, rs) for k, _ in cols) + " |")
+        lines.append(f"| {names.get(obj, f'obj_{obj:06d}')} | {len(rs)} | {sum(r['found'] for r in rs)} | {rate('5cm5deg')} | "
+                     f"{rate('mssd')} | {med('te', ok)} | {med('re', ok)} | " + " | ".join(med(k, rs) for k, _ in cols) + " |")
     first = next((m for m in messages if m["method"] == "capture"), None)
     if first:
         cycle, seen = [], 0
