@@ -141,6 +141,8 @@ class SweepRig {
   std::vector<PlacementView> PlacementViews(int obj);
   RgbImage RenderView(const SweepSample& s, const SweepConfiguration& c, PinholeIntrinsics* K, Pose* T_base_cam);
   const std::vector<SimWorld::PlacedObject>& placed() const { return rig_.placed(); }
+  // The target's true placement on the disc (T_table_obj) in its scene.
+  Pose TruePlacement(int obj) { return rig_.SetSample(obj, 0).at(0).T_placement; }
   SimWorld& world() { return rig_.world(); }
 
  private:
@@ -672,12 +674,18 @@ std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOp
   MakeDirectories(gt_dir);
   std::map<int, SweepGt> gt;
   std::vector<int> missing;
+  // A cached calibration is kept only for the same config and the same true placement: the rig's code
+  // (its seeds) may have placed the object elsewhere since.
+  SweepRig probe(config, cal, {}, {});
   for (int obj : config.objects) {
     const std::string path = (fs::path(gt_dir) / ("obj_" + std::to_string(obj) + ".json")).string();
     if (FileExists(path)) {
       try {
         const Json j = Json::parse(ReadFileToString(path));
-        if (j.at("config_hash").get<std::string>() == config.hash) {
+        const Pose cached_true = PoseFromJson(j.at("T_table_obj_true"), path, "T_table_obj_true");
+        const Pose now_true = probe.TruePlacement(obj);
+        if (j.at("config_hash").get<std::string>() == config.hash &&
+            (cached_true.matrix() - now_true.matrix()).cwiseAbs().maxCoeff() < 1e-6) {
           gt[obj] = {PoseFromJson(j.at("T_table_obj_calibrated"), path, "T_table_obj_calibrated"),
                      PoseFromJson(j.at("T_table_obj_true"), path, "T_table_obj_true"), j.at("rms_mm").get<double>()};
           continue;

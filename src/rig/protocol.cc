@@ -2,10 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
 #include <cmath>
 #include <cstdio>
-#include <random>
+#include <filesystem>
 #include <set>
 
 #include "datasets/bop.h"
@@ -19,7 +18,7 @@
 #include "src/core/error.h"
 #include "src/core/pose_json.h"
 #include "src/core/file_io.h"
-#include "src/rig/collect.h"
+#include "src/rig/protocol_rig.h"
 #include "src/rig/recording_dataset.h"
 
 namespace dlppf {

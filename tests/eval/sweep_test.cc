@@ -244,6 +244,24 @@ TEST(SweepTest, LmoSweepPutsThePapersDuckBesideTheScannedDuck) {
   EXPECT_DOUBLE_EQ(j.at("configurations").at("proposed_200").at("pass_5cm5deg_pct").at(0).get<double>(), 100.0) << j.dump();
 }
 
+// The per-object GT calibration is cached beside the journal by config hash; a cache whose true placement
+// is not where the rig now places the object (another seed scheme, another layout) is redone, never used.
+TEST(SweepTest, AStaleGtCalibrationIsRedone) {
+  const std::string dir = TempDir("stale_gt");
+  const SweepConfig config = ParseSweepConfig(SmokeConfig(), "smoke.json");
+  const SweepOptions o = SweepInto(dir);
+  ASSERT_TRUE(RunSweep(config, o).complete);
+  const std::string path = dir + "/gt/obj_3.json";
+  const std::string fresh = ReadFileToString(path);
+  nlohmann::json j = nlohmann::json::parse(fresh);
+  for (const char* key : {"T_table_obj_true", "T_table_obj_calibrated"}) j[key][3] = j[key][3].get<double>() + 5.0;
+  {
+    std::ofstream(path) << j.dump(1) << "\n";
+  }
+  ASSERT_TRUE(RunSweep(config, o).complete);
+  EXPECT_EQ(ReadFileToString(path), fresh);
+}
+
 TEST(SweepTest, SmokeSweepWritesEveryReport) {
   const std::string dir = TempDir("smoke");
   const SweepConfig config = ParseSweepConfig(SmokeConfig(), "smoke.json");
