@@ -5,7 +5,8 @@ dlppf_library(dlppf_eval
 
 # The distance sweep (the main job): above the pipeline, so in its own library; dlppf_eval stays light.
 dlppf_library(dlppf_sweep
-  SOURCES sweep_config.cc sweep_run.cc sweep_report.cc sweep_slurm.cc
+  SOURCES sweep_config.cc sweep_export.cc sweep_gt.cc sweep_journal.cc sweep_merge.cc sweep_report.cc sweep_rig.cc sweep_run.cc
+          sweep_slurm.cc
   PUBLIC_DEPS dlppf_sim dlppf_core
   PRIVATE_DEPS dlppf_eval dlppf_pipeline dlppf_rig dlppf_detect dlppf_ppf dlppf_calibration dlppf_datasets
                dlppf_objects nlohmann_json::nlohmann_json Threads::Threads)

@@ -5,6 +5,7 @@
 #include <array>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "eval/sweep.h"
 #include "src/pipeline/working_distance.h"
 #include "src/core/camera.h"
+#include "src/core/file_io.h"
 #include "src/core/image.h"
 #include "src/core/pose.h"
 
@@ -51,6 +53,22 @@ struct SweepSample {
 
 nlohmann::json SampleToJson(const SweepSample& s);
 SweepSample SampleFromJson(const nlohmann::json& j);  // throws on a malformed record
+
+// The journal (sweep_journal.cc): a header line, then one JSON line per finished sample, appended and
+// synced. With `resume` an existing journal's samples are read into `samples` (its header must be
+// `header_line`; a half-written last line is dropped) and appended to; otherwise it starts afresh.
+class SweepJournal {
+ public:
+  SweepJournal(const std::string& path, const std::string& header_line, bool resume, std::map<size_t, SweepSample>* samples);
+  // One whole line or nothing (AppendFile): a journal never holds a partial line.
+  void Append(const std::string& line);
+
+ private:
+  std::unique_ptr<AppendFile> file_;
+};
+std::string JournalHeader(const SweepConfig& config, bool quick);
+// A shard's journal also names its shard, the code's revision and the command the merge stamps.
+std::string ShardHeader(const SweepConfig& config, const SweepOptions& o);
 
 // Per object: the target's placement on the disc calibrated from its eye-in-hand views (the paper's GT
 // chain: T_base_obj = T_base_table Rz(reading + offset) T_table_obj), and the truth beside it.

@@ -105,12 +105,12 @@ void WriteGray(const std::string& path, const std::vector<uint8_t>& gray, int w,
   WriteRgb(path, img);
 }
 
-// The random draws of one simulation, in one stream (the measurements' order fixes the draws: a
-// normal_distribution caches every second value, so it travels with its generator).
 // The board views' sensor-noise streams (SeedOf(seed, {stream, view})); the placement's views use the
 // protocol rig's streams (ProtocolSeed).
 enum BoardViewStream : uint64_t { kHandEyeViews = 101, kTopCameraViews = 102, kTurntableBoardViews = 103 };
 
+// The random draws of one simulation, in one stream (the measurements' order fixes the draws: a
+// normal_distribution caches every second value, so it travels with its generator).
 struct Draws {
   explicit Draws(uint64_t seed) : rng(seed) {}
   std::mt19937_64 rng;
