@@ -1,6 +1,8 @@
 // Hand-eye (eye-in-hand) and camera-to-robot (eye-to-hand) calibration: OpenCV's closed forms as
 // initialisation and as peers, Ceres reprojection refinement (reference section 3.2 (b)).
 #include <Eigen/Dense>
+#include <optional>
+#include <string>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
@@ -98,6 +100,45 @@ UsableViews PnpViews(const std::vector<BoardView>& views, const CharucoBoardSpec
   return u;
 }
 
+// The reprojection refinement both board calibrations end with: two rigid unknowns, the calibrated
+// transform T and the board's pose, over every corner of every view (Huber-robust), and T's covariance,
+// cluster-robust by view (a view's corners share its flange pose error). `Cost::Create(K, corner, pixel,
+// T_base_flange)` is one corner's residual (costs.h).
+struct BoardRefinement {
+  Pose T, T_board;
+  CalibrationStats stats;
+  std::optional<Matrix6d> covariance;
+};
+
+template <typename Cost>
+BoardRefinement RefineOnBoardCorners(const UsableViews& u, const CharucoBoardSpec& board, const PinholeIntrinsics& K,
+                                     const Pose& init, const Pose& init_board, const std::string& what,
+                                     const std::string& degenerate) {
+  PoseBlock a(init), b(init_board);
+  ceres::Problem problem;
+  a.AddTo(&problem);
+  b.AddTo(&problem);
+  int n = 0;
+  ResidualClusters clusters(u.T_base_flange.size());
+  for (size_t i = 0; i < u.T_base_flange.size(); ++i)
+    for (size_t k = 0; k < u.corners[i]->ids.size(); ++k, ++n)
+      clusters[i].push_back(problem.AddResidualBlock(
+          Cost::Create(K, board.Corner(u.corners[i]->ids[k]), u.corners[i]->pixels[k], u.T_base_flange[i]),
+          new ceres::HuberLoss(1.0), a.q, a.t, b.q, b.t));
+  BoardRefinement out;
+  out.stats.solver_summary = Solve(&problem);
+  out.stats.condition_number = JacobianCondition(&problem);
+  CheckConditioning(out.stats.condition_number, 1e7, what, degenerate);
+  out.stats.rms = ResidualRms(&problem);
+  out.stats.units = "px (per image axis)";
+  out.stats.observations = n;
+  out.T = a.ToPose();
+  out.T_board = b.ToPose();
+  Eigen::MatrixXd cov;
+  if (JointCovariance(&problem, {a.q, a.t}, clusters, &cov)) out.covariance = PoseCovarianceFromTangent(cov);
+  return out;
+}
+
 }  // namespace
 
 HandEyeResult CalibrateHandEye(const std::vector<BoardView>& views, const CharucoBoardSpec& board, const PinholeIntrinsics& K) {
@@ -144,29 +185,13 @@ HandEyeResult CalibrateHandEye(const std::vector<BoardView>& views, const Charuc
     if (o.reprojection_rms_px < best) best = o.reprojection_rms_px, init = o.T, init_board = board_pose;
     r.opencv.push_back(o);
   }
-  PoseBlock fc(init), bb(init_board);
-  ceres::Problem problem;
-  fc.AddTo(&problem);
-  bb.AddTo(&problem);
-  int n = 0;
-  ResidualClusters clusters(u.T_base_flange.size());
-  for (size_t i = 0; i < u.T_base_flange.size(); ++i)
-    for (size_t k = 0; k < u.corners[i]->ids.size(); ++k, ++n)
-      clusters[i].push_back(problem.AddResidualBlock(
-          HandEyeReprojectionCost::Create(K, board.Corner(u.corners[i]->ids[k]), u.corners[i]->pixels[k], u.T_base_flange[i]),
-          new ceres::HuberLoss(1.0), fc.q, fc.t, bb.q, bb.t));
-  r.stats.solver_summary = Solve(&problem);
-  r.stats.condition_number = JacobianCondition(&problem);
-  CheckConditioning(r.stats.condition_number, 1e7, "hand-eye", "the views do not constrain the hand-eye transform");
-  r.stats.rms = ResidualRms(&problem);
-  r.stats.units = "px (per image axis)";
-  r.stats.observations = n;
-  r.T_flange_cam = fc.ToPose();
-  r.T_base_board = bb.ToPose();
-  // Cluster-robust by view: a view's corners share its flange pose error.
-  Eigen::MatrixXd cov;
-  if (JointCovariance(&problem, {fc.q, fc.t}, clusters, &cov)) {
-    r.covariance = PoseCovarianceFromTangent(cov);
+  const BoardRefinement ref = RefineOnBoardCorners<HandEyeReprojectionCost>(
+      u, board, K, init, init_board, "hand-eye", "the views do not constrain the hand-eye transform");
+  r.stats = ref.stats;
+  r.T_flange_cam = ref.T;
+  r.T_base_board = ref.T_board;
+  if (ref.covariance) {
+    r.covariance = *ref.covariance;
     r.sigma_rotation_deg = SigmaRotationDeg(r.covariance);
     r.sigma_translation_mm = SigmaTranslationMm(r.covariance);
   }
@@ -233,28 +258,13 @@ TopCameraResult CalibrateTopCamera(const std::vector<BoardView>& views, const Ch
     cv::calibrateHandEye(Rb, tb, Rc, tc, R, t, method);
     consider(name, Join(R, t));
   }
-  PoseBlock bc(init), fb(init_board);
-  ceres::Problem problem;
-  bc.AddTo(&problem);
-  fb.AddTo(&problem);
-  int n = 0;
-  ResidualClusters clusters(u.T_base_flange.size());
-  for (size_t i = 0; i < u.T_base_flange.size(); ++i)
-    for (size_t k = 0; k < u.corners[i]->ids.size(); ++k, ++n)
-      clusters[i].push_back(problem.AddResidualBlock(
-          TopCameraReprojectionCost::Create(K, board.Corner(u.corners[i]->ids[k]), u.corners[i]->pixels[k], u.T_base_flange[i]),
-          new ceres::HuberLoss(1.0), bc.q, bc.t, fb.q, fb.t));
-  r.stats.solver_summary = Solve(&problem);
-  r.stats.condition_number = JacobianCondition(&problem);
-  CheckConditioning(r.stats.condition_number, 1e7, "top-camera", "the views do not constrain the camera-to-robot transform");
-  r.stats.rms = ResidualRms(&problem);
-  r.stats.units = "px (per image axis)";
-  r.stats.observations = n;
-  r.T_base_cam = bc.ToPose();
-  r.T_flange_board = fb.ToPose();
-  Eigen::MatrixXd cov;
-  if (JointCovariance(&problem, {bc.q, bc.t}, clusters, &cov)) {
-    r.covariance = PoseCovarianceFromTangent(cov);
+  const BoardRefinement ref = RefineOnBoardCorners<TopCameraReprojectionCost>(
+      u, board, K, init, init_board, "top-camera", "the views do not constrain the camera-to-robot transform");
+  r.stats = ref.stats;
+  r.T_base_cam = ref.T;
+  r.T_flange_board = ref.T_board;
+  if (ref.covariance) {
+    r.covariance = *ref.covariance;
     r.sigma_rotation_deg = SigmaRotationDeg(r.covariance);
     r.sigma_translation_mm = SigmaTranslationMm(r.covariance);
   }
