@@ -22,9 +22,13 @@ std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOp
   MakeDirectories(gt_dir);
   std::map<int, SweepGt> gt;
   std::vector<int> missing;
-  // A cached calibration is kept only for the same config and the same true placement: the rig's code
-  // (its seeds) may have placed the object elsewhere since.
+  // A cached calibration is kept only for the same config, the same rig calibration it was computed
+  // through (a calibration folder is a path: its contents may have been recalibrated) and the same true
+  // placement (the rig's code, its seeds, may have placed the object elsewhere since).
   SweepRig probe(config, cal, {}, {});
+  const Json cal_used = {{"T_flange_cam_hand", PoseToJson(cal.T_flange_cam_hand)},
+                         {"T_base_table", PoseToJson(cal.T_base_table)},
+                         {"encoder_offset_rad", cal.encoder_offset_rad}};
   for (int obj : config.objects) {
     const std::string path = (fs::path(gt_dir) / ("obj_" + std::to_string(obj) + ".json")).string();
     if (FileExists(path)) {
@@ -32,7 +36,7 @@ std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOp
         const Json j = Json::parse(ReadFileToString(path));
         const Pose cached_true = PoseFromJson(j.at("T_table_obj_true"), path, "T_table_obj_true");
         const Pose now_true = probe.TruePlacement(obj);
-        if (j.at("config_hash").get<std::string>() == config.hash &&
+        if (j.at("config_hash").get<std::string>() == config.hash && j.value("calibration", Json()) == cal_used &&
             (cached_true.matrix() - now_true.matrix()).cwiseAbs().maxCoeff() < 1e-6) {
           gt[obj] = {PoseFromJson(j.at("T_table_obj_calibrated"), path, "T_table_obj_calibrated"),
                      PoseFromJson(j.at("T_table_obj_true"), path, "T_table_obj_true"), j.at("rms_mm").get<double>()};
@@ -58,6 +62,7 @@ std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOp
             CalibratePlacement(views, model, nominal, cal.T_flange_cam_hand, cal.T_base_table, cal.encoder_offset_rad);
         const SweepGt g{pl.T_table_obj, rig.placed()[0].T_placement, pl.stats.rms};
         const Json j = {{"config_hash", config.hash},
+                        {"calibration", cal_used},
                         {"T_table_obj_calibrated", PoseToJson(g.T_table_obj_calibrated)},
                         {"T_table_obj_true", PoseToJson(g.T_table_obj_true)},
                         {"rms_mm", g.rms_mm},

@@ -97,7 +97,8 @@ class SweepRig {
 };
 
 // The GT of each object: its placement calibrated from eye-in-hand views, cached per object in gt/ (with
-// the config hash and the true placement it belongs to), computed on `options.threads` rigs where missing.
+// the config hash, the rig calibration and the true placement it belongs to), computed on `options.threads`
+// rigs where missing.
 std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOptions& options, const RigCalibration& cal);
 
 }  // namespace dlppf

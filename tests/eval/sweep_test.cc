@@ -245,7 +245,8 @@ TEST(SweepTest, LmoSweepPutsThePapersDuckBesideTheScannedDuck) {
 }
 
 // The per-object GT calibration is cached beside the journal by config hash; a cache whose true placement
-// is not where the rig now places the object (another seed scheme, another layout) is redone, never used.
+// is not where the rig now places the object (another seed scheme, another layout), or that was computed
+// through another rig calibration (a recalibrated folder at the same path), is redone, never used.
 TEST(SweepTest, AStaleGtCalibrationIsRedone) {
   const std::string dir = TempDir("stale_gt");
   const SweepConfig config = ParseSweepConfig(SmokeConfig(), "smoke.json");
@@ -253,13 +254,26 @@ TEST(SweepTest, AStaleGtCalibrationIsRedone) {
   ASSERT_TRUE(RunSweep(config, o).complete);
   const std::string path = dir + "/gt/obj_3.json";
   const std::string fresh = ReadFileToString(path);
-  nlohmann::json j = nlohmann::json::parse(fresh);
-  for (const char* key : {"T_table_obj_true", "T_table_obj_calibrated"}) j[key][3] = j[key][3].get<double>() + 5.0;
+  const nlohmann::json j = nlohmann::json::parse(fresh);
+  nlohmann::json moved = j, recalibrated = j;
+  for (const char* key : {"T_table_obj_true", "T_table_obj_calibrated"}) moved[key][3] = moved[key][3].get<double>() + 5.0;
+  recalibrated["calibration"]["encoder_offset_rad"] = recalibrated["calibration"]["encoder_offset_rad"].get<double>() + 0.01;
+  recalibrated["T_table_obj_calibrated"][3] = recalibrated["T_table_obj_calibrated"][3].get<double>() + 5.0;
+  for (const nlohmann::json& stale : {moved, recalibrated}) {
+    {
+      std::ofstream(path) << stale.dump(1) << "\n";
+    }
+    ASSERT_TRUE(RunSweep(config, o).complete);
+    EXPECT_EQ(ReadFileToString(path), fresh);
+  }
+  // A cache that matches is used, not recomputed: a value outside the keys (its fit's RMS) survives.
+  nlohmann::json kept = j;
+  kept["rms_mm"] = 123.0;
   {
-    std::ofstream(path) << j.dump(1) << "\n";
+    std::ofstream(path) << kept.dump(1) << "\n";
   }
   ASSERT_TRUE(RunSweep(config, o).complete);
-  EXPECT_EQ(ReadFileToString(path), fresh);
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(ReadFileToString(path)).at("rms_mm").get<double>(), 123.0);
 }
 
 TEST(SweepTest, SmokeSweepWritesEveryReport) {
