@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "datasets/objects/object_set.h"
 #include "src/core/error.h"
 #include "src/ppf/estimator.h"
 
@@ -77,6 +78,21 @@ double Args::Double(const std::string& name, double fallback) const {
     ThrowError("", "--" + name, "expected a finite number, got '" + it->second + "'");
   }
   return v;
+}
+
+std::vector<int> ObjectIdsFromList(const std::string& list, const ObjectSet& set, const std::string& option) {
+  std::vector<int> ids;
+  std::stringstream ss(list);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) ids.push_back(set.Lookup(item).obj_id);
+  if (ids.empty()) ThrowError("", option, "expected a comma-separated list of objects, e.g. duck,banana");
+  return ids;
+}
+
+uint64_t Args::Seed(const std::string& name, uint64_t fallback) const {
+  const double v = Double(name, static_cast<double>(fallback));
+  if (v < 0 || v != std::floor(v) || v > 9e15) ThrowError("", "--" + name, "expected a non-negative integer");
+  return static_cast<uint64_t>(v);
 }
 
 int Args::Int(const std::string& name, int fallback) const {

@@ -49,16 +49,6 @@ constexpr const char* kHelp =
     "grasped across its shorter principal axes (the duck's and banana's grasps are designed), boxes oracle\n"
     "unless --locate detector names a model trained on them (bash tools/detector.sh --models DIR).\n";
 
-std::vector<int> ParseObjects(const std::string& list, const ObjectSet& set) {
-  std::vector<int> ids;
-  std::stringstream ss(list);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) ids.push_back(set.Lookup(item).obj_id);
-  if (ids.empty()) ThrowError("", "--objects", "expected a comma-separated list of objects, e.g. duck,banana");
-  return ids;
-}
-
 int Integer(const Args& a, const char* name, double fallback, double lo, double hi) {
   const double v = a.Double(name, fallback);
   if (v < lo || v > hi || v != std::floor(v))
@@ -84,10 +74,10 @@ int RunGrasp(const std::vector<std::string>& argv) {
     o.objects = ObjectSet::Get(o.object_set).Ids();
   }
   const ObjectSet& set = ObjectSet::Get(o.object_set);
-  if (a.Has("objects")) o.objects = ParseObjects(a.String("objects", ""), set);
+  if (a.Has("objects")) o.objects = ObjectIdsFromList(a.String("objects", ""), set);
   o.trials = Integer(a, "trials", 30, 1, 10000);
   o.pile_size = Integer(a, "pile", 5, 1, 12);
-  o.seed = static_cast<uint64_t>(Integer(a, "seed", 1, 0, 2147483647));
+  o.seed = a.Seed();
   o.images = Integer(a, "images", 4, 0, 10000);
   // The pipeline's detector by default; a lab's own objects have no default model.
   const std::string locate = a.String("locate", a.Has("models") ? "oracle" : "detector");

@@ -28,9 +28,7 @@ int RunPpf(const std::vector<std::string>& argv) {
   const Args a(rest, {"model", "out", "sampling", "seed"}, {});
   PpfModelOptions o;
   o.sampling_rel = a.Double("sampling", o.sampling_rel);
-  const double seed = a.Double("seed", 1);
-  if (seed < 0 || seed != static_cast<double>(static_cast<uint64_t>(seed))) ThrowError("", "--seed", "expected a non-negative integer");
-  o.seed = static_cast<uint64_t>(seed);
+  o.seed = a.Seed();
   const std::string problem = o.Check();
   if (!problem.empty()) ThrowError("", "--sampling", problem);
   const std::string model_path = a.RequiredString("model");

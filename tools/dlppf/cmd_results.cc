@@ -146,9 +146,7 @@ int RunResults(const std::vector<std::string>& argv) {
   o.translation_mm = a.Double("translation", 0.0);
   o.rotation_deg = a.Double("rotation", 0.0);
   o.targets_file = a.String("targets", "");
-  const double seed = a.Double("seed", 1);
-  if (seed < 0 || seed != std::floor(seed)) ThrowError("", "--seed", "expected a non-negative integer");
-  o.seed = static_cast<uint64_t>(seed);
+  o.seed = a.Seed();
   const std::string problem = o.Check();
   if (!problem.empty()) ThrowError("", o.rotation_deg > 180 || o.rotation_deg < 0 ? "--rotation" : "--translation", problem);
   const std::string out = a.RequiredString("out");

@@ -105,8 +105,7 @@ int RunServe(const std::vector<std::string>& argv) {
   else
     po.move.working_distance_mm = a.Double("distance", 200.0);
   if (const std::string e = po.Check(); !e.empty()) ThrowError("", "--distance", e);
-  const double seed = a.Double("seed", 1);
-  if (seed < 0 || seed != std::floor(seed)) ThrowError("", "--seed", "expected a non-negative integer");
+  const uint64_t seed = a.Seed();
   if (a.Has("calibration") && !DirectoryExists(a.String("calibration", ""))) ThrowError(a.String("calibration", ""), "--calibration", "not a directory");
 
   // Every option is checked before anything is written.
@@ -150,7 +149,7 @@ int RunServe(const std::vector<std::string>& argv) {
   RigCalibration cal;
   if (rig_kind == "sim") {
     SimRigOptions ro;
-    ro.seed = static_cast<uint64_t>(seed);
+    ro.seed = seed;
     sim = std::make_unique<SimulatedRig>(ro);
     robot = &sim->robot();
     top = &sim->top_camera();

@@ -121,9 +121,7 @@ int RunSimulate(const std::vector<std::string>& argv) {
   if (argv[0] == "calibration") {
     const Args a(rest, {"out", "seed"}, {});
     CalibrationSimOptions o;
-    const double seed = a.Double("seed", 1);
-    if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
-    o.seed = static_cast<uint64_t>(seed);
+    o.seed = a.Seed();
     const std::string out = a.RequiredString("out");
     SimulateCalibration(out, o);
     std::printf("wrote calibration measurements to %s (pivot, turntable, hand_eye, top_camera, placement, truth)\n", out.c_str());
@@ -135,8 +133,7 @@ int RunSimulate(const std::vector<std::string>& argv) {
     const Args a(rest, {"frames", "seed"}, {});
     const int frames = a.Int("frames", 2);
     if (frames < 1 || frames > 100) ThrowError("", "--frames", "expected an integer in [1, 100]");
-    const double seed = a.Double("seed", 1);
-    if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
+    const uint64_t seed = a.Seed();
     const StereoDepthModel models[] = {D435Depth(D435Mode::k848x480), D435Depth(D435Mode::k640x480),
                                        D435Depth(D435Mode::k424x240), D435Depth(D435Mode::k320x240),
                                        RcVisardDepth(RcVisardMode::k640x480)};
@@ -146,7 +143,7 @@ int RunSimulate(const std::vector<std::string>& argv) {
       const PinholeIntrinsics out = m.OutputIntrinsics();
       for (const double z : {200.0, 500.0, 850.0, 1000.0}) {
         if (z < 1.1 * m.MinZ()) continue;  // at min-Z the disparity search truncates the noise
-        const PlaneNoise p = MeasurePlaneNoise(m, z, frames, static_cast<uint64_t>(seed));
+        const PlaneNoise p = MeasurePlaneNoise(m, z, frames, seed);
         std::printf("| %s | %dx%d | %.2f | %.2f | %.2f | %.2f | %.2f | %+.2f |\n", m.name.c_str(), out.width, out.height,
                     z / 1000.0, p.law_mm, p.measured_mm, p.output_mm, p.output_mm / p.law_mm, p.output_bias_mm);
       }
@@ -166,9 +163,7 @@ int RunSimulate(const std::vector<std::string>& argv) {
     o.protocol_fraction = a.Double("protocol-fraction", o.protocol_fraction);
     if (!(o.protocol_fraction >= 0 && o.protocol_fraction <= 1)) ThrowError("", "--protocol-fraction", "expected a number in [0, 1]");
     o.heldout_occluders = a.Int("heldout-occluders", o.heldout_occluders);
-    const double seed = a.Double("seed", 1);
-    if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
-    o.seed = static_cast<uint64_t>(seed);
+    o.seed = a.Seed();
     const std::string problem = o.Check();
     if (!problem.empty()) ThrowError("", "options", problem);
     // The grasp experiment's piles (paper set): images / 6 of them beside the images, unless --piles says.
@@ -208,19 +203,12 @@ int RunSimulate(const std::vector<std::string>& argv) {
     const Args a(rest, {"out", "objects", "piles", "pile", "max-pile", "seed", "split"}, {"random", "quiet"});
     PileViewsOptions o;
     const std::string out = a.RequiredString("out");
-    if (a.Has("objects")) {
-      o.objects.clear();
-      std::stringstream ss(a.String("objects", ""));
-      for (std::string item; std::getline(ss, item, ',');)
-        if (!item.empty()) o.objects.push_back(ObjectSet::Get(o.object_set).Lookup(item).obj_id);
-    }
+    if (a.Has("objects")) o.objects = ObjectIdsFromList(a.String("objects", ""), ObjectSet::Get(o.object_set));
     o.trial_piles = !a.Flag("random");
     o.piles = a.Int("piles", o.piles);
     o.pile_size = a.Int("pile", o.pile_size);
     o.max_pile = a.Int("max-pile", o.max_pile);
-    const double seed = a.Double("seed", 1);
-    if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
-    o.seed = static_cast<uint64_t>(seed);
+    o.seed = a.Seed();
     o.split = a.String("split", o.split);
     const std::string problem = o.Check();
     if (!problem.empty()) ThrowError("", "options", problem);
@@ -248,9 +236,7 @@ int RunSimulate(const std::vector<std::string>& argv) {
     for (double d : a.DoubleList("distances")) o.distances_mm.push_back(d * 1000.0);  // metres on the command line
   }
   o.occluders = a.Int("occluders", o.occluders);
-  const double seed = a.Double("seed", 1);
-  if (seed < 0 || seed != std::floor(seed) || seed > 9e15) ThrowError("", "--seed", "expected a non-negative integer");
-  o.seed = static_cast<uint64_t>(seed);
+  o.seed = a.Seed();
   o.write_masks = !a.Flag("no-masks");
   const std::string stereo = a.String("stereo", "analytic");
   if (stereo != "analytic" && stereo != "sgbm") ThrowError("", "--stereo", "expected analytic or sgbm, got '" + stereo + "'");

@@ -25,9 +25,7 @@ const std::set<std::string>& SimRigArgNames() {
 
 SimRigArgs SimRigArgsFromArgs(const Args& a) {
   SimRigArgs s;
-  const double seed = a.Double("seed", 1);
-  if (seed < 0 || seed != std::floor(seed)) ThrowError("", "--seed", "expected a non-negative integer");
-  s.rig.seed = static_cast<uint64_t>(seed);
+  s.rig.seed = a.Seed();
   const std::string hand_mode = a.String("hand-mode", D435ModeName(s.rig.hand_mode));
   if (!D435ModeFromName(hand_mode, &s.rig.hand_mode))
     ThrowError("", "--hand-mode", "expected 320x240, 424x240, 640x480 or 848x480, got '" + hand_mode + "'");
