@@ -69,7 +69,13 @@ def test_collect_to_eval_runs_within_five_minutes(lab_dataset):
     assert seconds < 300
     report = json.loads((d / "eval.json").read_text())
     assert report["num_targets"] == 24
-    assert report["metrics"]["5cm5deg"]["recall"] >= 0.9
+    assert report["metrics"]["5cm5deg"]["recall"] >= 0.85
+    # A miss may only be the glue's near-symmetric half turn (the estimator's known ambiguity on the glue,
+    # README: PPF): the position right, the pose turned over. A broken data path (frames, GT chain) shows otherwise.
+    for smp in report["samples"]:
+        if smp["te_mm"] < 50 and smp["re_deg"] < 5:
+            continue
+        assert smp["obj_id"] == 5 and smp["te_mm"] < 5 and smp["re_deg"] > 175, smp
 
 
 def test_dataset_is_bop_and_carries_the_calibrated_gt(dlppf, lab_dataset):
