@@ -1,8 +1,9 @@
 // The turntable protocol's rig (Le et al., Section 4.2) on top of the simulated hardware (SimulatedRig):
 // the protocol's scene (a target at the disc's centre, occluders beside it), its views (the top camera;
 // the eye-in-hand camera's far, close and moved views), the one seed scheme of every random draw, and the
-// ground truth of a capture (poses, masks, gt_info). Dataset collection (protocol.cc), the distance
-// sweep (eval/sweep_run.cc), the grasp trials (eval/grasp_rig.cc) and the calibration simulation drive it.
+// ground truth of a capture (poses, masks, gt_info). Dataset collection (protocol.cc) and the distance
+// sweep's worker rig (eval/sweep_rig.cc) drive it; the grasp trials (eval/grasp_rig.cc), the calibration
+// simulation, the server and `collect --sim` drive the SimulatedRig below it, with the same seeds and GT.
 #ifndef DLPPF_SRC_RIG_PROTOCOL_RIG_H_
 #define DLPPF_SRC_RIG_PROTOCOL_RIG_H_
 
