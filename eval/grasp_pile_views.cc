@@ -68,7 +68,7 @@ void Annotate(GraspRig* rig, const RgbdFrame& top, const BopPaths& paths, const 
   sc.cam_R_w2c = T_top_base.linear();
   sc.cam_t_w2c = T_top_base.translation();
   scene->cameras[im_id] = sc;
-  for (const PlacedGt& g : PlacedObjectsGt(rig->world(), top, rig->layout().T_base_cam_top, 15.0, 1)) {
+  for (const PlacedGt& g : rig->TopViewGt(top)) {
     scene->gt[im_id].push_back(GtInstance::FromPose(g.obj_id, g.T_cam_obj));
     scene->gt_info[im_id].push_back(g.info);
     WriteMask(paths.MaskPath(split, scene_id, im_id, g.gt_index), g.mask);

@@ -1,11 +1,7 @@
 #include "eval/grasp_rig.h"
 
-#include <algorithm>
-
-#include "datasets/visibility.h"
 #include "src/core/seed.h"
-#include "src/sim/renderer.h"
-#include "src/rig/protocol.h"
+#include "src/rig/protocol_rig.h"
 #include "src/sim/set_pieces.h"
 
 namespace dlppf {
@@ -63,6 +59,10 @@ GraspRig::GraspRig(const GraspTrialsOptions& o) : sim_(GraspSimOptions(o)) {
   }
   calibration_ = NominalCalibration(layout());
   calibration_.support_z_mm = support_.FloorZ();  // the piles lie on the floor, not on a turntable
+}
+
+std::vector<PlacedGt> GraspRig::TopViewGt(const RgbdFrame& top) const {
+  return PlacedObjectsGt(sim_.world(), top, layout().T_base_cam_top, 15.0, 1);
 }
 
 void GraspRig::Sync(const PhysicsWorld& physics, bool with_tool, GripperKind kind) {

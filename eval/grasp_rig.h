@@ -53,6 +53,9 @@ class GraspRig {
     for (int i : gripper_instances_) world().scene().SetInstanceEnabled(i, false);
     for (int i : suction_instances_) world().scene().SetInstanceEnabled(i, false);
   }
+  // Each placed object's GT in a top view `top` of this rig, in gt_index order (PlacedObjectsGt with
+  // calc_gt_info.py's 15 mm visibility tolerance): the oracle boxes and the pile views' annotations.
+  std::vector<PlacedGt> TopViewGt(const RgbdFrame& top) const;
   // Moves the rendered objects and the tool to the physics world's state (for a picture; HideGripper
   // before the next capture).
   void Sync(const PhysicsWorld& physics, bool with_tool, GripperKind kind);

@@ -56,7 +56,7 @@ const std::map<int, PaperRow>& PaperTable6() {
 // fraction: what a perfect detector reports.
 std::vector<Detection2D> OracleBoxes(GraspRig* rig, const RgbdFrame& top, double min_visible) {
   std::vector<Detection2D> out;
-  for (const PlacedGt& g : PlacedObjectsGt(rig->world(), top, rig->layout().T_base_cam_top, 15.0, 1)) {
+  for (const PlacedGt& g : rig->TopViewGt(top)) {
     if (g.info.px_count_visib <= 0 || g.info.visib_fract < min_visible) continue;
     Detection2D d;
     d.category_id = g.obj_id;

@@ -38,8 +38,8 @@ std::map<int, SweepGt> CalibrateSweepGt(const SweepConfig& config, const SweepOp
         const Pose now_true = probe.TruePlacement(obj);
         if (j.at("config_hash").get<std::string>() == config.hash && j.value("calibration", Json()) == cal_used &&
             (cached_true.matrix() - now_true.matrix()).cwiseAbs().maxCoeff() < 1e-6) {
-          gt[obj] = {PoseFromJson(j.at("T_table_obj_calibrated"), path, "T_table_obj_calibrated"),
-                     PoseFromJson(j.at("T_table_obj_true"), path, "T_table_obj_true"), j.at("rms_mm").get<double>()};
+          gt[obj] = {PoseFromJson(j.at("T_table_obj_calibrated"), path, "T_table_obj_calibrated"), cached_true,
+                     j.at("rms_mm").get<double>()};
           continue;
         }
       } catch (const std::exception&) {

@@ -232,11 +232,11 @@ def _truth_as_bop(truth, models_dir, root):
     """The server's truth as a BOP dataset under `root` that `dlppf eval` scores the client's results.csv
     against: split `base`, scene 0, image = the capture, the robot base as the 'camera' (the client writes its
     poses in the base frame), the turntable's target of each capture as the only target, the server's
-    models. Returns the targets, {capture: obj_id}."""
+    models."""
     (root / "models").symlink_to(pathlib.Path(models_dir).resolve(), target_is_directory=True)
     scene = root / "base" / "000000"
     scene.mkdir(parents=True)
-    gt, cams, targets, target_of = {}, {}, [], {}
+    gt, cams, targets = {}, {}, []
     for t in truth:
         target = next((o for o in t["objects"] if o["target"]), None)
         if target is None:
@@ -248,14 +248,12 @@ def _truth_as_bop(truth, models_dir, root):
         cams[str(im)] = {"cam_K": [1000.0, 0, 640, 0, 1000.0, 480, 0, 0, 1], "depth_scale": 1.0,
                          "cam_R_w2c": np.eye(3).reshape(-1).tolist(), "cam_t_w2c": [0.0, 0.0, 0.0]}
         targets.append({"scene_id": 0, "im_id": im, "obj_id": int(target["obj_id"]), "inst_count": 1})
-        target_of[im] = int(target["obj_id"])
     (scene / "scene_gt.json").write_text(json.dumps(gt))
     (scene / "scene_camera.json").write_text(json.dumps(cams))
     # The split's camera (the image size the scorer needs without depth images; no metric here uses it).
     (root / "camera_base.json").write_text(json.dumps({"cx": 640.0, "cy": 480.0, "fx": 1000.0, "fy": 1000.0,
                                                        "width": 1280, "height": 960, "depth_scale": 1.0}))
     (root / "targets.json").write_text(json.dumps(targets))
-    return target_of
 
 
 def score_with_dlppf_eval(dlppf, truth, results_csv, models_dir):
